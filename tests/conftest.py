@@ -1,0 +1,35 @@
+"""Shared fixtures: the case-study parameters and controller factories."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from unified_ic.casestudy.parameters import NOMINAL, CaseStudyParameters
+from unified_ic.controllers import (
+    AdmittanceController,
+    HybridController,
+    ImpedanceController,
+)
+from unified_ic.gains import PositionLoopGains, TargetImpedance
+
+
+@pytest.fixture
+def nominal() -> CaseStudyParameters:
+    """The ideal model of the stability analysis (m_hat = m = 1 kg, M_d = m_hat)."""
+    return NOMINAL.nominal()
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(20081)
+
+
+def make_hybrid(params: CaseStudyParameters, dt: float, delta: float, n, **kwargs):
+    """A hybrid controller for the case-study gains at sampling period ``dt``."""
+    target = TargetImpedance(params.desired_inertia, params.desired_damping, params.K_d)
+    impedance = ImpedanceController(target, dt)
+    admittance = AdmittanceController(
+        target, PositionLoopGains(params.k_p, params.position_damping), dt
+    )
+    return HybridController(impedance, admittance, delta, n, **kwargs)

@@ -1,0 +1,34 @@
+"""The repository's promises: the README's commands are the ones CI runs."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _quickstart_commands() -> list[str]:
+    readme = (ROOT / "README.md").read_text()
+    section = readme.split("## Quickstart", 1)[1].split("\n## ", 1)[0]
+    return re.findall(r"```bash\n(.+?)\n```", section)
+
+
+def test_readme_quickstart_has_two_commands_install_run_and_test():
+    commands = _quickstart_commands()
+    assert len(commands) == 2
+    assert "pip install ." in commands[0] and "unified-ic paper" in commands[0]
+    assert 'pip install -e ".[test]"' in commands[1] and "pytest" in commands[1]
+
+
+def test_ci_runs_exactly_the_readme_test_command():
+    ci_lines = (ROOT / ".ci" / "run").read_text().splitlines()
+    assert _quickstart_commands()[1] in ci_lines
+
+
+def test_readme_figures_exist():
+    readme = (ROOT / "README.md").read_text()
+    images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", readme)
+    assert images
+    for image in images:
+        assert (ROOT / image).is_file(), image

@@ -1,0 +1,17 @@
+"""Stability analysis of the switched impedance/admittance system (Section III-C)."""
+
+from unified_ic.analysis.hybrid_system import LinearHybridSystem
+from unified_ic.analysis.stability_map import (
+    StabilityMap,
+    monodromy_batch,
+    spectral_radius_batch,
+    stability_map,
+)
+
+__all__ = [
+    "LinearHybridSystem",
+    "StabilityMap",
+    "monodromy_batch",
+    "spectral_radius_batch",
+    "stability_map",
+]

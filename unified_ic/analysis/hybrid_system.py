@@ -1,0 +1,221 @@
+r"""The nominal switched linear system of Section III and its discrete equivalent.
+
+With the environment a spring :math:`F_{ext} = -K_e e` (8) and a fixed virtual equilibrium
+(9), impedance phases evolve :math:`X_i = (e, \dot e)` by :math:`A_i`, admittance phases evolve
+:math:`X_a = (e, \dot e, e_d, \dot e_d)` by :math:`A_a` (10), and the switches map the states by
+:math:`S_{ai}` (12) and :math:`S_{ia} = [I\; 0]` (14). Over one period
+
+.. math::
+    X_i(t_0 + (k+1)\delta) = \Phi\, X_i(t_0 + k\delta), \qquad
+    \Phi = S_{ia} e^{A_a n \delta} S_{ai} e^{A_i (1-n)\delta}                    \quad (16)
+
+and the discrete equivalent subsystem (18) is :math:`A_{eq} = \delta^{-1} \ln \Phi`.
+
+**Stability test.** The eigenvalues of any logarithm of :math:`\Phi` are
+:math:`\ln|\mu| + i(\arg\mu + 2\pi k)` for the eigenvalues :math:`\mu` of :math:`\Phi`; whatever
+the branch, :math:`\mathrm{Re}\,\lambda(A_{eq}) = \ln|\mu| / \delta`. Hence :math:`A_{eq}` is
+Hurwitz (Theorem 1) exactly when the spectral radius :math:`\rho(\Phi) < 1`. This module
+decides stability that way; the matrix logarithm is offered for inspection only, since it
+has branch ambiguities and has no real value when :math:`\Phi` has eigenvalues on the
+negative real axis.
+
+Everything is written for a task space of any dimension ``d`` with matrix gains. The plant
+inertia :math:`m` and the controller's model :math:`\Lambda` (the paper's :math:`\hat m`) may
+differ; the paper's nominal analysis has them equal, and then :math:`A_i`, :math:`A_a` and
+:math:`S_{ai}` reduce to the printed ones. :math:`S_{ai}` is computed by applying the
+controllers' own reset law (:mod:`unified_ic.controllers.laws`) to a basis of :math:`X_i`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+import scipy.linalg
+
+from unified_ic.controllers.laws import (
+    error_acceleration,
+    impedance_force,
+    impedance_force_rate,
+    reset_admittance_state,
+)
+from unified_ic.exceptions import InvalidParameterError
+from unified_ic.gains import PositionLoopGains, TargetImpedance
+from unified_ic.validation import FloatArray, as_gain_matrix, check_fraction, check_positive
+
+__all__ = ["LinearHybridSystem"]
+
+
+@dataclass(frozen=True, eq=False)
+class LinearHybridSystem:
+    """The switched system (10), (12), (14) for one environment stiffness.
+
+    Attributes:
+        plant_inertia: True inertia :math:`m` (d x d) [kg].
+        model_inertia: The controller's :math:`\\Lambda` (d x d) [kg].
+        target: Desired impedance :math:`M_d, D_d, K_d` (``inertia=None`` means
+            :math:`M_d = \\Lambda`).
+        position_gains: :math:`K_p, K_v`.
+        environment_stiffness: :math:`K_e` (d x d) [N/m].
+    """
+
+    plant_inertia: FloatArray
+    model_inertia: FloatArray
+    target: TargetImpedance
+    position_gains: PositionLoopGains
+    environment_stiffness: FloatArray
+
+    @classmethod
+    def create(
+        cls,
+        *,
+        plant_inertia: npt.ArrayLike,
+        target: TargetImpedance,
+        position_gains: PositionLoopGains,
+        environment_stiffness: npt.ArrayLike,
+        model_inertia: npt.ArrayLike | None = None,
+    ) -> LinearHybridSystem:
+        """Validate and build; ``model_inertia`` defaults to the plant's (no uncertainty)."""
+        d = target.dimension
+        plant = as_gain_matrix("m", plant_inertia, d)
+        model = plant if model_inertia is None else as_gain_matrix("m_hat", model_inertia, d)
+        stiffness = as_gain_matrix("k_e", environment_stiffness, d, strict=False)
+        return cls(plant, model, target, position_gains, stiffness)
+
+    @property
+    def dimension(self) -> int:
+        return self.target.dimension
+
+    @property
+    def desired_inertia(self) -> FloatArray:
+        return self.target.inertia_or(self.model_inertia)
+
+    @property
+    def inertia_ratio(self) -> FloatArray:
+        r""":math:`\Lambda M_d^{-1}`."""
+        return self.model_inertia @ np.linalg.inv(self.desired_inertia)
+
+    # -- the matrices of (10), (12), (14) ----------------------------------------------
+    @property
+    def A_i(self) -> FloatArray:
+        """Impedance-phase system matrix, 2d x 2d."""
+        d = self.dimension
+        gain = np.linalg.solve(self.plant_inertia, self.inertia_ratio)
+        top = np.hstack([np.zeros((d, d)), np.eye(d)])
+        bottom = np.hstack(
+            [
+                -gain @ (self.target.stiffness + self.environment_stiffness),
+                -gain @ self.target.damping,
+            ]
+        )
+        return np.vstack([top, bottom])
+
+    @property
+    def A_a(self) -> FloatArray:
+        """Admittance-phase system matrix, 4d x 4d (state e, de, e_d, de_d)."""
+        d = self.dimension
+        inv_m = np.linalg.inv(self.plant_inertia)
+        inv_md = np.linalg.inv(self.desired_inertia)
+        kp, kv = self.position_gains.stiffness, self.position_gains.damping
+        ke = self.environment_stiffness
+        z, eye = np.zeros((d, d)), np.eye(d)
+        return np.block(
+            [
+                [z, eye, z, z],
+                [-inv_m @ (kp + ke), -inv_m @ kv, inv_m @ kp, z],
+                [z, z, z, eye],
+                [-inv_md @ ke, z, -inv_md @ self.target.stiffness, -inv_md @ self.target.damping],
+            ]
+        )
+
+    @property
+    def S_ai(self) -> FloatArray:
+        """Impedance -> admittance reset map (12), 4d x 2d, from the controllers' laws."""
+        d = self.dimension
+        columns = []
+        zero = np.zeros(d)
+        ratio = self.inertia_ratio
+        for j in range(2 * d):
+            basis = np.zeros(2 * d)
+            basis[j] = 1.0
+            error, error_rate = basis[:d], basis[d:]
+            wrench = -self.environment_stiffness @ error
+            wrench_rate = -self.environment_stiffness @ error_rate
+            force = impedance_force(
+                error,
+                error_rate,
+                wrench,
+                ratio,
+                self.model_inertia,
+                zero,
+                self.target.damping,
+                self.target.stiffness,
+            )
+            accel = error_acceleration(force, wrench, self.model_inertia, zero)
+            force_rate = impedance_force_rate(
+                error_rate, accel, wrench_rate, ratio, self.target.damping, self.target.stiffness
+            )
+            desired, desired_rate = reset_admittance_state(
+                error,
+                error_rate,
+                force,
+                force_rate,
+                accel,
+                self.position_gains.stiffness,
+                self.position_gains.damping,
+            )
+            columns.append(np.concatenate([error, error_rate, desired, desired_rate]))
+        return np.column_stack(columns)
+
+    @property
+    def S_ia(self) -> FloatArray:
+        """Admittance -> impedance map (14), 2d x 4d: keep (e, de), drop the filter."""
+        d = self.dimension
+        return np.hstack([np.eye(2 * d), np.zeros((2 * d, 2 * d))])
+
+    # -- one period --------------------------------------------------------------------
+    def monodromy(self, n: float, delta: float) -> FloatArray:
+        """:math:`\\Phi` of (16) for duty cycle ``n`` and period ``delta`` [s]."""
+        n = check_fraction("n", n)
+        delta = check_positive("delta", delta)
+        impedance = scipy.linalg.expm(self.A_i * (1.0 - n) * delta)
+        admittance = scipy.linalg.expm(self.A_a * n * delta)
+        return self.S_ia @ admittance @ self.S_ai @ impedance
+
+    def spectral_radius(self, n: float, delta: float) -> float:
+        """:math:`\\rho(\\Phi)`; the switched system is exponentially stable iff it is < 1."""
+        return float(np.max(np.abs(np.linalg.eigvals(self.monodromy(n, delta)))))
+
+    def is_stable(self, n: float, delta: float) -> bool:
+        """Theorem 1's test, decided by :math:`\\rho(\\Phi) < 1`."""
+        return self.spectral_radius(n, delta) < 1.0
+
+    def discrete_equivalent(self, n: float, delta: float) -> FloatArray:
+        """:math:`A_{eq} = \\delta^{-1} \\ln \\Phi` (18), principal real logarithm.
+
+        Raises:
+            InvalidParameterError: :math:`\\Phi` has an eigenvalue on the closed negative
+                real axis, so it has no real principal logarithm.
+        """
+        monodromy = self.monodromy(n, delta)
+        eigenvalues = np.linalg.eigvals(monodromy)
+        bad = (np.abs(eigenvalues.imag) < 1e-12 * np.abs(eigenvalues).max()) & (
+            eigenvalues.real <= 0
+        )
+        if np.any(bad):
+            raise InvalidParameterError(
+                "(n, delta)",
+                (n, delta),
+                "a period whose monodromy has no eigenvalue <= 0 "
+                "(no real logarithm exists; use spectral_radius)",
+            )
+        return np.real(scipy.linalg.logm(monodromy)) / delta
+
+    def impedance_is_stable(self) -> bool:
+        """Plain impedance control: :math:`A_i` Hurwitz."""
+        return bool(np.max(np.linalg.eigvals(self.A_i).real) < 0.0)
+
+    def admittance_is_stable(self) -> bool:
+        """Plain (never reset) admittance control: :math:`A_a` Hurwitz."""
+        return bool(np.max(np.linalg.eigvals(self.A_a).real) < 0.0)

@@ -1,0 +1,36 @@
+"""Task-space interaction controllers: impedance, admittance and their unified switching."""
+
+from unified_ic.controllers.admittance import AdmittanceController
+from unified_ic.controllers.admittance_filter import AdmittanceFilter
+from unified_ic.controllers.base import ADMITTANCE, IMPEDANCE, InteractionController
+from unified_ic.controllers.hybrid import RESET_MAPS, HybridController
+from unified_ic.controllers.impedance import ImpedanceController
+from unified_ic.controllers.schedules import (
+    ConstantDutyCycle,
+    DutyCycleSchedule,
+    StiffnessAdaptiveDutyCycle,
+    TimeVaryingDutyCycle,
+)
+from unified_ic.controllers.stiffness import (
+    KnownStiffness,
+    RecursiveStiffnessEstimator,
+    StiffnessSource,
+)
+
+__all__ = [
+    "ADMITTANCE",
+    "IMPEDANCE",
+    "RESET_MAPS",
+    "AdmittanceController",
+    "AdmittanceFilter",
+    "ConstantDutyCycle",
+    "DutyCycleSchedule",
+    "HybridController",
+    "ImpedanceController",
+    "InteractionController",
+    "KnownStiffness",
+    "RecursiveStiffnessEstimator",
+    "StiffnessAdaptiveDutyCycle",
+    "StiffnessSource",
+    "TimeVaryingDutyCycle",
+]

@@ -1,0 +1,112 @@
+"""Admittance control: the filter (6) tracked by the PD position loop (4)."""
+
+from __future__ import annotations
+
+from unified_ic.controllers.admittance_filter import AdmittanceFilter
+from unified_ic.controllers.base import ADMITTANCE, InteractionController
+from unified_ic.controllers.laws import (
+    error_acceleration,
+    position_loop_force,
+    reset_admittance_state,
+)
+from unified_ic.exceptions import DimensionError
+from unified_ic.gains import PositionLoopGains, TargetImpedance
+from unified_ic.task import TaskReference, TaskState, WrenchMeasurement
+from unified_ic.validation import FloatArray
+
+__all__ = ["AdmittanceController"]
+
+
+class AdmittanceController(InteractionController):
+    r"""Admittance causality: the measured force drives a virtual motion, tracked stiffly.
+
+    .. math::
+        M_d \ddot e_d + D_d \dot e_d + K_d e_d = F_{ext}, \qquad
+        F = K_p (e_d - e) - K_v \dot e
+
+    At the first sample after :meth:`reset` the filter starts at the measured motion,
+    :math:`x_d = x`, :math:`\dot x_d = \dot x`.
+
+    Args:
+        target: Desired impedance (2); the filter needs a fixed :math:`M_d`.
+        position_gains: :math:`K_p, K_v` of the position loop (4).
+        dt: Sampling period [s].
+    """
+
+    def __init__(
+        self, target: TargetImpedance, position_gains: PositionLoopGains, dt: float
+    ) -> None:
+        super().__init__(dt, target.dimension)
+        if position_gains.dimension != target.dimension:
+            raise DimensionError(
+                "position_gains", (position_gains.dimension,), f"({target.dimension},)"
+            )
+        self.target = target
+        self.position_gains = position_gains
+        self.filter = AdmittanceFilter(target, dt)
+        self.mode = ADMITTANCE
+        self.duty_cycle = 1.0
+        self._started = False
+
+    def reset(self) -> None:
+        """Restart the filter from the measured motion at the next sample."""
+        self._started = False
+
+    def start_at_motion(self, state: TaskState) -> None:
+        r"""Set :math:`x_d = x`, :math:`\dot x_d = \dot x` (force :math:`-K_v \dot e` next)."""
+        self.filter.set_state(state.position, state.velocity)
+        self._started = True
+
+    def start_at_force(
+        self,
+        state: TaskState,
+        reference: TaskReference,
+        measurement: WrenchMeasurement,
+        force: FloatArray,
+        force_rate: FloatArray,
+    ) -> None:
+        r"""Apply the reset map :math:`S_{ai}` (11): continue ``force`` and ``force_rate``."""
+        error = state.position - reference.position
+        error_rate = state.velocity - reference.velocity
+        error_accel = error_acceleration(
+            force, measurement.wrench, state.inertia, reference.acceleration
+        )
+        desired_error, desired_error_rate = reset_admittance_state(
+            error,
+            error_rate,
+            force,
+            force_rate,
+            error_accel,
+            self.position_gains.stiffness,
+            self.position_gains.damping,
+        )
+        self.filter.set_state(
+            reference.position + desired_error, reference.velocity + desired_error_rate
+        )
+        self._started = True
+
+    def force(self, state: TaskState, reference: TaskReference) -> FloatArray:
+        """The position-loop force (4) [N] for the current filter state."""
+        return position_loop_force(
+            state.position - reference.position,
+            state.velocity - reference.velocity,
+            self.filter.position - reference.position,
+            self.position_gains.stiffness,
+            self.position_gains.damping,
+        )
+
+    def step(
+        self,
+        t: float,
+        state: TaskState,
+        reference: TaskReference,
+        measurement: WrenchMeasurement,
+    ) -> FloatArray:
+        """Commanded task force [N]; then the filter advances one sample."""
+        if not self._started:
+            self.start_at_motion(state)
+        force = self.force(state, reference)
+        self.filter.advance(
+            measurement.wrench, reference.position, reference.velocity, reference.acceleration
+        )
+        return force

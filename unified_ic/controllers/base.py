@@ -1,0 +1,52 @@
+"""The interface every interaction controller implements."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+from unified_ic.task import TaskReference, TaskState, WrenchMeasurement
+from unified_ic.validation import FloatArray, check_positive
+
+__all__ = ["ADMITTANCE", "IMPEDANCE", "InteractionController"]
+
+#: Mode flag of a controller sample with impedance causality.
+IMPEDANCE = 0
+#: Mode flag of a controller sample with admittance causality.
+ADMITTANCE = 1
+
+
+class InteractionController(ABC):
+    """A sampled task-space interaction controller.
+
+    It is called once per sample of period ``dt`` with the measured state, the virtual
+    equilibrium and the measured external force, and returns the commanded task force,
+    held by the plant until the next sample (zero-order hold). Between :meth:`reset` calls
+    it keeps only its own internal state (such as the admittance filter).
+
+    Attributes:
+        dt: Sampling period [s].
+        dimension: Task-space dimension.
+        mode: Causality of the last sample, :data:`IMPEDANCE` or :data:`ADMITTANCE`.
+        duty_cycle: Admittance fraction ``n`` of the current period (0 or 1 for the pure laws).
+    """
+
+    mode: int
+    duty_cycle: float
+
+    def __init__(self, dt: float, dimension: int) -> None:
+        self.dt = check_positive("dt", dt)
+        self.dimension = dimension
+
+    @abstractmethod
+    def reset(self) -> None:
+        """Forget the internal state; the next :meth:`step` starts a new run."""
+
+    @abstractmethod
+    def step(
+        self,
+        t: float,
+        state: TaskState,
+        reference: TaskReference,
+        measurement: WrenchMeasurement,
+    ) -> FloatArray:
+        """Commanded task force [N] for the sample at time ``t`` [s]."""

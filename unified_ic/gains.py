@@ -1,0 +1,148 @@
+"""Gains of the interaction controllers, as immutable validated objects.
+
+All matrices are task-space matrices of size ``dimension`` x ``dimension``; a scalar means
+that scalar times the identity and a vector means a diagonal matrix. Units are those of the
+task coordinates: [kg], [N s/m], [N/m] for a translational task.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from unified_ic.exceptions import InvalidParameterError
+from unified_ic.validation import FloatArray, as_gain_matrix, check_positive
+
+__all__ = ["PositionLoopGains", "TargetImpedance", "damping_for_ratio"]
+
+
+def _sqrt_spd(matrix: FloatArray) -> FloatArray:
+    eigenvalues, vectors = np.linalg.eigh(matrix)
+    return (vectors * np.sqrt(np.clip(eigenvalues, 0.0, None))) @ vectors.T
+
+
+def damping_for_ratio(inertia: FloatArray, stiffness: FloatArray, ratio: float) -> FloatArray:
+    r"""Damping matrix giving the damping ratio ``ratio`` on every mode of (inertia, stiffness).
+
+    .. math::  D = 2 \zeta\, M^{1/2} \left(M^{-1/2} K M^{-1/2}\right)^{1/2} M^{1/2}
+
+    which is :math:`2 \zeta \sqrt{K M}` in one dimension.
+    """
+    ratio = check_positive("damping_ratio", ratio)
+    root_inertia = _sqrt_spd(inertia)
+    inverse_root = np.linalg.inv(root_inertia)
+    return (
+        2.0
+        * ratio
+        * root_inertia
+        @ _sqrt_spd(inverse_root @ stiffness @ inverse_root)
+        @ root_inertia
+    )
+
+
+def _dimension(values: tuple[npt.ArrayLike | None, ...], dimension: int | None) -> int:
+    if dimension is not None:
+        if int(dimension) != dimension or dimension < 1:
+            raise InvalidParameterError("dimension", dimension, "an integer >= 1")
+        return int(dimension)
+    for value in values:
+        if value is not None and np.ndim(value) > 0:
+            return int(np.shape(value)[0])
+    return 1
+
+
+@dataclass(frozen=True, eq=False, init=False)
+class TargetImpedance:
+    r"""The desired impedance of eq. (2): :math:`M_d \ddot e + D_d \dot e + K_d e = F_{ext}`.
+
+    Attributes:
+        inertia: Desired inertia :math:`M_d` [kg], or ``None`` to use the controller model's
+            own task inertia :math:`\Lambda` (then impedance control needs no force feedback).
+        damping: Desired damping :math:`D_d` [N s/m], positive semi-definite.
+        stiffness: Desired stiffness :math:`K_d` [N/m], positive semi-definite.
+        dimension: Size of the task space.
+    """
+
+    inertia: FloatArray | None
+    damping: FloatArray
+    stiffness: FloatArray
+    dimension: int
+
+    def __init__(
+        self,
+        inertia: npt.ArrayLike | None,
+        damping: npt.ArrayLike,
+        stiffness: npt.ArrayLike,
+        *,
+        dimension: int | None = None,
+    ) -> None:
+        d = _dimension((inertia, damping, stiffness), dimension)
+        object.__setattr__(self, "dimension", d)
+        object.__setattr__(
+            self, "inertia", None if inertia is None else as_gain_matrix("M_d", inertia, d)
+        )
+        object.__setattr__(self, "damping", as_gain_matrix("D_d", damping, d, strict=False))
+        object.__setattr__(self, "stiffness", as_gain_matrix("K_d", stiffness, d, strict=False))
+
+    @classmethod
+    def with_damping_ratio(
+        cls,
+        inertia: npt.ArrayLike,
+        stiffness: npt.ArrayLike,
+        damping_ratio: float = 0.7,
+        *,
+        dimension: int | None = None,
+    ) -> TargetImpedance:
+        """Target impedance with :math:`D_d = 2 \\zeta \\sqrt{K_d M_d}` (the paper's 0.7)."""
+        d = _dimension((inertia, stiffness), dimension)
+        inertia_matrix = as_gain_matrix("M_d", inertia, d)
+        stiffness_matrix = as_gain_matrix("K_d", stiffness, d, strict=False)
+        damping = damping_for_ratio(inertia_matrix, stiffness_matrix, damping_ratio)
+        return cls(inertia_matrix, damping, stiffness_matrix, dimension=d)
+
+    def inertia_or(self, model_inertia: FloatArray) -> FloatArray:
+        """:math:`M_d`, or the model's task inertia when the target uses the robot's own."""
+        return model_inertia if self.inertia is None else self.inertia
+
+
+@dataclass(frozen=True, eq=False, init=False)
+class PositionLoopGains:
+    r"""Gains of the admittance controller's inner position loop, eq. (4).
+
+    .. math::  F = K_p (x_d - x) - K_v \dot e
+
+    Attributes:
+        stiffness: :math:`K_p` [N/m], positive definite (its inverse enters the reset map).
+        damping: :math:`K_v` [N s/m], positive semi-definite.
+        dimension: Size of the task space.
+    """
+
+    stiffness: FloatArray
+    damping: FloatArray
+    dimension: int
+
+    def __init__(
+        self, stiffness: npt.ArrayLike, damping: npt.ArrayLike, *, dimension: int | None = None
+    ) -> None:
+        d = _dimension((stiffness, damping), dimension)
+        object.__setattr__(self, "dimension", d)
+        object.__setattr__(self, "stiffness", as_gain_matrix("K_p", stiffness, d))
+        object.__setattr__(self, "damping", as_gain_matrix("K_v", damping, d, strict=False))
+
+    @classmethod
+    def with_damping_ratio(
+        cls,
+        stiffness: npt.ArrayLike,
+        inertia: npt.ArrayLike,
+        damping_ratio: float = 0.7,
+        *,
+        dimension: int | None = None,
+    ) -> PositionLoopGains:
+        """Gains with :math:`K_v = 2 \\zeta \\sqrt{K_p m}` (the paper's 0.7) for inertia m."""
+        d = _dimension((stiffness, inertia), dimension)
+        stiffness_matrix = as_gain_matrix("K_p", stiffness, d)
+        inertia_matrix = as_gain_matrix("inertia", inertia, d)
+        damping = damping_for_ratio(inertia_matrix, stiffness_matrix, damping_ratio)
+        return cls(stiffness_matrix, damping, dimension=d)

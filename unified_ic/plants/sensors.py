@@ -1,0 +1,116 @@
+r"""Force sensor model: delay line, band-limited white noise and bias."""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+import numpy.typing as npt
+
+from unified_ic.exceptions import InvalidParameterError
+from unified_ic.task import WrenchMeasurement
+from unified_ic.validation import FloatArray, as_vector, check_nonnegative, check_positive
+
+__all__ = ["WrenchSensor"]
+
+
+class WrenchSensor:
+    r"""A sampled force/torque sensor.
+
+    The measurement at sample :math:`k` is
+
+    .. math::  \tilde F_k = F_{k - N_d} + b + w_k
+
+    with :math:`N_d = T_d / \Delta t` samples of delay, a constant bias :math:`b` and
+    band-limited white noise :math:`w` as Simulink's "Band-Limited White Noise" block makes
+    it: a zero-mean Gaussian of variance ``noise_power / noise_sample_time`` per axis, drawn
+    every ``noise_sample_time`` and held in between. The generator is seeded, so a run is
+    reproducible. Before the first sample the delay line holds the first true value (the
+    sensor has been at rest).
+
+    Args:
+        dt: Sampling period [s].
+        dimension: Number of axes.
+        delay: :math:`T_d` [s], a whole number of samples.
+        noise_power: Noise power [N^2 s] per axis (scalar or per axis); 0 for none.
+        noise_sample_time: Sample time of the noise [s], a whole number of samples
+            (default ``dt``).
+        bias: Constant offset [N] (scalar or per axis).
+        seed: Seed of the noise generator.
+        provide_rate: Also report the (delayed) true force rate. Only an ideal,
+            noise-free sensor can do this; it is meant for checks of the reset map.
+    """
+
+    def __init__(
+        self,
+        dt: float,
+        dimension: int = 1,
+        *,
+        delay: float = 0.0,
+        noise_power: npt.ArrayLike = 0.0,
+        noise_sample_time: float | None = None,
+        bias: npt.ArrayLike = 0.0,
+        seed: int | None = 0,
+        provide_rate: bool = False,
+    ) -> None:
+        self.dt = check_positive("dt", dt)
+        self.dimension = dimension
+        check_nonnegative("delay", delay)
+        self.delay_samples = round(delay / self.dt)
+        if abs(self.delay_samples * self.dt - delay) > 1e-9 * max(delay, self.dt):
+            raise InvalidParameterError(
+                "delay", delay, f"a whole number of samples of {self.dt:g} s"
+            )
+        self.noise_power = as_vector("noise_power", noise_power, dimension)
+        if np.any(self.noise_power < 0.0):
+            raise InvalidParameterError("noise_power", noise_power, "values >= 0")
+        sample_time = self.dt if noise_sample_time is None else noise_sample_time
+        check_positive("noise_sample_time", sample_time)
+        self.noise_hold = round(sample_time / self.dt)
+        if self.noise_hold < 1 or abs(self.noise_hold * self.dt - sample_time) > 1e-9 * sample_time:
+            raise InvalidParameterError(
+                "noise_sample_time", sample_time, f"a whole number of samples of {self.dt:g} s"
+            )
+        self.noise_sample_time = self.noise_hold * self.dt
+        self.noise_std: FloatArray = np.sqrt(self.noise_power / self.noise_sample_time)
+        self.bias = as_vector("bias", bias, dimension)
+        if provide_rate and np.any(self.noise_power > 0.0):
+            raise InvalidParameterError(
+                "provide_rate", provide_rate, "False for a noisy sensor (its rate is unknown)"
+            )
+        self.provide_rate = provide_rate
+        self.seed = seed
+        self.reset()
+
+    @property
+    def is_ideal(self) -> bool:
+        """No delay, no noise and no bias."""
+        return (
+            self.delay_samples == 0
+            and not np.any(self.noise_power > 0.0)
+            and not np.any(self.bias != 0.0)
+        )
+
+    def reset(self) -> None:
+        """Empty the delay line and restart the noise generator from its seed."""
+        self._rng = np.random.default_rng(self.seed)
+        self._buffer: deque[tuple[FloatArray, FloatArray | None]] = deque(
+            maxlen=self.delay_samples + 1
+        )
+        self._noise = np.zeros(self.dimension)
+        self._count = 0
+
+    def measure(self, wrench: FloatArray, rate: FloatArray | None = None) -> WrenchMeasurement:
+        """Take the sample of this instant; call exactly once per sample."""
+        entry = (np.array(wrench, dtype=float), None if rate is None else np.array(rate, float))
+        if not self._buffer:
+            self._buffer.extend([entry] * (self.delay_samples + 1))
+        else:
+            self._buffer.append(entry)
+        delayed, delayed_rate = self._buffer[0]
+        if self._count % self.noise_hold == 0 and np.any(self.noise_std > 0.0):
+            self._noise = self.noise_std * self._rng.standard_normal(self.dimension)
+        self._count += 1
+        return WrenchMeasurement(
+            delayed + self.bias + self._noise, delayed_rate if self.provide_rate else None
+        )

@@ -1,0 +1,152 @@
+"""Closed-loop simulation of a task-space controller on a task-space plant."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from unified_ic.controllers.base import InteractionController
+from unified_ic.exceptions import InvalidParameterError
+from unified_ic.plants.base import Plant
+from unified_ic.references import Reference
+from unified_ic.task import TaskState
+from unified_ic.validation import FloatArray, check_positive, samples_in
+
+__all__ = ["SimulationLog", "simulate"]
+
+
+@dataclass
+class SimulationLog:
+    """Samples of one run, one row per controller sample (all SI units).
+
+    Attributes:
+        t: Sample times [s], shape (N,).
+        position: Plant position :math:`x` [m], shape (N, d).
+        velocity: Plant velocity [m/s], shape (N, d).
+        reference: Virtual equilibrium :math:`x_0` [m], shape (N, d).
+        force: Commanded force [N], shape (N, d), held until the next sample.
+        wrench_true: True external force [N], shape (N, d).
+        wrench_measured: Measured external force [N], shape (N, d).
+        mode: 0 impedance, 1 admittance, shape (N,).
+        duty_cycle: ``n`` in effect, shape (N,).
+        switched: True where the admittance filter was reset, shape (N,).
+        dt: Sampling period [s].
+        duration: Requested simulated time [s] (longer than ``t[-1]`` if the run diverged).
+        diverged: The run was stopped because the state left the bound.
+        diverged_at: Time [s] of that stop, else ``None``.
+    """
+
+    t: FloatArray
+    position: FloatArray
+    velocity: FloatArray
+    reference: FloatArray
+    force: FloatArray
+    wrench_true: FloatArray
+    wrench_measured: FloatArray
+    mode: np.ndarray
+    duty_cycle: FloatArray
+    switched: np.ndarray
+    dt: float
+    duration: float
+    diverged: bool = False
+    diverged_at: float | None = None
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The logged arrays by name (for ``numpy.savez``)."""
+        names = (
+            "t", "position", "velocity", "reference", "force", "wrench_true",
+            "wrench_measured", "mode", "duty_cycle", "switched",
+        )  # fmt: skip
+        return {name: getattr(self, name) for name in names}
+
+
+def simulate(
+    plant: Plant,
+    controller: InteractionController,
+    reference: Reference,
+    duration: float,
+    *,
+    model_inertia: npt.ArrayLike,
+    divergence_bound: float = 1e3,
+) -> SimulationLog:
+    """Run ``controller`` on ``plant`` for ``duration`` [s] at the plant's sampling period.
+
+    Each sample: read state and sensor, evaluate :math:`x_0(t)`, ask the controller, log,
+    and step the plant with the force held. The run stops early (and is marked diverged)
+    when the state stops being finite or :math:`|x - x_0|` exceeds ``divergence_bound`` [m];
+    what was logged up to then is kept.
+
+    Args:
+        plant: A task-space plant (its state is the task position and velocity).
+        controller: Controller sampled at the plant's ``dt``.
+        reference: Virtual equilibrium.
+        duration: Simulated time [s], a whole number of samples.
+        model_inertia: The controller model's task inertia (the paper's :math:`\\hat m`).
+        divergence_bound: Error bound [m] beyond which the run counts as diverged.
+    """
+    if abs(controller.dt - plant.dt) > 1e-12:
+        raise InvalidParameterError("controller.dt", controller.dt, f"the plant's dt = {plant.dt}")
+    samples = samples_in("duration", duration, plant.dt) + 1
+    bound = check_positive("divergence_bound", divergence_bound)
+    d = controller.dimension
+    inertia = np.asarray(model_inertia, dtype=float).reshape(d, d)
+    log = {
+        name: np.full((samples, d), np.nan)
+        for name in ("position", "velocity", "reference", "force", "wrench_true", "wrench_measured")
+    }
+    mode = np.zeros(samples, dtype=np.int8)
+    duty = np.full(samples, np.nan)
+    switched = np.zeros(samples, dtype=bool)
+    times = np.arange(samples) * plant.dt
+    plant.reset()
+    controller.reset()
+    wrench_true_of = getattr(plant, "external_wrench", None)
+    count = samples
+    diverged_at = None
+    for k in range(samples):
+        t = k * plant.dt
+        position, velocity = plant.read_state()
+        target = reference(t)
+        if not (
+            np.all(np.isfinite(position))
+            and np.all(np.isfinite(velocity))
+            and float(np.max(np.abs(position - target.position))) <= bound
+        ):
+            count, diverged_at = k, t
+            break
+        measurement = plant.read_sensor()
+        force = controller.step(t, TaskState(position, velocity, inertia), target, measurement)
+        log["position"][k] = position
+        log["velocity"][k] = velocity
+        log["reference"][k] = target.position
+        log["force"][k] = force
+        log["wrench_measured"][k] = measurement.wrench
+        if wrench_true_of is not None:
+            log["wrench_true"][k] = wrench_true_of()
+        mode[k] = controller.mode
+        duty[k] = controller.duty_cycle
+        switched[k] = getattr(controller, "switched", False)
+        if k + 1 < samples:
+            if not np.all(np.isfinite(force)) or float(np.max(np.abs(force))) > 1e12:
+                count, diverged_at = k + 1, t
+                break
+            plant.step(force)
+    keep = slice(0, count)
+    return SimulationLog(
+        t=times[keep],
+        position=log["position"][keep],
+        velocity=log["velocity"][keep],
+        reference=log["reference"][keep],
+        force=log["force"][keep],
+        wrench_true=log["wrench_true"][keep],
+        wrench_measured=log["wrench_measured"][keep],
+        mode=mode[keep],
+        duty_cycle=duty[keep],
+        switched=switched[keep],
+        dt=plant.dt,
+        duration=float(duration),
+        diverged=diverged_at is not None,
+        diverged_at=diverged_at if diverged_at is None else float(diverged_at),
+    )
