@@ -32,3 +32,16 @@ def test_readme_figures_exist():
     assert images
     for image in images:
         assert (ROOT / image).is_file(), image
+
+
+def test_every_package_is_listed_in_pyproject():
+    import tomllib
+
+    listed = set(
+        tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]
+    )
+    found = {
+        ".".join(init.parent.relative_to(ROOT).parts)
+        for init in (ROOT / "unified_ic").rglob("__init__.py")
+    }
+    assert found <= listed, found - listed

@@ -80,6 +80,8 @@ class WrenchSensor:
             )
         self.provide_rate = provide_rate
         self.seed = seed
+        self._noisy = bool(np.any(self.noise_std > 0.0))
+        self._biased = bool(np.any(self.bias != 0.0))
         self.reset()
 
     @property
@@ -101,16 +103,23 @@ class WrenchSensor:
         self._count = 0
 
     def measure(self, wrench: FloatArray, rate: FloatArray | None = None) -> WrenchMeasurement:
-        """Take the sample of this instant; call exactly once per sample."""
-        entry = (np.array(wrench, dtype=float), None if rate is None else np.array(rate, float))
-        if not self._buffer:
-            self._buffer.extend([entry] * (self.delay_samples + 1))
-        else:
-            self._buffer.append(entry)
-        delayed, delayed_rate = self._buffer[0]
-        if self._count % self.noise_hold == 0 and np.any(self.noise_std > 0.0):
-            self._noise = self.noise_std * self._rng.standard_normal(self.dimension)
+        """Take the sample of this instant; call exactly once per sample.
+
+        The sensor keeps ``wrench`` (and ``rate``) in its delay line: pass arrays that the
+        caller does not modify afterwards.
+        """
+        if self.delay_samples:
+            if not self._buffer:
+                self._buffer.extend([(wrench, rate)] * (self.delay_samples + 1))
+            else:
+                self._buffer.append((wrench, rate))
+            wrench, rate = self._buffer[0]
+        measured = wrench
+        if self._noisy:
+            if self._count % self.noise_hold == 0:
+                self._noise = self.noise_std * self._rng.standard_normal(self.dimension)
+            measured = measured + self._noise
+        if self._biased:
+            measured = measured + self.bias
         self._count += 1
-        return WrenchMeasurement(
-            delayed + self.bias + self._noise, delayed_rate if self.provide_rate else None
-        )
+        return WrenchMeasurement(measured, rate if self.provide_rate else None)

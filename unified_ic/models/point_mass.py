@@ -1,0 +1,43 @@
+"""The paper's 1-DoF mass (or a d-dimensional point mass) as a task model."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from unified_ic.models.base import TaskModel, TaskSpaceDynamics
+from unified_ic.validation import FloatArray, check_positive
+
+__all__ = ["PointMassModel"]
+
+
+class PointMassModel(TaskModel):
+    """A point mass whose configuration is its task position: J = I, Lambda = m I.
+
+    There is no gravity along the task (the paper's case study) and no null space.
+
+    Args:
+        mass: :math:`m` [kg].
+        dimension: Number of axes.
+    """
+
+    def __init__(self, mass: float, dimension: int = 1) -> None:
+        self.mass = check_positive("mass", mass)
+        self.nq = self.nv = self.dimension = int(dimension)
+        eye = np.eye(self.dimension)
+        self._jacobian = eye
+        self._inertia = self.mass * eye
+        self._inverse = eye / self.mass
+        self._zeros = np.zeros(self.dimension)
+
+    def compute(self, q: FloatArray, v: FloatArray) -> TaskSpaceDynamics:
+        return TaskSpaceDynamics(
+            position=np.array(q, dtype=float).reshape(self.dimension),
+            rotation=None,
+            jacobian=self._jacobian,
+            jacobian_dot_v=self._zeros,
+            mass_matrix=self._inertia,
+            mass_matrix_inverse=self._inverse,
+            nonlinear_effects=self._zeros,
+            gravity=self._zeros,
+            task_inertia=self._inertia,
+        )

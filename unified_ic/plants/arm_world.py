@@ -1,0 +1,318 @@
+r"""The arm in PyBullet, torque-controlled at the sampling period, touching a table.
+
+Set-up (see ../shared/notes/measured-facts.md for why each step is needed):
+
+- the robot's derived URDF (absolute mesh paths, locked fingers, the probe) is loaded with
+  the inertias of the file (``URDF_USE_INERTIA_FROM_FILE``); PyBullet's default joint and
+  link damping are zeroed; the default velocity motors are disabled;
+- joint friction: Coulomb friction by velocity motors with target 0 and maximum force
+  :math:`F_{c,i}` (a constraint, so the arm truly sticks), viscous friction
+  :math:`-c_{v,i} \dot q_i` added to the commanded torque;
+- the table is a static box whose contact stiffness and damping are PyBullet's soft contact.
+  The spherical probe touches it at a single point, so the probe feels the stiffness that is
+  set (with ``contactSlop = 0``; the tests measure it). Patches are regions of the top with
+  other properties: before every step the surface takes the properties of the point below
+  the probe, so a patch is flush with the table and has no seams;
+- the wrist force/torque sensor is PyBullet's joint reaction of the probe mount, tared for
+  the probe's own weight, expressed in the world frame at the probe centre, and passed
+  through the sensor model (delay, noise, bias) of :class:`WrenchSensor`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+
+import numpy as np
+import pybullet
+
+from unified_ic.exceptions import DimensionError, InvalidParameterError, UnifiedICError
+from unified_ic.models.robot import RobotModel
+from unified_ic.plants.base import Plant
+from unified_ic.plants.sensors import WrenchSensor
+from unified_ic.plants.table import Table
+from unified_ic.task import WrenchMeasurement
+from unified_ic.validation import FloatArray, check_nonnegative, check_positive
+
+__all__ = ["GRAVITY", "ArmTableWorld", "SimulatorError"]
+
+#: Gravitational acceleration [m/s^2] along world z.
+GRAVITY = -9.81
+
+
+class SimulatorError(UnifiedICError, RuntimeError):
+    """PyBullet could not be started or used as asked."""
+
+
+class ArmTableWorld(Plant):
+    """A torque-controlled arm with a probe, and a table with patches, in PyBullet.
+
+    Args:
+        robot: The robot (its derived URDF and settings); the simulation always uses the
+            URDF's true inertias, whatever the ``inertia_scale`` of this model.
+        table: The table, or ``None`` for free space.
+        dt: Sampling period and physics time step [s].
+        sensor: Model of the wrist sensor (6 axes); default ideal.
+        friction: Simulate the robot's joint friction (from its settings).
+        friction_scale: Factor on those friction torques, >= 0.
+        payload_mass: Extra mass [kg] at the probe centre, unknown to the sensor tare and to
+            the controller's model (model uncertainty).
+        initial_posture: Posture [rad] of :meth:`reset` (default: the robot's home).
+        gui: Open PyBullet's own window (needs a display).
+        solver_residual: PyBullet's ``solverResidualThreshold`` (1e-9 removes the contact
+            solver's limit cycle).
+    """
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        table: Table | None = None,
+        *,
+        dt: float = 1e-3,
+        sensor: WrenchSensor | None = None,
+        friction: bool = True,
+        friction_scale: float = 1.0,
+        payload_mass: float = 0.0,
+        initial_posture: FloatArray | None = None,
+        gui: bool = False,
+        solver_residual: float = 1e-9,
+    ) -> None:
+        self.robot = robot
+        self.settings = robot.settings
+        self.table = table
+        self.dt = check_positive("dt", dt)
+        self.sensor = sensor if sensor is not None else WrenchSensor(self.dt, dimension=6)
+        if self.sensor.dimension != 6 or abs(self.sensor.dt - self.dt) > 1e-12:
+            raise InvalidParameterError(
+                "sensor", f"{self.sensor.dimension} axes at dt {self.sensor.dt}",
+                f"6 axes at the world's dt = {self.dt}",
+            )  # fmt: skip
+        self.friction_scale = (
+            check_nonnegative("friction_scale", friction_scale) if friction else 0.0
+        )
+        self.payload_mass = check_nonnegative("payload_mass", payload_mass)
+        dof = self.settings.dof
+        self.initial_posture = np.array(
+            self.settings.home if initial_posture is None else initial_posture, dtype=float
+        )
+        if self.initial_posture.shape != (dof,):
+            raise DimensionError("initial_posture", self.initial_posture.shape, f"({dof},)")
+        self.coulomb = self.friction_scale * np.array(self.settings.coulomb_friction)
+        self.viscous = self.friction_scale * np.array(self.settings.viscous_friction)
+        self._client = self._connect(gui)
+        self._setup(check_positive("solver_residual", solver_residual))
+        self.reset()
+
+    # -- set-up ------------------------------------------------------------------------
+    def _connect(self, gui: bool) -> int:
+        if gui and not os.environ.get("DISPLAY"):
+            raise SimulatorError(
+                "PyBullet's GUI needs a display (DISPLAY is not set); run headless"
+            )
+        client = pybullet.connect(pybullet.GUI if gui else pybullet.DIRECT)
+        if client < 0:
+            raise SimulatorError("could not start a PyBullet physics server")
+        return int(client)
+
+    def _setup(self, solver_residual: float) -> None:
+        client = self._client
+        pybullet.resetSimulation(physicsClientId=client)
+        pybullet.setGravity(0.0, 0.0, GRAVITY, physicsClientId=client)
+        pybullet.setTimeStep(self.dt, physicsClientId=client)
+        pybullet.setPhysicsEngineParameter(
+            solverResidualThreshold=solver_residual, contactSlop=0.0, physicsClientId=client
+        )
+        self.body = pybullet.loadURDF(
+            str(self.robot.urdf_path), useFixedBase=True,
+            flags=pybullet.URDF_USE_INERTIA_FROM_FILE, physicsClientId=client,
+        )  # fmt: skip
+        joints: dict[str, int] = {}
+        links: dict[str, int] = {}
+        for index in range(pybullet.getNumJoints(self.body, physicsClientId=client)):
+            info = pybullet.getJointInfo(self.body, index, physicsClientId=client)
+            joints[info[1].decode()] = index
+            links[info[12].decode()] = index
+        self.arm_indices = [joints[name] for name in self.settings.arm_joints]
+        self.tool_link = links[self.settings.tool.name]
+        self._queried_joints = [*self.arm_indices, self.tool_link]
+        for link in range(-1, len(joints)):
+            pybullet.changeDynamics(
+                self.body, link, linearDamping=0.0, angularDamping=0.0, jointDamping=0.0,
+                physicsClientId=client,
+            )  # fmt: skip
+        # the probe does not alter the surface's friction (PyBullet multiplies coefficients)
+        pybullet.changeDynamics(
+            self.body, self.tool_link, lateralFriction=1.0, physicsClientId=client
+        )
+        if self.payload_mass > 0.0:
+            pybullet.changeDynamics(
+                self.body, self.tool_link, mass=self.settings.tool.mass + self.payload_mass,
+                physicsClientId=client,
+            )  # fmt: skip
+        pybullet.setJointMotorControlArray(
+            self.body, self.arm_indices, pybullet.VELOCITY_CONTROL,
+            targetVelocities=[0.0] * len(self.arm_indices), forces=list(self.coulomb),
+            physicsClientId=client,
+        )  # fmt: skip
+        pybullet.enableJointForceTorqueSensor(
+            self.body, self.tool_link, True, physicsClientId=client
+        )
+        self.table_body = -1
+        if self.table is not None:
+            table = self.table
+            half = [0.5 * table.size[0], 0.5 * table.size[1], 0.5 * table.thickness]
+            shape = pybullet.createCollisionShape(
+                pybullet.GEOM_BOX, halfExtents=half, physicsClientId=client
+            )
+            self.table_body = pybullet.createMultiBody(
+                baseMass=0.0, baseCollisionShapeIndex=shape,
+                basePosition=[table.center[0], table.center[1], table.height - half[2]],
+                physicsClientId=client,
+            )  # fmt: skip
+        self._surface: tuple[float, float, float] | None = None
+        self._tool_center: tuple[float, float, float] = (0.0, 0.0, 0.0)
+        self._tool_weight = np.array([0.0, 0.0, self.settings.tool.mass * GRAVITY])
+
+    # -- Plant interface ---------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        return self._samples * self.dt
+
+    def reset(self, posture: FloatArray | None = None) -> None:
+        """Put the arm at rest at ``posture`` (default: ``initial_posture``) at time 0."""
+        q0 = self.initial_posture if posture is None else np.asarray(posture, dtype=float)
+        if q0.shape != self.initial_posture.shape:
+            raise DimensionError("posture", q0.shape, f"{self.initial_posture.shape}")
+        for index, angle in zip(self.arm_indices, q0, strict=True):
+            pybullet.resetJointState(
+                self.body, index, float(angle), 0.0, physicsClientId=self._client
+            )
+        self._samples = 0
+        self._surface = None
+        self.sensor.reset()
+        self._read(stepped=False)
+
+    def step(self, command: FloatArray) -> None:
+        """Apply joint torques ``command`` [N m] (held over one step) and advance ``dt``."""
+        torque = np.asarray(command, dtype=float)
+        if torque.shape != self._velocity.shape:
+            raise DimensionError("command", torque.shape, f"{self._velocity.shape}")
+        applied = (torque - self.viscous * self._velocity).tolist()
+        if not math.isfinite(sum(applied)):  # a nan or inf anywhere makes the sum non-finite
+            raise InvalidParameterError("command", torque.tolist(), "finite joint torques")
+        if self.table is not None:
+            self._update_surface()
+        pybullet.setJointMotorControlArray(
+            self.body, self.arm_indices, pybullet.TORQUE_CONTROL, forces=applied,
+            physicsClientId=self._client,
+        )  # fmt: skip
+        pybullet.stepSimulation(physicsClientId=self._client)
+        self._samples += 1
+        self._read()
+
+    def read_state(self) -> tuple[FloatArray, FloatArray]:
+        """Joint positions [rad] and velocities [rad/s] (copies)."""
+        return self._position.copy(), self._velocity.copy()
+
+    def read_sensor(self) -> WrenchMeasurement:
+        """The wrist sensor's wrench on the probe, world frame, at the probe centre."""
+        return self._measurement
+
+    def close(self) -> None:
+        """Disconnect from the physics server."""
+        if self._client >= 0 and pybullet.isConnected(physicsClientId=self._client):
+            pybullet.disconnect(physicsClientId=self._client)
+        self._client = -1
+
+    def __del__(self) -> None:
+        with contextlib.suppress(Exception):  # interpreter shutdown
+            self.close()
+
+    # -- ground truth ------------------------------------------------------------------
+    def tool_pose(self) -> tuple[FloatArray, FloatArray]:
+        """Probe centre [m] and orientation (3 x 3) in the world, from the simulator."""
+        state = pybullet.getLinkState(
+            self.body, self.tool_link, computeForwardKinematics=True, physicsClientId=self._client
+        )
+        rotation = np.array(pybullet.getMatrixFromQuaternion(state[5])).reshape(3, 3)
+        return np.array(state[4]), rotation
+
+    def contact_wrench(self) -> FloatArray:
+        """True wrench of the table on the probe (world frame, at the probe centre) [N, N m],
+        summed over PyBullet's contact points."""
+        wrench = np.zeros(6)
+        if self.table_body < 0:
+            return wrench
+        center = self.tool_pose()[0]
+        for contact in pybullet.getContactPoints(
+            self.body, self.table_body, self.tool_link, -1, physicsClientId=self._client
+        ):
+            force = contact[9] * np.array(contact[7])
+            force += contact[10] * np.array(contact[11]) + contact[12] * np.array(contact[13])
+            wrench[:3] += force
+            wrench[3:] += np.cross(np.array(contact[5]) - center, force)
+        return wrench
+
+    def other_contacts(self) -> int:
+        """Contact points between the table and robot links other than the probe."""
+        if self.table_body < 0:
+            return 0
+        points = pybullet.getContactPoints(self.body, self.table_body, physicsClientId=self._client)
+        return sum(1 for point in points if point[3] != self.tool_link)
+
+    def penetration(self) -> float:
+        """Depth [m] of the probe in the surface (0 when not touching)."""
+        if self.table is None:
+            return 0.0
+        center = self.tool_pose()[0]
+        return max(0.0, self.table.height + self.settings.tool.radius - float(center[2]))
+
+    # -- internals ---------------------------------------------------------------------
+    def _update_surface(self) -> None:
+        assert self.table is not None  # only called with a table
+        surface = self.table.properties_at(self._tool_center[0], self._tool_center[1])
+        if surface != self._surface:
+            stiffness, damping, friction = surface
+            pybullet.changeDynamics(
+                self.table_body, -1, contactStiffness=stiffness, contactDamping=damping,
+                lateralFriction=friction, physicsClientId=self._client,
+            )  # fmt: skip
+            self._surface = surface
+
+    def _read(self, *, stepped: bool = True) -> None:
+        client = self._client
+        # one query for the arm joints and the probe mount (whose reaction is the sensor)
+        states = pybullet.getJointStates(self.body, self._queried_joints, physicsClientId=client)
+        positions, velocities, reactions, _ = zip(*states, strict=True)
+        self._position = np.array(positions[:-1])
+        self._velocity = np.array(velocities[:-1])
+        # after a step PyBullet's link frames are current; after a reset they must be computed
+        state = pybullet.getLinkState(
+            self.body, self.tool_link, computeForwardKinematics=not stepped, physicsClientId=client
+        )
+        self._tool_center = state[4]
+        if stepped:
+            # the mount's reaction is the hand's wrench on the probe (probe frame, at its
+            # centre); the environment's wrench balances it and the probe's weight at rest
+            r = pybullet.getMatrixFromQuaternion(state[5])  # row-major, world from probe
+            fx, fy, fz, mx, my, mz = reactions[-1]
+            weight = self._tool_weight[2]
+            wrench = np.array(  # -R f - m g and -R m, in plain floats (faster than numpy here)
+                [
+                    -(r[0] * fx + r[1] * fy + r[2] * fz),
+                    -(r[3] * fx + r[4] * fy + r[5] * fz),
+                    -(r[6] * fx + r[7] * fy + r[8] * fz) - weight,
+                    -(r[0] * mx + r[1] * my + r[2] * mz),
+                    -(r[3] * mx + r[4] * my + r[5] * mz),
+                    -(r[6] * mx + r[7] * my + r[8] * mz),
+                ]
+            )
+        else:  # PyBullet reports reactions only after a step: the sensor reads 0 before
+            wrench = np.zeros(6)
+        self._tared_wrench = wrench
+        self._measurement = self.sensor.measure(wrench)
+
+    def __repr__(self) -> str:
+        table = "no table" if self.table is None else f"table k = {self.table.stiffness:g} N/m"
+        return f"ArmTableWorld({self.settings.name}, {table}, dt = {self.dt:g} s)"

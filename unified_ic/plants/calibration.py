@@ -1,0 +1,96 @@
+"""Measure the environment stiffness the probe feels: press with known forces, fit."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from unified_ic.exceptions import InvalidParameterError
+from unified_ic.plants.arm_world import ArmTableWorld
+from unified_ic.validation import FloatArray, check_positive
+
+__all__ = ["StiffnessMeasurement", "measure_probe_stiffness"]
+
+
+@dataclass(frozen=True)
+class StiffnessMeasurement:
+    """Result of :func:`measure_probe_stiffness`.
+
+    Attributes:
+        stiffness: Slope of the least-squares line force = k * penetration + b [N/m].
+        intercept: Its intercept b [N].
+        forces: Measured normal contact forces at rest [N].
+        penetrations: Probe penetrations at rest [m].
+        sensor_forces: The wrist sensor's normal force at rest [N].
+    """
+
+    stiffness: float
+    intercept: float
+    forces: FloatArray
+    penetrations: FloatArray
+    sensor_forces: FloatArray
+
+
+def measure_probe_stiffness(
+    world: ArmTableWorld,
+    forces: Sequence[float],
+    *,
+    settle_time: float = 2.0,
+    lateral_stiffness: float = 2000.0,
+    rotational_stiffness: float = 50.0,
+) -> StiffnessMeasurement:
+    """Press the probe down on the surface below it with each force and fit the stiffness.
+
+    The arm is gravity compensated with the world's robot model and pushes with
+    :math:`\\tau = g + J^T w`, where :math:`w` is the vertical push plus a PD hold of the
+    probe's horizontal position and orientation. After ``settle_time`` [s] at each force
+    the contact force (summed contact points), the penetration and the sensor are read.
+    Note that joint friction makes the contact force differ from the commanded push; the
+    fit uses the measured contact force.
+
+    Args:
+        world: A world with a table under the probe.
+        forces: Vertical pushes [N], each > 0.
+        settle_time: Time at each force [s].
+        lateral_stiffness: PD stiffness holding x, y [N/m].
+        rotational_stiffness: PD stiffness holding the orientation [N m/rad].
+    """
+    if world.table is None:
+        raise InvalidParameterError("world.table", None, "a table to press on")
+    pushes = [check_positive("force", f) for f in forces]
+    if len(pushes) < 2:
+        raise InvalidParameterError("forces", list(forces), "at least two forces")
+    model = world.robot
+    steps = round(check_positive("settle_time", settle_time) / world.dt)
+    q, v = world.read_state()
+    start = model.compute(q, v)
+    if start.rotation is None:
+        raise InvalidParameterError("world.robot", model, "a model with an oriented task frame")
+    target_xy, target_rotation = start.position[:2].copy(), start.rotation
+    stiffness = np.diag([lateral_stiffness] * 2 + [0.0] + [rotational_stiffness] * 3)
+    damping = np.diag(
+        [2 * np.sqrt(lateral_stiffness * 3.0)] * 2
+        + [30.0]
+        + [2 * np.sqrt(rotational_stiffness * 0.02)] * 3
+    )
+    measured, depth, sensed = [], [], []
+    for push in pushes:
+        for _ in range(steps):
+            q, v = world.read_state()
+            dynamics = model.compute(q, v)
+            error = np.zeros(6)
+            error[:2] = dynamics.position[:2] - target_xy
+            error[3:] = pin.log3(np.asarray(dynamics.rotation) @ target_rotation.T)
+            wrench = -stiffness @ error - damping @ (dynamics.jacobian @ v)
+            wrench[2] -= push
+            world.step(dynamics.gravity + dynamics.jacobian.T @ wrench)
+        measured.append(float(world.contact_wrench()[2]))
+        depth.append(world.penetration())
+        sensed.append(float(world.read_sensor().wrench[2]))
+    slope, intercept = np.polyfit(depth, measured, 1)
+    return StiffnessMeasurement(
+        float(slope), float(intercept), np.array(measured), np.array(depth), np.array(sensed)
+    )

@@ -1,0 +1,61 @@
+"""Robots: settings files in robots/, and loading them as Pinocchio task models."""
+
+from __future__ import annotations
+
+import pinocchio as pin
+
+from unified_ic.data import data_folder
+from unified_ic.exceptions import UnknownNameError
+from unified_ic.models.robot import RobotModel
+from unified_ic.robots.settings import (
+    RobotSettings,
+    SettingsFileError,
+    ToolSettings,
+    parse_robot_settings,
+)
+from unified_ic.robots.urdf import derived_urdf, source_urdf
+
+__all__ = [
+    "RobotModel",
+    "RobotSettings",
+    "SettingsFileError",
+    "ToolSettings",
+    "available_robots",
+    "derived_urdf",
+    "load_robot",
+    "robot_settings",
+    "source_urdf",
+]
+
+
+def available_robots() -> list[str]:
+    """Names of the robots with a settings file."""
+    return sorted(path.stem for path in data_folder("robots").glob("*.toml"))
+
+
+def robot_settings(name: str) -> RobotSettings:
+    """The parsed settings of robot ``name``; an unknown name lists the available ones."""
+    path = data_folder("robots") / f"{name}.toml"
+    if not name or "/" in name or not path.is_file():
+        raise UnknownNameError("robot", name, available_robots())
+    return parse_robot_settings(path)
+
+
+def load_robot(
+    name: str, *, inertia_scale: float = 1.0, singularity_tolerance: float = 1e-8
+) -> RobotModel:
+    """Load robot ``name`` as a :class:`RobotModel` (its ``.model`` is the pinocchio.Model).
+
+    Args:
+        name: One of :func:`available_robots`.
+        inertia_scale: Scale every link's mass and inertia (a controller model with
+            uncertainty, like the paper's m_hat = 0.8 m).
+        singularity_tolerance: Relative eigenvalue floor of the task inertia.
+    """
+    settings = robot_settings(name)
+    path = derived_urdf(settings)
+    model = pin.buildModelFromUrdf(str(path))
+    return RobotModel(
+        settings, model, path, inertia_scale=inertia_scale,
+        singularity_tolerance=singularity_tolerance,
+    )  # fmt: skip

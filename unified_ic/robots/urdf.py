@@ -1,0 +1,157 @@
+"""Find a robot's URDF among installed files and derive the one both simulators load.
+
+The derived URDF (written to a cache folder, never into the repository) differs from the
+original in three ways: mesh URIs ``package://...`` become absolute paths (PyBullet cannot
+resolve package URIs), the locked joints become fixed joints at their locked position, and
+the tool (a spherical probe link) is added on its mount. Pinocchio and PyBullet load the
+same derived file, so their models agree by construction.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.metadata
+import os
+import tempfile
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from unified_ic.exceptions import UnknownNameError
+from unified_ic.robots.settings import RobotSettings, SettingsFileError
+
+__all__ = ["cache_folder", "derived_urdf", "package_share", "source_urdf"]
+
+_FORMAT_VERSION = "1"
+
+
+def cache_folder() -> Path:
+    """``$UNIFIED_IC_CACHE``, else ``$XDG_CACHE_HOME/unified_ic``, else ``~/.cache/unified_ic``."""
+    explicit = os.environ.get("UNIFIED_IC_CACHE")
+    if explicit:
+        return Path(explicit)
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "unified_ic"
+
+
+def package_share(package: str) -> Path:
+    """The ``share`` folder of an installed cmeel distribution (holds ``share/<package>``).
+
+    Found through the distribution's file list (importlib.metadata), not a fixed path.
+    """
+    try:
+        files = importlib.metadata.files(package) or []
+    except importlib.metadata.PackageNotFoundError:
+        raise SettingsFileError(package, "this distribution is not installed") from None
+    marker = f"/share/{package}/"
+    for entry in files:
+        text = "/" + str(entry).replace(os.sep, "/")
+        if marker in text:
+            located = Path(str(entry.locate()))
+            depth = text[text.index(marker) + len(marker) :].count("/") + 1
+            return located.parents[depth]
+    raise SettingsFileError(package, f"no share/{package}/ folder among its files")
+
+
+def source_urdf(settings: RobotSettings) -> Path:
+    """The original URDF file named by the settings."""
+    path = package_share(settings.urdf_package) / settings.urdf_package / settings.urdf_file
+    if not path.is_file():
+        raise SettingsFileError(settings.source or settings.name, f"URDF not found: {path}")
+    return path
+
+
+def _rotation(rpy: str | None) -> np.ndarray:
+    if not rpy:
+        return np.eye(3)
+    roll, pitch, yaw = (float(v) for v in rpy.split())
+    return pin.rpy.rpyToMatrix(roll, pitch, yaw)
+
+
+def _vector(text: str | None, default: float = 0.0) -> np.ndarray:
+    return np.array([float(v) for v in text.split()]) if text else np.full(3, default)
+
+
+def _derive(settings: RobotSettings, source: Path) -> str:
+    tree = ET.parse(source)
+    root = tree.getroot()
+    share = package_share(settings.urdf_package)
+    for mesh in root.iter("mesh"):
+        filename = mesh.get("filename", "")
+        if filename.startswith("package://"):
+            mesh.set("filename", str(share / filename[len("package://") :]))
+    joints = {joint.get("name"): joint for joint in root.findall("joint")}
+    links = {link.get("name") for link in root.findall("link")}
+    for name, position in settings.locked_joints:
+        joint = joints.get(name)
+        if joint is None:
+            raise UnknownNameError("joint to lock", name, [n for n in joints if n])
+        origin = joint.find("origin")
+        if origin is None:
+            origin = ET.SubElement(joint, "origin", xyz="0 0 0", rpy="0 0 0")
+        axis_element = joint.find("axis")
+        axis = _vector(axis_element.get("xyz") if axis_element is not None else None, 0.0)
+        if axis_element is None:
+            axis = np.array([1.0, 0.0, 0.0])  # the URDF default axis
+        if joint.get("type") == "prismatic":
+            offset = _rotation(origin.get("rpy")) @ (axis * position)
+            origin.set("xyz", " ".join(f"{v:.12g}" for v in _vector(origin.get("xyz")) + offset))
+        elif joint.get("type") in ("revolute", "continuous") and position != 0.0:
+            rotation = _rotation(origin.get("rpy")) @ pin.exp3(axis * position)
+            origin.set("rpy", " ".join(f"{v:.12g}" for v in pin.rpy.matrixToRpy(rotation)))
+        joint.set("type", "fixed")
+        for tag in ("axis", "limit", "dynamics", "mimic", "safety_controller", "calibration"):
+            for element in joint.findall(tag):
+                joint.remove(element)
+    for name in settings.arm_joints:
+        if name not in joints:
+            raise UnknownNameError("arm joint", name, [n for n in joints if n])
+    tool = settings.tool
+    if tool.parent not in links:
+        raise UnknownNameError("tool parent link", tool.parent, [n for n in links if n])
+    if tool.name in links:
+        raise SettingsFileError(settings.source, f"tool name {tool.name!r} is already a link")
+    inertia = 0.4 * tool.mass * tool.radius**2
+    link = ET.SubElement(root, "link", name=tool.name)
+    inertial = ET.SubElement(link, "inertial")
+    ET.SubElement(inertial, "origin", xyz="0 0 0", rpy="0 0 0")
+    ET.SubElement(inertial, "mass", value=f"{tool.mass:.12g}")
+    ET.SubElement(
+        inertial, "inertia", ixx=f"{inertia:.12g}", iyy=f"{inertia:.12g}", izz=f"{inertia:.12g}",
+        ixy="0", ixz="0", iyz="0",
+    )  # fmt: skip
+    for tag in ("visual", "collision"):
+        element = ET.SubElement(link, tag)
+        ET.SubElement(element, "origin", xyz="0 0 0", rpy="0 0 0")
+        geometry = ET.SubElement(element, "geometry")
+        ET.SubElement(geometry, "sphere", radius=f"{tool.radius:.12g}")
+    mount = ET.SubElement(root, "joint", name=f"{tool.name}_joint", type="fixed")
+    ET.SubElement(mount, "parent", link=tool.parent)
+    ET.SubElement(mount, "child", link=tool.name)
+    ET.SubElement(mount, "origin", xyz=" ".join(f"{v:.12g}" for v in tool.position), rpy="0 0 0")
+    return ET.tostring(root, encoding="unicode")
+
+
+def derived_urdf(settings: RobotSettings) -> Path:
+    """Path of the derived URDF in the cache folder, written on first use.
+
+    The file name carries a hash of the source URDF and the settings, so a change of either
+    makes a new file; the write is atomic (concurrent processes are safe).
+    """
+    source = source_urdf(settings)
+    key = hashlib.sha256()
+    key.update(_FORMAT_VERSION.encode())
+    key.update(source.read_bytes())
+    key.update(repr(settings).encode())
+    target = cache_folder() / "urdf" / f"{settings.name}-{key.hexdigest()[:16]}.urdf"
+    if target.is_file():
+        return target
+    text = _derive(settings, source)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    handle, temporary = tempfile.mkstemp(dir=target.parent, prefix=".partial-", suffix=".urdf")
+    with os.fdopen(handle, "w") as stream:
+        stream.write(text)
+    os.replace(temporary, target)
+    return target
