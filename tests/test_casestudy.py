@@ -12,7 +12,12 @@ from conftest import make_hybrid
 from unified_ic.casestudy.parameters import NOMINAL
 from unified_ic.casestudy.profiles import VARYING_DURATION, varying_stiffness
 from unified_ic.casestudy.runs import ideal_response, run_step_response
-from unified_ic.casestudy.stability import PAPER_TRIPLE, case_study_system, time_domain_growth
+from unified_ic.casestudy.stability import (
+    PAPER_TRIPLE,
+    case_study_system,
+    sampled_case_study_system,
+    time_domain_decay,
+)
 from unified_ic.exceptions import InvalidParameterError, UnknownNameError
 from unified_ic.plants import MassSpringPlant, WrenchSensor
 from unified_ic.references import ConstantReference
@@ -56,13 +61,28 @@ def test_sampled_implementation_converges_to_the_monodromy_matrix(nominal):
 
 
 def test_paper_triple_in_the_time_domain():
-    """n = 0.4, delta = 20 ms: the state decays at 2e4 N/m, grows at 2.5e4, decays at 3e4,
-    at the rate the spectral radius predicts (controllers sampled at 0.1 ms)."""
+    """n = 0.4, delta = 20 ms, controllers sampled at 0.1 ms: the simulated state decays at
+    2e4 N/m, grows at 2.5e4 and decays again at 3e4, at the rate of the sampled analysis."""
     for ke, stable in zip(PAPER_TRIPLE.stiffnesses, PAPER_TRIPLE.stable, strict=True):
-        growth = time_domain_growth(ke, PAPER_TRIPLE.n, PAPER_TRIPLE.delta)
-        rho = case_study_system(ke).spectral_radius(PAPER_TRIPLE.n, PAPER_TRIPLE.delta)
-        assert (growth < 1.0) == stable
-        assert growth == pytest.approx(rho, abs=0.01)
+        rate = time_domain_decay(ke, PAPER_TRIPLE.n, PAPER_TRIPLE.delta, dt=1e-4, periods=100)
+        rho = sampled_case_study_system(ke, 1e-4).spectral_radius(
+            PAPER_TRIPLE.n, PAPER_TRIPLE.delta
+        )
+        assert (rate < 1.0) == stable
+        assert rate == pytest.approx(rho, abs=0.005)
+
+
+def test_at_the_papers_1ms_sampling_the_third_point_is_unstable():
+    """A difference from the paper's (continuous) analysis: sampled at 1 kHz, 3e4 N/m does
+    not come back to stability; it does from about 0.2 ms sampling on."""
+    radius = {
+        dt: sampled_case_study_system(3e4, dt).spectral_radius(0.4, 0.02)
+        for dt in (1e-3, 5e-4, 2e-4, 1e-4)
+    }
+    assert radius[1e-3] > 1.02 and radius[5e-4] > 1.0
+    assert radius[2e-4] < 1.0 and radius[1e-4] < 1.0
+    assert sampled_case_study_system(2e4).spectral_radius(0.4, 0.02) < 1.0
+    assert sampled_case_study_system(2.5e4).spectral_radius(0.4, 0.02) > 1.0
 
 
 def test_ideal_response_matches_the_closed_form():

@@ -155,9 +155,13 @@ def test_switch_jump_in_commanded_force_is_small_against_sample_to_sample_change
         log = simulate(plant, controller, StepReference(0, 1), 1.0, model_inertia=[[params.m_hat]])
         steps = np.abs(np.diff(log.force[:, 0]))
         at_switch = steps[np.flatnonzero(log.switched)[1:] - 1]
-        results[reset_map] = (at_switch.max(), np.median(steps))
+        results[reset_map] = (at_switch.max(), np.median(steps), np.abs(log.force).max())
     continuous, naive = results["continuous"], results["position"]
     assert continuous[0] < 0.01 * naive[0]
+    # at 1 kHz the paper's reset leaves a jump of about 1 % of the force (the O(dt) mismatch
+    # of a 1000 rad/s inner loop sampled at 1 ms); the naive reset jumps by most of the force
+    assert continuous[0] < 0.02 * continuous[2]
+    assert naive[0] > 0.3 * naive[2] and naive[0] > 100.0 * naive[1]
 
 
 def test_impedance_in_contact_settles_to_the_force_its_stiffness_predicts():
@@ -232,3 +236,115 @@ def test_impedance_with_model_inertia_needs_no_force():
     b = controller.step(0.0, state, reference, WrenchMeasurement(np.array([-7.0])))
     np.testing.assert_array_equal(a, b)
     assert a[0] == pytest.approx(-10.0)
+
+
+def _commanded_force_slopes(dt, reset_map="continuous"):
+    """One-sided slopes of the commanded force before and after each impedance -> admittance
+    switch, on the ideal plant, with M_d != m_hat so that every term of the reset acts."""
+    params = NOMINAL.nominal()
+    target = TargetImpedance(0.5, 2 * 0.7 * np.sqrt(100.0 * 0.5), 100.0)
+    controller = HybridController(
+        ImpedanceController(target, dt),
+        AdmittanceController(target, PositionLoopGains(params.k_p, params.position_damping), dt),
+        0.02, 0.5, reset_map=reset_map,
+    )  # fmt: skip
+    plant = _ideal_plant(params, 3200.0, dt)
+    log = simulate(plant, controller, StepReference(0, 1), 0.2, model_inertia=[[params.m]])
+    force = log.force[:, 0]
+    switches = np.flatnonzero(log.switched)[1:]
+    before = (force[switches] - force[switches - 1]) / dt
+    after = (force[switches + 1] - force[switches]) / dt
+    return np.abs(after - before), np.abs(before)
+
+
+def test_force_slope_is_continuous_across_switches_in_the_limit():
+    """Finite differences of the commanded force itself (not of the reset formula): the slope
+    mismatch across a switch shrinks with the sampling period, the naive reset's does not."""
+    coarse, scale = _commanded_force_slopes(1e-4)
+    fine, _ = _commanded_force_slopes(1e-5)
+    assert fine.max() < 0.2 * coarse.max()
+    assert fine.max() < 0.05 * scale.max()
+    naive, _ = _commanded_force_slopes(1e-5, reset_map="position")
+    assert naive.min() > 1e3 * fine.max()
+
+
+def test_three_decoupled_axes_equal_three_one_dimensional_runs():
+    """The controllers are dimension-generic: a 3-D task with diagonal gains is three 1-D ones."""
+    dt, delta = 1e-3, 0.02
+    stiffnesses = (10.0, 300.0, 3200.0)
+    one_d = []
+    for ke in stiffnesses:
+        controller = make_hybrid(NOMINAL, dt, delta, 0.6)
+        plant = MassSpringPlant(1.0, ke, sensor=WrenchSensor(dt, delay=2e-3))
+        one_d.append(simulate(plant, controller, StepReference(0, 1), 0.5, model_inertia=[[0.8]]))
+    p = NOMINAL
+    target = TargetImpedance(p.desired_inertia, p.desired_damping, p.K_d, dimension=3)
+    gains = PositionLoopGains(p.k_p, p.position_damping, dimension=3)
+    controller = HybridController(
+        ImpedanceController(target, dt), AdmittanceController(target, gains, dt), delta, 0.6
+    )
+    plants = [MassSpringPlant(1.0, ke, sensor=WrenchSensor(dt, delay=2e-3)) for ke in stiffnesses]
+    for plant in plants:
+        plant.reset()
+    reference = StepReference(0.0, 1.0, dimension=3)
+    inertia = 0.8 * np.eye(3)
+    for k in range(501):
+        t = k * dt
+        states = [plant.read_state() for plant in plants]
+        state = TaskState(
+            np.array([s[0][0] for s in states]), np.array([s[1][0] for s in states]), inertia
+        )
+        wrench = np.array([plant.read_sensor().wrench[0] for plant in plants])
+        force = controller.step(t, state, reference(t), WrenchMeasurement(wrench))
+        for axis, plant in enumerate(plants):
+            assert force[axis] == pytest.approx(one_d[axis].force[k, 0], rel=1e-9, abs=1e-9)
+            plant.step(force[axis : axis + 1])
+
+
+def test_time_varying_schedule_changes_n_between_periods(nominal):
+    from unified_ic.controllers import TimeVaryingDutyCycle
+
+    schedule = TimeVaryingDutyCycle(lambda t: 0.25 if t < 0.05 else 0.75)
+    controller = make_hybrid(nominal, 1e-3, 0.02, schedule)
+    log = simulate(_ideal_plant(nominal, 300.0, 1e-3), controller, StepReference(0, 1), 0.12,
+                   model_inertia=np.eye(1))  # fmt: skip
+    admittance_per_period = log.mode[:120].reshape(6, 20).sum(axis=1)
+    assert admittance_per_period.tolist() == [5, 5, 5, 15, 15, 15]
+    np.testing.assert_allclose(log.duty_cycle[[0, 59, 60, 119]], [0.25, 0.25, 0.75, 0.75])
+    bad = make_hybrid(nominal, 1e-3, 0.02, TimeVaryingDutyCycle(lambda t: float("nan")))
+    with pytest.raises(InvalidParameterError, match="n"):
+        simulate(_ideal_plant(nominal, 300.0, 1e-3), bad, StepReference(0, 1), 0.01,
+                 model_inertia=np.eye(1))  # fmt: skip
+
+
+def test_duty_cycle_quantization_rounds_halves_to_impedance_and_logs_the_effective_n(nominal):
+    from unified_ic.controllers.hybrid import impedance_samples
+
+    assert [impedance_samples(n, 4) for n in (0.125, 0.375, 0.625)] == [4, 3, 2]
+    assert impedance_samples(0.5, 5) == 3 and impedance_samples(0.65, 20) == 7
+    controller = make_hybrid(nominal, 1e-3, 0.004, 0.375)
+    log = simulate(_ideal_plant(nominal, 300.0, 1e-3), controller, StepReference(0, 1), 0.02,
+                   model_inertia=np.eye(1))  # fmt: skip
+    assert log.duty_cycle[0] == 0.25 and controller.requested_duty_cycle == 0.375
+
+
+def test_the_sensor_delay_reaches_the_controller_through_the_plant():
+    plant = MassSpringPlant(1.0, 100.0, initial_position=0.1, sensor=WrenchSensor(1e-3, delay=3e-3))
+    log = simulate(plant, ImpedanceController(TargetImpedance(1.0, 10.0, 0.0), 1e-3),
+                   ConstantReference(0.0), 0.05, model_inertia=[[1.0]])  # fmt: skip
+    true, measured = log.wrench_true[:, 0], log.wrench_measured[:, 0]
+    np.testing.assert_array_equal(measured[3:], true[:-3])
+    np.testing.assert_array_equal(measured[:3], np.full(3, true[0]))
+
+
+def test_hybrid_rejects_two_different_targets():
+    dt = 1e-3
+    with pytest.raises(InvalidParameterError, match="target"):
+        HybridController(
+            ImpedanceController(TargetImpedance(1.0, 10.0, 100.0), dt),
+            AdmittanceController(
+                TargetImpedance(1.0, 10.0, 200.0), PositionLoopGains(1e5, 600.0), dt
+            ),
+            0.02,
+            0.5,
+        )

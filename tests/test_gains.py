@@ -57,3 +57,12 @@ def test_position_gains_need_positive_stiffness_and_matching_shapes():
         PositionLoopGains(0.0, 1.0)
     with pytest.raises(DimensionError, match="K_v"):
         PositionLoopGains([1.0, 2.0], [1.0, 2.0, 3.0])
+
+
+def test_gain_matrices_cannot_be_changed_behind_the_validation():
+    target = TargetImpedance(1.0, 2.0, 3.0)
+    with pytest.raises(ValueError, match="read-only"):
+        target.stiffness[0, 0] = -1.0
+    gains = PositionLoopGains(1e5, 600.0)
+    with pytest.raises(ValueError, match="read-only"):
+        gains.stiffness[0, 0] = -1.0

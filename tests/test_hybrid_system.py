@@ -138,10 +138,14 @@ def test_paper_triple_n04_delta20ms():
 def test_discrete_equivalent_is_hurwitz_iff_spectral_radius_below_one():
     for ke, stable in zip(PAPER_TRIPLE.stiffnesses, PAPER_TRIPLE.stable, strict=True):
         system = case_study_system(ke)
-        try:
-            a_eq = system.discrete_equivalent(0.4, 0.02)
-        except InvalidParameterError:
-            continue  # no real logarithm; stability is still decided by the radius
+        eigenvalues = np.linalg.eigvals(system.monodromy(0.4, 0.02))
+        if np.any((np.abs(eigenvalues.imag) < 1e-12) & (eigenvalues.real < 0)):
+            # 2.5e4 N/m: Phi has a negative real eigenvalue (-1.063), so no real logarithm
+            with pytest.raises(InvalidParameterError, match="no real logarithm"):
+                system.discrete_equivalent(0.4, 0.02)
+            assert not stable and eigenvalues.real.min() == pytest.approx(-1.0629, abs=1e-4)
+            continue
+        a_eq = system.discrete_equivalent(0.4, 0.02)
         np.testing.assert_allclose(
             scipy.linalg.expm(a_eq * 0.02), system.monodromy(0.4, 0.02), rtol=1e-8, atol=1e-10
         )

@@ -11,6 +11,7 @@ import scipy.linalg
 
 from unified_ic.exceptions import InvalidParameterError
 from unified_ic.plants import MassSpringPlant, propagate_linear
+from unified_ic.plants.mass_spring import first_velocity_zero
 
 
 @pytest.mark.parametrize(
@@ -128,3 +129,57 @@ def test_bad_plant_values_raise():
     plant = MassSpringPlant(1.0, lambda t: -1.0 if t > 0.0005 else 1.0)
     with pytest.raises(InvalidParameterError, match="k_e"):
         plant.step(np.array([0.0]))
+
+
+@pytest.mark.parametrize(
+    ("damping", "stiffness"),
+    [(1.0, 300.0), (80.0, 100.0), (20.0, 100.0), (3.0, 0.0), (0.0, 0.0), (0.0, 3e4), (1.0, 1e-9)],
+)
+def test_first_velocity_zero_matches_a_bracketed_search(rng, damping, stiffness):
+    """Under-, over- and critically damped, k = 0 and tiny k: the closed-form first zero of
+    the velocity agrees with a grid search refined by bisection on the exact solution."""
+    mass, horizon = 1.0, 2.0
+    grid = np.linspace(0.0, horizon, 801)[1:]
+    for _ in range(20):
+        x0, v0, force = rng.normal(), rng.normal(), 5 * rng.normal()
+        if rng.uniform() < 0.2:
+            v0 = 0.0
+
+        def velocity(t, x0=x0, v0=v0, force=force):
+            return propagate_linear(x0, v0, t, mass, damping, stiffness, force)[1]
+
+        zero = first_velocity_zero(x0, v0, mass, damping, stiffness, force)
+        start = np.sign(v0) if v0 != 0.0 else np.sign(velocity(1e-9))
+        changed = [t for t in grid if np.sign(velocity(t)) not in (start, 0.0)]
+        if not changed:
+            assert zero >= horizon - grid[0], (zero, x0, v0, force)
+            continue
+        high = changed[0]
+        low = max(high - grid[0], 0.0)
+        for _ in range(60):
+            middle = 0.5 * (low + high)
+            low, high = (middle, high) if np.sign(velocity(middle)) == start else (low, middle)
+        assert zero == pytest.approx(high, abs=1e-9 * max(1.0, high))
+
+
+def test_tiny_stiffness_keeps_full_precision():
+    """k tau^2 / m far below machine precision: the closed form would cancel all digits."""
+    for stiffness in (1e-12, 1e-9, 1e-6):
+        x, v = propagate_linear(0.0, 0.0, 1e-3, 1.0, 0.0, stiffness, 3.0)
+        assert x == pytest.approx(1.5e-6, rel=1e-9)
+        assert v == pytest.approx(3e-3, rel=1e-9)
+
+
+def test_work_per_sample_does_not_grow_with_stiffness():
+    import time
+
+    timings = []
+    for stiffness in (1e3, 1e9):
+        plant = MassSpringPlant(1.0, stiffness, coulomb_friction=3.0, initial_position=1e-6)
+        start = time.perf_counter()
+        for _ in range(300):
+            plant.step(np.array([1.0]))
+        timings.append(time.perf_counter() - start)
+        assert np.isfinite(plant.read_state()[0][0])
+    # a stiff spring rings for a few half periods per sample at most, then sticks
+    assert timings[1] < 20 * timings[0] + 0.05

@@ -42,6 +42,13 @@ def damping_for_ratio(inertia: FloatArray, stiffness: FloatArray, ratio: float) 
     )
 
 
+def _frozen(matrix: FloatArray) -> FloatArray:
+    """A read-only copy: gains are validated once and must not change behind the check."""
+    copy = np.array(matrix, dtype=float)
+    copy.setflags(write=False)
+    return copy
+
+
 def _dimension(values: tuple[npt.ArrayLike | None, ...], dimension: int | None) -> int:
     if dimension is not None:
         if int(dimension) != dimension or dimension < 1:
@@ -81,10 +88,14 @@ class TargetImpedance:
         d = _dimension((inertia, damping, stiffness), dimension)
         object.__setattr__(self, "dimension", d)
         object.__setattr__(
-            self, "inertia", None if inertia is None else as_gain_matrix("M_d", inertia, d)
+            self, "inertia", None if inertia is None else _frozen(as_gain_matrix("M_d", inertia, d))
         )
-        object.__setattr__(self, "damping", as_gain_matrix("D_d", damping, d, strict=False))
-        object.__setattr__(self, "stiffness", as_gain_matrix("K_d", stiffness, d, strict=False))
+        object.__setattr__(
+            self, "damping", _frozen(as_gain_matrix("D_d", damping, d, strict=False))
+        )
+        object.__setattr__(
+            self, "stiffness", _frozen(as_gain_matrix("K_d", stiffness, d, strict=False))
+        )
 
     @classmethod
     def with_damping_ratio(
@@ -128,8 +139,10 @@ class PositionLoopGains:
     ) -> None:
         d = _dimension((stiffness, damping), dimension)
         object.__setattr__(self, "dimension", d)
-        object.__setattr__(self, "stiffness", as_gain_matrix("K_p", stiffness, d))
-        object.__setattr__(self, "damping", as_gain_matrix("K_v", damping, d, strict=False))
+        object.__setattr__(self, "stiffness", _frozen(as_gain_matrix("K_p", stiffness, d)))
+        object.__setattr__(
+            self, "damping", _frozen(as_gain_matrix("K_v", damping, d, strict=False))
+        )
 
     @classmethod
     def with_damping_ratio(

@@ -127,7 +127,7 @@ def simulate(
             log["wrench_true"][k] = wrench_true_of()
         mode[k] = controller.mode
         duty[k] = controller.duty_cycle
-        switched[k] = getattr(controller, "switched", False)
+        switched[k] = controller.switched
         if k + 1 < samples:
             if not np.all(np.isfinite(force)) or float(np.max(np.abs(force))) > 1e12:
                 count, diverged_at = k + 1, t

@@ -1,6 +1,7 @@
 """Stability analysis of the switched impedance/admittance system (Section III-C)."""
 
 from unified_ic.analysis.hybrid_system import LinearHybridSystem
+from unified_ic.analysis.sampled_system import SampledHybridSystem, sampled_stability_map
 from unified_ic.analysis.stability_map import (
     StabilityMap,
     monodromy_batch,
@@ -10,8 +11,10 @@ from unified_ic.analysis.stability_map import (
 
 __all__ = [
     "LinearHybridSystem",
+    "SampledHybridSystem",
     "StabilityMap",
     "monodromy_batch",
+    "sampled_stability_map",
     "spectral_radius_batch",
     "stability_map",
 ]

@@ -29,6 +29,7 @@ controllers' own reset law (:mod:`unified_ic.controllers.laws`) to a basis of :m
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import numpy.typing as npt
@@ -87,17 +88,17 @@ class LinearHybridSystem:
     def dimension(self) -> int:
         return self.target.dimension
 
-    @property
+    @cached_property
     def desired_inertia(self) -> FloatArray:
         return self.target.inertia_or(self.model_inertia)
 
-    @property
+    @cached_property
     def inertia_ratio(self) -> FloatArray:
         r""":math:`\Lambda M_d^{-1}`."""
         return self.model_inertia @ np.linalg.inv(self.desired_inertia)
 
     # -- the matrices of (10), (12), (14) ----------------------------------------------
-    @property
+    @cached_property
     def A_i(self) -> FloatArray:
         """Impedance-phase system matrix, 2d x 2d."""
         d = self.dimension
@@ -111,7 +112,7 @@ class LinearHybridSystem:
         )
         return np.vstack([top, bottom])
 
-    @property
+    @cached_property
     def A_a(self) -> FloatArray:
         """Admittance-phase system matrix, 4d x 4d (state e, de, e_d, de_d)."""
         d = self.dimension
@@ -129,7 +130,7 @@ class LinearHybridSystem:
             ]
         )
 
-    @property
+    @cached_property
     def S_ai(self) -> FloatArray:
         """Impedance -> admittance reset map (12), 4d x 2d, from the controllers' laws."""
         d = self.dimension
@@ -168,7 +169,7 @@ class LinearHybridSystem:
             columns.append(np.concatenate([error, error_rate, desired, desired_rate]))
         return np.column_stack(columns)
 
-    @property
+    @cached_property
     def S_ia(self) -> FloatArray:
         """Admittance -> impedance map (14), 2d x 4d: keep (e, de), drop the filter."""
         d = self.dimension

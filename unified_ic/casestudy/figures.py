@@ -28,7 +28,8 @@ from unified_ic.casestudy.stability import (
     PAPER_TRIPLE,
     case_study_map,
     case_study_system,
-    time_domain_growth,
+    sampled_case_study_system,
+    time_domain_decay,
 )
 
 __all__ = ["FIGURE_FILES", "RunSpec", "paper_figures"]
@@ -165,12 +166,20 @@ def _fig06(path: Path) -> dict[str, object]:
     marks: list[tuple[float, float, bool]] = []
     for k, expected in zip(PAPER_TRIPLE.stiffnesses, PAPER_TRIPLE.stable, strict=True):
         rho = case_study_system(k).spectral_radius(PAPER_TRIPLE.n, PAPER_TRIPLE.delta)
-        growth = time_domain_growth(k, PAPER_TRIPLE.n, PAPER_TRIPLE.delta)
+        growth = time_domain_decay(k, PAPER_TRIPLE.n, PAPER_TRIPLE.delta, dt=1e-4)
+        sampled = {
+            f"{dt * 1e3:g} ms": sampled_case_study_system(k, dt).spectral_radius(
+                PAPER_TRIPLE.n, PAPER_TRIPLE.delta
+            )
+            for dt in (1e-3, 1e-4)
+        }
         triple[f"{k:g}"] = {
             "spectral_radius": rho,
             "stable": rho < 1.0,
             "paper_stable": expected,
-            "time_domain_growth_per_period": growth,
+            "time_domain_rate_per_period_at_0.1ms": growth,
+            "sampled_spectral_radius": sampled,
+            "sampled_stable_at_1ms": sampled["1 ms"] < 1.0,
         }
         marks.append((PAPER_TRIPLE.n, k, rho < 1.0))
     plot_stability_map(
@@ -294,13 +303,16 @@ def summary_markdown(metrics: dict[str, Any]) -> str:
     lines += [
         "## Stability, n = 0.4, δ = 20 ms (Section IV-B)",
         "",
-        "| k_e [N/m] | spectral radius | stable | paper | time-domain growth per period |",
-        "|---|---|---|---|---|",
+        "| k_e [N/m] | ρ(Φ) continuous | stable | paper | ρ(Φ_s) at 0.1 ms | simulated rate at "
+        "0.1 ms | ρ(Φ_s) at 1 ms | stable at 1 ms |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for stiffness, row in triple.items():
         lines.append(
             f"| {float(stiffness):g} | {row['spectral_radius']:.4f} | {row['stable']} "
-            f"| {row['paper_stable']} | {row['time_domain_growth_per_period']:.4f} |"
+            f"| {row['paper_stable']} | {row['sampled_spectral_radius']['0.1 ms']:.4f} "
+            f"| {row['time_domain_rate_per_period_at_0.1ms']:.4f} "
+            f"| {row['sampled_spectral_radius']['1 ms']:.4f} | {row['sampled_stable_at_1ms']} |"
         )
     fig5 = metrics["fig05"]
     lines += [

@@ -7,16 +7,23 @@ from typing import NamedTuple
 import numpy as np
 import numpy.typing as npt
 
-from unified_ic.analysis import LinearHybridSystem, StabilityMap, stability_map
+from unified_ic.analysis import (
+    LinearHybridSystem,
+    SampledHybridSystem,
+    StabilityMap,
+    stability_map,
+)
 from unified_ic.casestudy.parameters import NOMINAL, CaseStudyParameters
 from unified_ic.gains import PositionLoopGains, TargetImpedance
+from unified_ic.validation import check_positive, samples_in
 
 __all__ = [
     "PAPER_TRIPLE",
     "PaperCheck",
     "case_study_map",
     "case_study_system",
-    "time_domain_growth",
+    "sampled_case_study_system",
+    "time_domain_decay",
 ]
 
 
@@ -52,49 +59,56 @@ def case_study_system(
     )
 
 
-def time_domain_growth(
+def sampled_case_study_system(
+    stiffness: float,
+    dt: float | None = None,
+    params: CaseStudyParameters | None = None,
+    *,
+    delay: float = 0.0,
+) -> SampledHybridSystem:
+    """The switched system as the controllers run it at sampling period ``dt`` [s]
+    (default: the parameters' 1 ms), with a force-measurement delay of ``delay`` [s]."""
+    p = NOMINAL.nominal() if params is None else params
+    period = p.dt if dt is None else check_positive("dt", dt)
+    delay_samples = 0 if delay == 0.0 else samples_in("delay", delay, period)
+    return SampledHybridSystem(case_study_system(stiffness, p), period, delay_samples)
+
+
+def time_domain_decay(
     stiffness: float,
     n: float,
     delta: float,
     *,
     dt: float = 1e-4,
-    periods: int = 50,
+    periods: int = 100,
     params: CaseStudyParameters | None = None,
 ) -> float:
-    """Per-period growth of the state of the sampled controllers on the ideal plant.
+    """Per-period decay (< 1) or growth (> 1) of the simulated hybrid controller.
 
-    The hybrid controller runs at sampling period ``dt`` (fine enough to approach the
-    continuous analysis) on the frictionless, noise-free plant with the environment spring,
-    from x = 1 mm at rest; the growth is the geometric mean ratio of the energy norm
-    sqrt(k_e x^2 + v^2) over the last 20 periods. It approaches the spectral radius of the
-    monodromy matrix as ``dt`` shrinks.
+    The controllers run at sampling period ``dt`` on the ideal plant (spring environment,
+    no friction, noise or delay), from x = 1 mm at rest, for ``periods`` periods. The rate is
+    the ratio of the largest state norm over the last 10 periods to the largest over the first
+    10, to the power 1 / (periods - 10); taking maxima over windows keeps the oscillation of
+    complex eigenvalue pairs out of the estimate.
     """
-    from unified_ic.casestudy.runs import target_impedance
-    from unified_ic.controllers import AdmittanceController, HybridController, ImpedanceController
+    from unified_ic.casestudy.runs import build_controller
     from unified_ic.plants import MassSpringPlant, WrenchSensor
     from unified_ic.references import ConstantReference
     from unified_ic.simulation import simulate
 
-    p = NOMINAL.nominal() if params is None else params
-    target = target_impedance(p)
-    controller = HybridController(
-        ImpedanceController(target, dt),
-        AdmittanceController(target, PositionLoopGains(p.k_p, p.position_damping), dt),
-        delta,
-        n,
-    )
+    p = (NOMINAL.nominal() if params is None else params).with_overrides(dt=dt)
+    controller = build_controller("hybrid", p, n=n, delta=delta)
     plant = MassSpringPlant(
         p.m, stiffness, dt=dt, initial_position=1e-3, sensor=WrenchSensor(dt, provide_rate=True)
     )
     log = simulate(
         plant, controller, ConstantReference(0.0), periods * delta, model_inertia=[[p.m_hat]]
     )
-    per_period = round(delta / dt)
-    energy = np.hypot(
-        log.position[::per_period, 0] * np.sqrt(max(stiffness, 1.0)), log.velocity[::per_period, 0]
-    )
-    window = min(20, len(energy) - 1)
-    return float((energy[-1] / energy[-1 - window]) ** (1.0 / window))
+    per_period = samples_in("delta", delta, dt)
+    norm = np.hypot(log.position[:, 0] * np.sqrt(max(stiffness, 1.0) / p.m), log.velocity[:, 0])
+    first = norm[: 10 * per_period].max()
+    last = norm[-10 * per_period :].max()
+    return float((last / first) ** (1.0 / (periods - 10)))
 
 
 def case_study_map(

@@ -2,7 +2,12 @@
 
 from unified_ic.controllers.admittance import AdmittanceController
 from unified_ic.controllers.admittance_filter import AdmittanceFilter
-from unified_ic.controllers.base import ADMITTANCE, IMPEDANCE, InteractionController
+from unified_ic.controllers.base import (
+    ADMITTANCE,
+    IMPEDANCE,
+    ControlMode,
+    InteractionController,
+)
 from unified_ic.controllers.hybrid import RESET_MAPS, HybridController
 from unified_ic.controllers.impedance import ImpedanceController
 from unified_ic.controllers.schedules import (
@@ -24,6 +29,7 @@ __all__ = [
     "AdmittanceController",
     "AdmittanceFilter",
     "ConstantDutyCycle",
+    "ControlMode",
     "DutyCycleSchedule",
     "HybridController",
     "ImpedanceController",

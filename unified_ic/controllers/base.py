@@ -3,16 +3,25 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from enum import IntEnum
 
 from unified_ic.task import TaskReference, TaskState, WrenchMeasurement
 from unified_ic.validation import FloatArray, check_positive
 
-__all__ = ["ADMITTANCE", "IMPEDANCE", "InteractionController"]
+__all__ = ["ADMITTANCE", "IMPEDANCE", "ControlMode", "InteractionController"]
 
-#: Mode flag of a controller sample with impedance causality.
-IMPEDANCE = 0
-#: Mode flag of a controller sample with admittance causality.
-ADMITTANCE = 1
+
+class ControlMode(IntEnum):
+    """Causality of a controller sample (logged as 0 / 1)."""
+
+    IMPEDANCE = 0
+    ADMITTANCE = 1
+
+
+#: Mode of a sample with impedance causality.
+IMPEDANCE = ControlMode.IMPEDANCE
+#: Mode of a sample with admittance causality.
+ADMITTANCE = ControlMode.ADMITTANCE
 
 
 class InteractionController(ABC):
@@ -30,8 +39,10 @@ class InteractionController(ABC):
         duty_cycle: Admittance fraction ``n`` of the current period (0 or 1 for the pure laws).
     """
 
-    mode: int
+    mode: ControlMode
     duty_cycle: float
+    #: True on a sample where the admittance filter was reset (hybrid controllers only).
+    switched: bool = False
 
     def __init__(self, dt: float, dimension: int) -> None:
         self.dt = check_positive("dt", dt)

@@ -2,6 +2,8 @@ r"""The unified (hybrid) impedance/admittance controller of eq. (7)."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from unified_ic.controllers.admittance import AdmittanceController
@@ -9,15 +11,22 @@ from unified_ic.controllers.base import ADMITTANCE, IMPEDANCE, InteractionContro
 from unified_ic.controllers.impedance import ImpedanceController
 from unified_ic.controllers.schedules import ConstantDutyCycle, DutyCycleSchedule
 from unified_ic.exceptions import InvalidParameterError, UnknownNameError
+from unified_ic.gains import TargetImpedance
 from unified_ic.task import TaskReference, TaskState, WrenchMeasurement
 from unified_ic.validation import FloatArray, samples_in
 
-__all__ = ["RESET_MAPS", "HybridController"]
+__all__ = ["RESET_MAPS", "HybridController", "impedance_samples"]
 
 #: Reset maps on an impedance -> admittance switch: ``"continuous"`` is the paper's
 #: :math:`S_{ai}` (force and its derivative continuous); ``"position"`` is the naive
 #: :math:`x_d = x, \dot x_d = \dot x` kept for comparison.
 RESET_MAPS = ("continuous", "position")
+
+
+def impedance_samples(n: float, samples_per_period: int) -> int:
+    r"""Impedance samples at the start of a period of ``samples_per_period`` samples:
+    :math:`\lfloor (1-n) N + 1/2 \rfloor`, halves rounding up (toward impedance)."""
+    return math.floor((1.0 - n) * samples_per_period + 0.5 + 1e-9)
 
 
 class HybridController(InteractionController):
@@ -30,10 +39,16 @@ class HybridController(InteractionController):
     back the filter state is dropped (:math:`S_{ia} = [I\; 0]`, eq. (14)).
 
     Sampling: with :math:`N = \delta / \Delta t` samples per period (a whole number), the
-    first :math:`\mathrm{round}((1 - n) N)` samples of a period are impedance samples. The
-    effective duty cycle is therefore quantized to :math:`1/N`; ``n`` is read from the
-    schedule once per period, at its first sample. With ``n = 1`` the admittance filter is
-    still reset at every period start, as in the paper's analysis.
+    first :math:`N_i = \lfloor (1 - n) N + 1/2 \rfloor` samples of a period are impedance
+    samples and the other :math:`N - N_i` admittance samples; ``n`` is read from the schedule
+    once per period, at its first sample, and :attr:`duty_cycle` is the effective
+    :math:`(N - N_i)/N`. The first admittance sample is the reset sample, whose force equals
+    the impedance force by construction (that is what the reset is for), so an admittance
+    phase of one sample acts like impedance control: with ``n = 0.5`` and ``delta = 2 dt``
+    the hybrid *is* impedance control. (Resetting from the previous sample and advancing the
+    filter instead makes every admittance sample count, but its sampled stability is farther
+    from the paper's continuous analysis; see :mod:`unified_ic.analysis.sampled_system`.)
+    With ``n = 1`` the filter is still reset at every period start, as in the analysis.
 
     The reset needs :math:`\dot F_{ext}`: taken from the measurement if it carries a rate,
     otherwise a backward difference of the measured force over one sample. (With
@@ -68,6 +83,11 @@ class HybridController(InteractionController):
             )
         if reset_map not in RESET_MAPS:
             raise UnknownNameError("reset map", reset_map, RESET_MAPS)
+        if not _same_target(impedance.target, admittance.target):
+            raise InvalidParameterError(
+                "admittance.target", "a different target impedance",
+                "the impedance controller's target (M_d, D_d, K_d): the reset map assumes one",
+            )  # fmt: skip
         super().__init__(impedance.dt, impedance.dimension)
         self.impedance = impedance
         self.admittance = admittance
@@ -85,6 +105,7 @@ class HybridController(InteractionController):
         self.schedule.reset()
         self.mode = IMPEDANCE
         self.duty_cycle = float("nan")
+        self.requested_duty_cycle = float("nan")
         self.switched = False
         self._start_time: float | None = None
         self._period_index = -1
@@ -106,8 +127,14 @@ class HybridController(InteractionController):
         self.schedule.observe(t, state, measurement)
         if period_index != self._period_index:
             self._period_index = period_index
-            self.duty_cycle = self.schedule.duty_cycle(t)
-            self._impedance_samples = round((1.0 - self.duty_cycle) * self.samples_per_period)
+            requested = self.schedule.duty_cycle(t)
+            if not 0.0 <= requested <= 1.0:  # also rejects nan
+                raise InvalidParameterError(
+                    "n", requested, f"0 <= n <= 1 from the schedule at t = {t:g} s"
+                )
+            self.requested_duty_cycle = requested
+            self._impedance_samples = impedance_samples(requested, self.samples_per_period)
+            self.duty_cycle = 1.0 - self._impedance_samples / self.samples_per_period
 
         wrench_rate = measurement.rate
         if wrench_rate is None:
@@ -133,3 +160,14 @@ class HybridController(InteractionController):
                 self.admittance.start_at_motion(state)
         self.mode = ADMITTANCE
         return self.admittance.step(t, state, reference, measurement)
+
+
+def _same_target(first: TargetImpedance, second: TargetImpedance) -> bool:
+    if first is second:
+        return True
+    if (first.inertia is None) != (second.inertia is None):
+        return False
+    pairs = [(first.damping, second.damping), (first.stiffness, second.stiffness)]
+    if first.inertia is not None and second.inertia is not None:
+        pairs.append((first.inertia, second.inertia))
+    return all(a.shape == b.shape and np.allclose(a, b, rtol=1e-12, atol=0.0) for a, b in pairs)

@@ -6,6 +6,11 @@ reset map analysed in :mod:`unified_ic.analysis` is the one the controllers run.
 
 Notation (error coordinates): :math:`e = x - x_0`, :math:`\Lambda` the controller model's
 task inertia (the paper's :math:`\hat m`), :math:`F_{ext}` the measured external force.
+
+The laws assume the task dynamics of eq. (1), :math:`\Lambda \ddot x = F + F_{ext}`. On an
+arm, :math:`F` is the task force *after* the robot layer has compensated the bias terms
+(gravity, Coriolis and :math:`\Lambda \dot J \dot q`); the force-rate used by the reset treats
+:math:`\Lambda` as constant over a sample (:math:`\dot\Lambda` is neglected).
 """
 
 from __future__ import annotations

@@ -4,16 +4,17 @@ r"""The 1-DoF case-study plant of Section IV-A: a mass against a spring, with fr
     m \ddot x = F + F_{ext} + F_f, \qquad F_{ext} = -k_e(t)\,(x - x_r), \qquad
     F_f = -\operatorname{sign}(\dot x)(c_v |\dot x| + F_c)          \quad (26), (27)
 
-Integration. The command :math:`F` is held over a sample (zero-order hold). Each sample is
-cut into ``substeps`` pieces over which :math:`k_e` is frozen at the piece's midpoint; within a
-piece the motion is integrated **exactly**: in slip the dynamics are the linear ODE
-:math:`m\ddot x + c_v \dot x + k_e x = F + k_e x_r \mp F_c`, solved in closed form, and the
-instant where the velocity reaches zero is located by root finding on that closed form. At
-zero velocity the mass sticks while the applied force satisfies
-:math:`|F - k_e (x - x_r)| \le F_c` (Coulomb stiction at the sliding level, the standard
-set-valued reading of sign(0)), and otherwise slips in the direction of that force. For a
-constant :math:`k_e` the result is exact up to round-off for any number of substeps; for a
-time-varying :math:`k_e` it converges as the substeps shrink (see the tests).
+Integration. The command :math:`F` is held over a sample (zero-order hold). A constant
+:math:`k_e` is integrated in one piece per sample; a time-varying one is frozen at the midpoint
+of each of ``substeps`` pieces. Within a piece the motion is integrated **exactly**: in slip the
+dynamics are the linear ODE :math:`m\ddot x + c_v \dot x + k_e x = F + k_e x_r \mp F_c`, solved
+in closed form, and the first instant where the velocity vanishes is also found in closed form
+(:func:`first_velocity_zero`), so the work per sample does not depend on the stiffness. At zero
+velocity the mass sticks while the applied force satisfies :math:`|F - k_e (x - x_r)| \le F_c`
+(Coulomb stiction at the sliding level, the standard set-valued reading of sign(0)), and
+otherwise slips in the direction of that force. For a constant :math:`k_e` the result is exact
+up to round-off; for a time-varying one it converges at second order as the pieces shrink
+(see the tests).
 """
 
 from __future__ import annotations
@@ -22,17 +23,38 @@ import math
 from collections.abc import Callable
 
 import numpy as np
-import scipy.optimize
+import scipy.linalg
 
-from unified_ic.exceptions import InvalidParameterError
+from unified_ic.exceptions import InvalidParameterError, UnifiedICError
 from unified_ic.plants.base import Plant
 from unified_ic.plants.sensors import WrenchSensor
 from unified_ic.task import WrenchMeasurement
 from unified_ic.validation import FloatArray, check_nonnegative, check_positive
 
-__all__ = ["MassSpringPlant", "propagate_linear"]
+__all__ = ["MassSpringPlant", "SimulationError", "first_velocity_zero", "propagate_linear"]
 
-_MAX_EVENTS_PER_PIECE = 16
+_MAX_EVENTS_PER_PIECE = 10_000
+
+
+class SimulationError(UnifiedICError, RuntimeError):
+    """The simulation cannot continue as asked (for example: endless stick-slip events)."""
+
+
+def _propagate_expm(
+    position: float,
+    velocity: float,
+    duration: float,
+    mass: float,
+    damping: float,
+    stiffness: float,
+    force: float,
+) -> tuple[float, float]:
+    generator = np.array(
+        [[0.0, 1.0, 0.0], [-stiffness / mass, -damping / mass, force / mass], [0.0, 0.0, 0.0]]
+    )
+    transition = scipy.linalg.expm(generator * duration)
+    state = transition @ np.array([position, velocity, 1.0])
+    return float(state[0]), float(state[1])  # fmt: skip
 
 
 def propagate_linear(
@@ -46,6 +68,10 @@ def propagate_linear(
 ) -> tuple[float, float]:
     r"""Exact solution of :math:`m \ddot x + c \dot x + k x = f` after ``duration`` [s].
 
+    Closed forms for every damping regime; for a stiffness so small that
+    :math:`k \tau^2 / m < 10^{-6}` (where the closed form would cancel digits) the augmented
+    matrix exponential is used instead.
+
     Args:
         position: :math:`x(0)` [m].
         velocity: :math:`\dot x(0)` [m/s].
@@ -57,9 +83,11 @@ def propagate_linear(
 
     Returns:
         :math:`(x(\tau), \dot x(\tau))`.
-    """
+    """  # fmt: skip
     tau = duration
     if stiffness > 0.0:
+        if stiffness * tau * tau < 1e-6 * mass:
+            return _propagate_expm(position, velocity, tau, mass, damping, stiffness, force)
         rest = force / stiffness
         offset = position - rest
         half = -0.5 * damping / mass
@@ -95,6 +123,53 @@ def propagate_linear(
         return new_position, new_velocity
     acceleration = force / mass
     return position + velocity * tau + 0.5 * acceleration * tau * tau, velocity + acceleration * tau
+
+
+def first_velocity_zero(
+    position: float, velocity: float, mass: float, damping: float, stiffness: float, force: float
+) -> float:
+    r"""First time :math:`\tau > 0` [s] at which the velocity of
+    :math:`m \ddot x + c \dot x + k x = f` vanishes, or ``inf`` if it never does.
+
+    In closed form: the velocity is :math:`e^{\sigma\tau}(a \cos\omega\tau + b \sin\omega\tau)`
+    (underdamped), :math:`\alpha e^{r_1\tau} + \beta e^{r_2\tau}` (overdamped, at most one
+    zero), :math:`(a + b\tau) e^{\sigma\tau}` (critical), or the k = 0 forms. A start at rest
+    (``velocity == 0``) does not count as a zero.
+    """  # fmt: skip
+    accel = (force - damping * velocity - stiffness * position) / mass  # v'(0)
+    if stiffness > 0.0:
+        half = -0.5 * damping / mass
+        natural_sq = stiffness / mass
+        disc = half * half - natural_sq
+        if disc < -1e-12 * natural_sq:
+            omega = math.sqrt(-disc)
+            a, b = velocity, (accel - half * velocity) / omega
+            phase = math.atan2(b, a) + 0.5 * math.pi  # a cos t + b sin t = R cos(t - atan2(b, a))
+            theta = phase % math.pi
+            if theta <= 1e-12:
+                theta = math.pi
+            return theta / omega
+        if disc > 1e-12 * natural_sq:
+            root = math.sqrt(disc)
+            fast_root = half - root
+            slow_root = natural_sq / fast_root  # product of the roots, without cancellation
+            alpha = (accel - fast_root * velocity) / (slow_root - fast_root)
+            beta = velocity - alpha
+            if alpha == 0.0 or -beta / alpha <= 1.0:
+                return math.inf
+            return math.log(-beta / alpha) / (slow_root - fast_root)
+        slope = accel - half * velocity
+        return -velocity / slope if slope != 0.0 and -velocity / slope > 0.0 else math.inf
+    if damping > 0.0:
+        terminal = force / damping
+        if velocity == terminal:
+            return math.inf
+        ratio = terminal / (terminal - velocity)  # e^{-c tau / m} at the zero
+        return -(mass / damping) * math.log(ratio) if 0.0 < ratio < 1.0 else math.inf
+    if accel == 0.0:
+        return math.inf
+    time = -velocity / accel
+    return time if time > 0.0 else math.inf
 
 
 class MassSpringPlant(Plant):
@@ -198,8 +273,8 @@ class MassSpringPlant(Plant):
         if not math.isfinite(force):
             raise InvalidParameterError("command", force, "a finite force")
         start = self._time
+        pieces = 1 if self.stiffness_is_constant else self.substeps
         stiffness_now = self.stiffness(start + 0.5 * self.dt)
-        pieces = max(self.substeps, math.ceil(self.dt * math.sqrt(stiffness_now / self.mass) / 1.5))
         piece = self.dt / pieces
         for index in range(pieces):
             middle = start + (index + 0.5) * piece
@@ -218,10 +293,12 @@ class MassSpringPlant(Plant):
         m, c, fc, xr = self.mass, self.viscous_friction, self.coulomb_friction, self.rest_position
         x, v = self._position, self._velocity
         remaining = duration
+        if fc == 0.0:
+            self._position, self._velocity = propagate_linear(
+                x, v, remaining, m, c, stiffness, force + stiffness * xr
+            )
+            return
         for _ in range(_MAX_EVENTS_PER_PIECE):
-            if fc == 0.0:
-                x, v = propagate_linear(x, v, remaining, m, c, stiffness, force + stiffness * xr)
-                break
             if v == 0.0:
                 applied = force - stiffness * (x - xr)
                 if abs(applied) <= fc:
@@ -230,28 +307,18 @@ class MassSpringPlant(Plant):
             else:
                 direction = 1.0 if v > 0.0 else -1.0
             drive = force + stiffness * xr - direction * fc
-            x_end, v_end = propagate_linear(x, v, remaining, m, c, stiffness, drive)
-            if direction * v_end > 0.0:
-                x, v = x_end, v_end
+            crossing = first_velocity_zero(x, v, m, c, stiffness, drive)
+            if crossing >= remaining:
+                x, v = propagate_linear(x, v, remaining, m, c, stiffness, drive)
+                if direction * v < 0.0:  # round-off at the end of the piece
+                    v = 0.0
                 break
-
-            def signed_velocity(
-                tau: float,
-                x: float = x,
-                v: float = v,
-                drive: float = drive,
-                sign: float = direction,
-            ) -> float:
-                return sign * propagate_linear(x, v, tau, m, c, stiffness, drive)[1]
-
-            lower = 0.0 if v != 0.0 else remaining * 1e-12
-            if signed_velocity(lower) <= 0.0:  # round-off at breakaway: treat as stuck
-                v = 0.0
-                break
-            crossing = float(scipy.optimize.brentq(signed_velocity, lower, remaining, xtol=1e-15))
             x = propagate_linear(x, v, crossing, m, c, stiffness, drive)[0]
             v = 0.0
             remaining -= crossing
-            if remaining <= 0.0:
-                break
+        else:
+            raise SimulationError(
+                f"more than {_MAX_EVENTS_PER_PIECE} stick-slip events in one piece at "
+                f"t = {self._time:g} s: reduce dt or use more substeps"
+            )
         self._position, self._velocity = x, v

@@ -1,0 +1,263 @@
+r"""The switched system as the controllers run it: sampled, with zero-order hold.
+
+The continuous analysis of :mod:`unified_ic.analysis.hybrid_system` is the paper's. The
+controllers, however, run at a sampling period :math:`\Delta t`; with the paper's stiff
+position loop (:math:`\sqrt{k_p/m}\,\Delta t = 1` at 1 kHz) the sampled closed loop differs
+noticeably. This module builds the exact discrete-time model of the implementation on the
+ideal plant (the spring environment, no friction, no noise):
+
+- plant: :math:`z = (e, \dot e)` advanced by the exact zero-order-hold discretization;
+- measured force :math:`\tilde F_k = -K_e e_{k - N_d}` with a delay of :math:`N_d` samples,
+  and its backward difference :math:`(\tilde F_k - \tilde F_{k-1}) / \Delta t`: the state
+  carries the history :math:`h_k = (e_{k-1}, \dots, e_{k-N_d-1})`;
+- impedance samples: :math:`F_k` from eq. (3); admittance samples: the filter state
+  :math:`w = (e_d, \dot e_d)` advanced by the same exact discretization as
+  :class:`~unified_ic.controllers.AdmittanceFilter`, :math:`F_k` from eq. (4);
+- the period: the first :math:`N_i = \lfloor (1-n) N + 1/2 \rfloor` of :math:`N = \delta/\Delta t`
+  samples are impedance samples; at sample :math:`N_i` the filter is reset by the
+  controllers' own law (11) from the sample's state, then :math:`N - N_i` admittance samples.
+
+The one-period map :math:`\Phi_s` acts on :math:`\xi = (z, h)`; the sampled closed loop is
+exponentially stable iff :math:`\rho(\Phi_s) < 1`. As :math:`\Delta t \to 0` (no delay)
+:math:`\rho(\Phi_s) \to \rho(\Phi)` of the continuous analysis (tests check it).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+import numpy.typing as npt
+import scipy.linalg
+
+from unified_ic.analysis.hybrid_system import LinearHybridSystem
+from unified_ic.controllers.hybrid import impedance_samples
+from unified_ic.controllers.laws import (
+    error_acceleration,
+    impedance_force,
+    impedance_force_rate,
+    reset_admittance_state,
+)
+from unified_ic.exceptions import InvalidParameterError
+from unified_ic.validation import FloatArray, check_fraction, check_positive, samples_in
+
+__all__ = ["SampledHybridSystem", "sampled_stability_map"]
+
+
+@dataclass(frozen=True, eq=False)
+class SampledHybridSystem:
+    """The sampled implementation of the switched system for one environment stiffness.
+
+    Attributes:
+        continuous: The continuous system (plant, gains, stiffness).
+        dt: Sampling period [s].
+        delay_samples: Delay of the force measurement [samples].
+    """
+
+    continuous: LinearHybridSystem
+    dt: float
+    delay_samples: int = 0
+
+    def __post_init__(self) -> None:
+        check_positive("dt", self.dt)
+        if int(self.delay_samples) != self.delay_samples or self.delay_samples < 0:
+            raise InvalidParameterError("delay_samples", self.delay_samples, "an integer >= 0")
+
+    # -- sizes ---------------------------------------------------------------------------
+    @property
+    def dimension(self) -> int:
+        return self.continuous.dimension
+
+    @property
+    def history(self) -> int:
+        """Number of past errors kept: the delay plus one for the force's backward difference."""
+        return self.delay_samples + 1
+
+    @property
+    def state_size(self) -> int:
+        """Size of :math:`\\xi = (e, \\dot e, e_{k-1}, \\dots)`."""
+        return (2 + self.history) * self.dimension
+
+    # -- building blocks -----------------------------------------------------------------
+    @cached_property
+    def _plant(self) -> tuple[FloatArray, FloatArray]:
+        d = self.dimension
+        system = self.continuous
+        generator = np.zeros((3 * d, 3 * d))
+        generator[:d, d : 2 * d] = np.eye(d)
+        inverse_mass = np.linalg.inv(system.plant_inertia)
+        generator[d : 2 * d, :d] = -inverse_mass @ system.environment_stiffness
+        generator[d : 2 * d, 2 * d :] = inverse_mass
+        discrete = scipy.linalg.expm(generator * self.dt)
+        return discrete[: 2 * d, : 2 * d], discrete[: 2 * d, 2 * d :]
+
+    @cached_property
+    def _filter(self) -> tuple[FloatArray, FloatArray]:
+        d = self.dimension
+        target = self.continuous.target
+        inverse_inertia = np.linalg.inv(self.continuous.desired_inertia)
+        generator = np.zeros((3 * d, 3 * d))
+        generator[:d, d : 2 * d] = np.eye(d)
+        generator[d : 2 * d, :d] = -inverse_inertia @ target.stiffness
+        generator[d : 2 * d, d : 2 * d] = -inverse_inertia @ target.damping
+        generator[d : 2 * d, 2 * d :] = inverse_inertia
+        discrete = scipy.linalg.expm(generator * self.dt)
+        return discrete[: 2 * d, : 2 * d], discrete[: 2 * d, 2 * d :]
+
+    def _measured(self, xi: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Measured force now and one sample ago, from the state."""
+        d, delay = self.dimension, self.delay_samples
+        stiffness = self.continuous.environment_stiffness
+        now = xi[:d] if delay == 0 else xi[(2 + delay - 1) * d : (2 + delay) * d]
+        before = xi[(2 + delay) * d : (3 + delay) * d]
+        return -stiffness @ now, -stiffness @ before
+
+    def _impedance_force(self, xi: FloatArray) -> FloatArray:
+        d, system = self.dimension, self.continuous
+        wrench, _ = self._measured(xi)
+        return impedance_force(
+            xi[:d], xi[d : 2 * d], wrench, system.inertia_ratio, system.model_inertia,
+            np.zeros(d), system.target.damping, system.target.stiffness,
+        )  # fmt: skip
+
+    def _basis_map(self, function: object, rows: int) -> FloatArray:
+        columns = []
+        for j in range(self.state_size):
+            basis = np.zeros(self.state_size)
+            basis[j] = 1.0
+            columns.append(function(basis))  # type: ignore[operator]
+        return np.column_stack(columns).reshape(rows, self.state_size)
+
+    def _shift(self) -> FloatArray:
+        """Rows of the next history (e_k, e_{k-1}, ...) in terms of xi."""
+        d, size = self.dimension, self.state_size
+        shift = np.zeros((self.history * d, size))
+        shift[:d, :d] = np.eye(d)
+        for i in range(1, self.history):
+            shift[i * d : (i + 1) * d, (1 + i) * d : (2 + i) * d] = np.eye(d)
+        return shift
+
+    # -- per-sample transitions ------------------------------------------------------------
+    @cached_property
+    def impedance_step(self) -> FloatArray:
+        """:math:`\\xi_{k+1} = A_{imp} \\xi_k` for an impedance sample."""
+        d = self.dimension
+        plant, plant_input = self._plant
+        force = self._basis_map(self._impedance_force, d)
+        top = np.hstack([plant, np.zeros((2 * d, self.state_size - 2 * d))]) + plant_input @ force
+        return np.vstack([top, self._shift()])
+
+    @cached_property
+    def admittance_step(self) -> FloatArray:
+        """:math:`(\\xi, w)_{k+1} = A_{adm} (\\xi, w)_k` for an admittance sample."""
+        d, size = self.dimension, self.state_size
+        gains = self.continuous.position_gains
+        plant, plant_input = self._plant
+        filter_transition, filter_input = self._filter
+        step = np.zeros((size + 2 * d, size + 2 * d))
+        # F = K_p (e_d - e) - K_v de
+        force = np.zeros((d, size + 2 * d))
+        force[:, :d] = -gains.stiffness
+        force[:, d : 2 * d] = -gains.damping
+        force[:, size : size + d] = gains.stiffness
+        step[: 2 * d, : 2 * d] = plant
+        step[: 2 * d] += plant_input @ force
+        step[2 * d : size, :size] = self._shift()
+        measured = self._basis_map(lambda xi: self._measured(xi)[0], d)
+        step[size:, :size] = filter_input @ measured
+        step[size:, size:] = filter_transition
+        return step
+
+    @cached_property
+    def reset(self) -> FloatArray:
+        """:math:`(\\xi, w) = R\\, \\xi` at the switch: the law (11) from the sample's state."""
+        d, system = self.dimension, self.continuous
+        gains = system.position_gains
+
+        def filter_state(xi: FloatArray) -> FloatArray:
+            wrench, previous = self._measured(xi)
+            force = self._impedance_force(xi)
+            accel = error_acceleration(force, wrench, system.model_inertia, np.zeros(d))
+            rate = impedance_force_rate(
+                xi[d : 2 * d], accel, (wrench - previous) / self.dt, system.inertia_ratio,
+                system.target.damping, system.target.stiffness,
+            )  # fmt: skip
+            desired, desired_rate = reset_admittance_state(
+                xi[:d], xi[d : 2 * d], force, rate, accel, gains.stiffness, gains.damping
+            )
+            return np.concatenate([desired, desired_rate])
+
+        return np.vstack([np.eye(self.state_size), self._basis_map(filter_state, 2 * d)])
+
+    # -- one period ------------------------------------------------------------------------
+    def monodromy(self, n: float, delta: float) -> FloatArray:
+        """:math:`\\Phi_s`: the state :math:`\\xi` one period later."""
+        n = check_fraction("n", n)
+        period = samples_in("delta", delta, self.dt)
+        impedance = impedance_samples(n, period)
+        admittance = period - impedance
+        result = np.linalg.matrix_power(self.impedance_step, impedance)
+        if admittance > 0:
+            drop = np.hstack(
+                [np.eye(self.state_size), np.zeros((self.state_size, 2 * self.dimension))]
+            )
+            result = (
+                drop @ np.linalg.matrix_power(self.admittance_step, admittance) @ self.reset
+            ) @ result
+        return result
+
+    def spectral_radius(self, n: float, delta: float) -> float:
+        """:math:`\\rho(\\Phi_s)`; the sampled closed loop is stable iff it is < 1."""
+        return float(np.max(np.abs(np.linalg.eigvals(self.monodromy(n, delta)))))
+
+    def is_stable(self, n: float, delta: float) -> bool:
+        return self.spectral_radius(n, delta) < 1.0
+
+
+def sampled_stability_map(
+    system_for: Callable[[float], SampledHybridSystem],
+    stiffnesses: npt.ArrayLike,
+    ns: npt.ArrayLike,
+    deltas: npt.ArrayLike,
+) -> FloatArray:
+    """:math:`\\rho(\\Phi_s)` on the grid deltas x ns x stiffnesses, shape (D, N, K).
+
+    Per stiffness the per-sample matrices are fixed; their powers are computed once up to
+    the longest period and every (n, delta) is a product of three of them.
+    """
+    k_values = np.asarray(stiffnesses, dtype=float).reshape(-1)
+    n_values = np.asarray(ns, dtype=float).reshape(-1)
+    d_values = np.asarray(deltas, dtype=float).reshape(-1)
+    radius = np.empty((d_values.size, n_values.size, k_values.size))
+    for index, stiffness in enumerate(k_values):
+        system = system_for(float(stiffness))
+        periods = [samples_in("delta", delta, system.dt) for delta in d_values]
+        longest = max(periods)
+        impedance_powers = [np.eye(system.state_size)]
+        admittance_powers = [np.eye(system.state_size + 2 * system.dimension)]
+        for _ in range(longest):
+            impedance_powers.append(system.impedance_step @ impedance_powers[-1])
+            admittance_powers.append(system.admittance_step @ admittance_powers[-1])
+        size = system.state_size
+        reset = system.reset
+        matrices = []
+        for period in periods:
+            for n in n_values:
+                impedance = impedance_samples(check_fraction("n", float(n)), period)
+                admittance = period - impedance
+                result = impedance_powers[impedance]
+                if admittance > 0:
+                    result = (admittance_powers[admittance] @ reset)[:size] @ result
+                matrices.append(result)
+        eigenvalues = np.linalg.eigvals(np.array(matrices))
+        radius[:, :, index] = np.max(np.abs(eigenvalues), axis=-1).reshape(
+            d_values.size, n_values.size
+        )
+    if not np.all(np.isfinite(radius)):
+        raise InvalidParameterError(
+            "stiffnesses", f"[{k_values.min():g}, {k_values.max():g}]",
+            "a range where the sampled system is numerically meaningful (finite radii)",
+        )  # fmt: skip
+    return radius
