@@ -38,10 +38,24 @@ def test_admittance_filter_is_the_exact_zoh_solution():
     filt.set_state(np.array([0.0]), np.array([0.0]))
     x, v = 0.0, 0.0
     for _ in range(500):
-        filt.advance(np.array([2.0]), np.array([1.0]), np.zeros(1), np.zeros(1))
+        filt.advance(np.array([2.0]), TaskReference(np.array([1.0]), np.zeros(1), np.zeros(1)))
         x, v = propagate_linear(x, v, 1e-3, 0.8, 12.5, 100.0, 2.0 + 100.0 * 1.0)
     assert filt.position[0] == pytest.approx(x, rel=1e-10)
     assert filt.velocity[0] == pytest.approx(v, rel=1e-9, abs=1e-12)
+
+
+def test_filter_with_the_model_inertia_converges_to_the_exact_solution():
+    """M_d = Lambda: the trapezoidal advance is second-order accurate."""
+    errors = []
+    for dt in (1e-3, 5e-4):
+        filt = AdmittanceFilter(TargetImpedance(None, 12.5, 100.0), dt)
+        filt.set_state(np.array([0.0]), np.array([0.0]))
+        reference = TaskReference(np.array([1.0]), np.zeros(1), np.zeros(1))
+        for _ in range(round(0.5 / dt)):
+            filt.advance(np.array([2.0]), reference, np.array([[0.8]]))
+        x, _ = propagate_linear(0.0, 0.0, 0.5, 0.8, 12.5, 100.0, 2.0 + 100.0)
+        errors.append(abs(filt.position[0] - x))
+    assert errors[0] < 1e-5 and errors[0] / errors[1] == pytest.approx(4.0, rel=0.1)
 
 
 def test_mode_pattern_and_duty_cycle_quantization(nominal):
@@ -223,8 +237,13 @@ def test_bad_controller_settings_raise(nominal):
         make_hybrid(nominal, 1e-3, -0.02, 0.5)
     with pytest.raises(UnknownNameError, match="continuous"):
         make_hybrid(nominal, 1e-3, 0.02, 0.5, reset_map="teleport")
-    with pytest.raises(InvalidParameterError, match="M_d"):
-        AdmittanceController(TargetImpedance(None, 1.0, 1.0), PositionLoopGains(1.0, 1.0), 1e-3)
+    from unified_ic.exceptions import DimensionError
+    from unified_ic.spaces import PoseSpace
+
+    with pytest.raises(DimensionError, match="space"):
+        AdmittanceController(
+            TargetImpedance(None, 1.0, 1.0), PositionLoopGains(1.0, 1.0), 1e-3, PoseSpace()
+        )
 
 
 def test_impedance_with_model_inertia_needs_no_force():

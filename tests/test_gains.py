@@ -66,3 +66,20 @@ def test_gain_matrices_cannot_be_changed_behind_the_validation():
     gains = PositionLoopGains(1e5, 600.0)
     with pytest.raises(ValueError, match="read-only"):
         gains.stiffness[0, 0] = -1.0
+
+
+def test_errors_survive_pickling_across_processes():
+    """Sweeps run in worker processes: their errors must come back intact."""
+    import pickle
+
+    from unified_ic.exceptions import DimensionError, UnknownNameError
+    from unified_ic.robots.settings import SettingsFileError
+
+    for error in (
+        InvalidParameterError("n", 1.5, "0 <= n <= 1"),
+        DimensionError("q", (3,), "(7,)"),
+        UnknownNameError("robot", "ur5", ["panda"]),
+        SettingsFileError("robots/x.toml", "is not valid TOML"),
+    ):
+        copy = pickle.loads(pickle.dumps(error))
+        assert type(copy) is type(error) and str(copy) == str(error)

@@ -36,6 +36,9 @@ class InvalidParameterError(UnifiedICError, ValueError):
         self.allowed = allowed
         super().__init__(f"{name} = {_short(value)} is not allowed: expected {allowed}")
 
+    def __reduce__(self) -> tuple[type, tuple[object, ...]]:  # picklable across processes
+        return (type(self), (self.name, self.value, self.allowed))
+
 
 class DimensionError(UnifiedICError, ValueError):
     """An array has the wrong shape."""
@@ -46,6 +49,9 @@ class DimensionError(UnifiedICError, ValueError):
         self.expected = expected
         super().__init__(f"{name} has shape {shape}: expected {expected}")
 
+    def __reduce__(self) -> tuple[type, tuple[object, ...]]:
+        return (type(self), (self.name, self.shape, self.expected))
+
 
 class UnknownNameError(UnifiedICError, KeyError):
     """A name (controller, robot, frame, scenario, key...) is not one of the known ones."""
@@ -55,6 +61,9 @@ class UnknownNameError(UnifiedICError, KeyError):
         self.name = name
         self.available = sorted(available)
         super().__init__(name)
+
+    def __reduce__(self) -> tuple[type, tuple[object, ...]]:
+        return (type(self), (self.kind, self.name, self.available))
 
     def __str__(self) -> str:
         names = ", ".join(self.available) or "(none)"

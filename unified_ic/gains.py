@@ -15,7 +15,12 @@ import numpy.typing as npt
 from unified_ic.exceptions import InvalidParameterError
 from unified_ic.validation import FloatArray, as_gain_matrix, check_positive
 
-__all__ = ["PositionLoopGains", "TargetImpedance", "damping_for_ratio"]
+__all__ = [
+    "InertiaShapedGains",
+    "PositionLoopGains",
+    "TargetImpedance",
+    "damping_for_ratio",
+]
 
 
 def _sqrt_spd(matrix: FloatArray) -> FloatArray:
@@ -144,6 +149,10 @@ class PositionLoopGains:
             self, "damping", _frozen(as_gain_matrix("K_v", damping, d, strict=False))
         )
 
+    def matrices(self, task_inertia: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """:math:`(K_p, K_v)` for the model's current task inertia (fixed gains ignore it)."""
+        return self.stiffness, self.damping
+
     @classmethod
     def with_damping_ratio(
         cls,
@@ -159,3 +168,36 @@ class PositionLoopGains:
         inertia_matrix = as_gain_matrix("inertia", inertia, d)
         damping = damping_for_ratio(inertia_matrix, stiffness_matrix, damping_ratio)
         return cls(stiffness_matrix, damping, dimension=d)
+
+
+@dataclass(frozen=True)
+class InertiaShapedGains:
+    r"""Position-loop gains proportional to the model's task inertia.
+
+    .. math::  K_p = \omega^2 \Lambda(q), \qquad K_v = 2 \zeta \omega \Lambda(q)
+
+    so that every task direction, in every posture, is a second-order loop of bandwidth
+    :math:`\omega` and damping ratio :math:`\zeta`; the sampled loop is stable for
+    :math:`\omega \Delta t` below about 1 (the paper's 1-DoF loop has
+    :math:`\sqrt{k_p/m}\,\Delta t = 1` at 1 kHz).
+
+    Attributes:
+        bandwidth: :math:`\omega` [rad/s].
+        damping_ratio: :math:`\zeta`.
+        dimension: Size of the task space.
+    """
+
+    bandwidth: float
+    damping_ratio: float = 0.7
+    dimension: int = 6
+
+    def __post_init__(self) -> None:
+        check_positive("bandwidth", self.bandwidth)
+        check_positive("damping_ratio", self.damping_ratio)
+        if int(self.dimension) != self.dimension or self.dimension < 1:
+            raise InvalidParameterError("dimension", self.dimension, "an integer >= 1")
+
+    def matrices(self, task_inertia: FloatArray) -> tuple[FloatArray, FloatArray]:
+        r""":math:`(K_p, K_v)` for the task inertia :math:`\Lambda` (d x d)."""
+        omega = self.bandwidth
+        return omega * omega * task_inertia, 2.0 * self.damping_ratio * omega * task_inertia

@@ -21,11 +21,14 @@ class TaskState(NamedTuple):
         velocity: Task velocity :math:`\\dot x`, shape (d,) [m/s].
         inertia: The controller model's task inertia :math:`\\Lambda` (the paper's
             :math:`\\hat m`), shape (d, d) [kg].
+        inverse_inertia: :math:`\\Lambda^{-1}` if the model has it at hand (saves a solve);
+            ``None`` to let the controllers solve with :attr:`inertia`.
     """
 
     position: FloatArray
     velocity: FloatArray
     inertia: FloatArray
+    inverse_inertia: FloatArray | None = None
 
 
 class TaskReference(NamedTuple):

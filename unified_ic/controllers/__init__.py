@@ -17,6 +17,7 @@ from unified_ic.controllers.schedules import (
     TimeVaryingDutyCycle,
 )
 from unified_ic.controllers.stiffness import (
+    ContactStiffnessEstimator,
     KnownStiffness,
     RecursiveStiffnessEstimator,
     StiffnessSource,
@@ -29,6 +30,7 @@ __all__ = [
     "AdmittanceController",
     "AdmittanceFilter",
     "ConstantDutyCycle",
+    "ContactStiffnessEstimator",
     "ControlMode",
     "DutyCycleSchedule",
     "HybridController",

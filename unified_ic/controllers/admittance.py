@@ -10,7 +10,8 @@ from unified_ic.controllers.laws import (
     reset_admittance_state,
 )
 from unified_ic.exceptions import DimensionError
-from unified_ic.gains import PositionLoopGains, TargetImpedance
+from unified_ic.gains import InertiaShapedGains, PositionLoopGains, TargetImpedance
+from unified_ic.spaces import TaskSpace
 from unified_ic.task import TaskReference, TaskState, WrenchMeasurement
 from unified_ic.validation import FloatArray
 
@@ -28,13 +29,19 @@ class AdmittanceController(InteractionController):
     :math:`x_d = x`, :math:`\dot x_d = \dot x`.
 
     Args:
-        target: Desired impedance (2); the filter needs a fixed :math:`M_d`.
-        position_gains: :math:`K_p, K_v` of the position loop (4).
+        target: Desired impedance (2); ``inertia=None`` uses the model's task inertia.
+        position_gains: :math:`K_p, K_v` of the position loop (4): fixed, or shaped by the
+            model's task inertia.
         dt: Sampling period [s].
+        space: Task space that forms the errors (default Euclidean).
     """
 
     def __init__(
-        self, target: TargetImpedance, position_gains: PositionLoopGains, dt: float
+        self,
+        target: TargetImpedance,
+        position_gains: PositionLoopGains | InertiaShapedGains,
+        dt: float,
+        space: TaskSpace | None = None,
     ) -> None:
         super().__init__(dt, target.dimension)
         if position_gains.dimension != target.dimension:
@@ -43,7 +50,8 @@ class AdmittanceController(InteractionController):
             )
         self.target = target
         self.position_gains = position_gains
-        self.filter = AdmittanceFilter(target, dt)
+        self.filter = AdmittanceFilter(target, dt, space)
+        self.space = self.filter.space
         self.mode = ADMITTANCE
         self.duty_cycle = 1.0
         self._started = False
@@ -66,34 +74,45 @@ class AdmittanceController(InteractionController):
         force_rate: FloatArray,
     ) -> None:
         r"""Apply the reset map :math:`S_{ai}` (11): continue ``force`` and ``force_rate``."""
-        error = state.position - reference.position
+        error = self.space.difference(state.position, reference.position)
         error_rate = state.velocity - reference.velocity
         error_accel = error_acceleration(
-            force, measurement.wrench, state.inertia, reference.acceleration
+            force, measurement.wrench, state.inertia, reference.acceleration, state.inverse_inertia
         )
+        stiffness, damping = self.position_gains.matrices(state.inertia)
         desired_error, desired_error_rate = reset_admittance_state(
-            error,
-            error_rate,
-            force,
-            force_rate,
-            error_accel,
-            self.position_gains.stiffness,
-            self.position_gains.damping,
+            error, error_rate, force, force_rate, error_accel, stiffness, damping
         )
         self.filter.set_state(
-            reference.position + desired_error, reference.velocity + desired_error_rate
+            self.space.retract(reference.position, desired_error),
+            reference.velocity + desired_error_rate,
         )
         self._started = True
 
     def force(self, state: TaskState, reference: TaskReference) -> FloatArray:
         """The position-loop force (4) [N] for the current filter state."""
+        stiffness, damping = self.position_gains.matrices(state.inertia)
         return position_loop_force(
-            state.position - reference.position,
+            self.space.difference(state.position, reference.position),
             state.velocity - reference.velocity,
-            self.filter.position - reference.position,
-            self.position_gains.stiffness,
-            self.position_gains.damping,
+            self.filter.error(reference)[0],
+            stiffness,
+            damping,
         )
+
+    def _step_force(
+        self, state: TaskState, reference: TaskReference
+    ) -> tuple[FloatArray, tuple[FloatArray, FloatArray]]:
+        filter_error = self.filter.error(reference)
+        stiffness, damping = self.position_gains.matrices(state.inertia)
+        force = position_loop_force(
+            self.space.difference(state.position, reference.position),
+            state.velocity - reference.velocity,
+            filter_error[0],
+            stiffness,
+            damping,
+        )
+        return force, filter_error
 
     def step(
         self,
@@ -105,8 +124,6 @@ class AdmittanceController(InteractionController):
         """Commanded task force [N]; then the filter advances one sample."""
         if not self._started:
             self.start_at_motion(state)
-        force = self.force(state, reference)
-        self.filter.advance(
-            measurement.wrench, reference.position, reference.velocity, reference.acceleration
-        )
+        force, filter_error = self._step_force(state, reference)
+        self.filter.advance(measurement.wrench, reference, state.inertia, filter_error)
         return force

@@ -1,84 +1,130 @@
-r"""The admittance filter of eq. (6), discretized exactly for a zero-order-held input."""
+r"""The admittance filter of eq. (6), in error coordinates on a task space."""
 
 from __future__ import annotations
 
 import numpy as np
 import scipy.linalg
+import scipy.linalg.lapack
 
-from unified_ic.exceptions import InvalidParameterError
+from unified_ic.exceptions import DimensionError
 from unified_ic.gains import TargetImpedance
+from unified_ic.spaces import EuclideanSpace, TaskSpace
+from unified_ic.task import TaskReference
 from unified_ic.validation import FloatArray, check_positive
 
 __all__ = ["AdmittanceFilter"]
+
+_posv = scipy.linalg.lapack.dposv
 
 
 class AdmittanceFilter:
     r"""Virtual desired motion :math:`x_d` driven by the measured external force.
 
     .. math::
-        M_d (\ddot x_d - \ddot x_0) + D_d (\dot x_d - \dot x_0) + K_d (x_d - x_0) = F_{ext}
+        M_d \ddot e_d + D_d \dot e_d + K_d e_d = F_{ext}, \qquad
+        e_d = x_d \ominus x_0,\; \dot e_d = \dot x_d - \dot x_0                \quad (6)
 
-    The state :math:`(x_d, \dot x_d)` is kept in absolute task coordinates, so a step of the
-    virtual equilibrium :math:`x_0` moves :math:`x_d` continuously (as in the paper's case
-    study), while :math:`e_d = x_d - x_0` jumps. Over one sample the inputs
-    :math:`(F_{ext}, x_0, \dot x_0, \ddot x_0)` are held, and the linear ODE is advanced by its
-    exact zero-order-hold discretization (one matrix exponential at construction).
+    The filter keeps :math:`x_d` as a point of the task space and its velocity. Each sample it
+    forms :math:`(e_d, \dot e_d)` against the current :math:`x_0`, advances (6) over one
+    sample with :math:`F_{ext}` held, and places :math:`x_d` again relative to where
+    :math:`x_0` will be after the sample (:math:`x_0 \oplus (\dot x_0 \Delta t +
+    \ddot x_0 \Delta t^2/2)`). For a smooth reference this is (6) exactly; a step of
+    :math:`x_0` leaves :math:`x_d` where it was (as in the paper's case study, where
+    :math:`e_d` jumps with the step).
+
+    With a fixed :math:`M_d` the advance is the exact zero-order-hold solution (one matrix
+    exponential at construction). With ``target.inertia is None`` (:math:`M_d = \Lambda`,
+    the model's task inertia, which varies with the posture) each advance uses the
+    trapezoidal rule with the :math:`\Lambda` of that sample: A-stable and second-order
+    accurate, and the filter's bandwidth is far below :math:`1/\Delta t`.
 
     Args:
-        target: The desired impedance; its inertia must be a fixed matrix.
+        target: The desired impedance (2).
         dt: Sampling period [s].
+        space: The task space (default Euclidean of the target's dimension).
     """
 
-    def __init__(self, target: TargetImpedance, dt: float) -> None:
-        if target.inertia is None:
-            raise InvalidParameterError(
-                "M_d", "model inertia", "a fixed inertia matrix for the admittance filter"
-            )
+    def __init__(self, target: TargetImpedance, dt: float, space: TaskSpace | None = None) -> None:
         self.dt = check_positive("dt", dt)
         self.target = target
         d = target.dimension
-        inverse_inertia = np.linalg.inv(target.inertia)
-        generator = np.zeros((3 * d, 3 * d))
-        generator[:d, d : 2 * d] = np.eye(d)
-        generator[d : 2 * d, :d] = -inverse_inertia @ target.stiffness
-        generator[d : 2 * d, d : 2 * d] = -inverse_inertia @ target.damping
-        generator[d : 2 * d, 2 * d :] = inverse_inertia
-        discrete = scipy.linalg.expm(generator * self.dt)
-        self._transition = discrete[: 2 * d, : 2 * d].copy()
-        self._input = discrete[: 2 * d, 2 * d :].copy()
+        self.space = space if space is not None else EuclideanSpace(d)
+        if self.space.dimension != d:
+            raise DimensionError("space", (self.space.dimension,), f"({d},) as the target")
         self._dimension = d
-        self._inertia: FloatArray = target.inertia
-        self._state = np.zeros(2 * d)
+        if target.inertia is not None:
+            inverse_inertia = np.linalg.inv(target.inertia)
+            generator = np.zeros((3 * d, 3 * d))
+            generator[:d, d : 2 * d] = np.eye(d)
+            generator[d : 2 * d, :d] = -inverse_inertia @ target.stiffness
+            generator[d : 2 * d, d : 2 * d] = -inverse_inertia @ target.damping
+            generator[d : 2 * d, 2 * d :] = inverse_inertia
+            discrete = scipy.linalg.expm(generator * self.dt)
+            self._transition: FloatArray | None = discrete[: 2 * d, : 2 * d].copy()
+            self._input: FloatArray | None = discrete[: 2 * d, 2 * d :].copy()
+        else:
+            self._transition = self._input = None
+        self._position: FloatArray = np.zeros(d)
+        self._velocity: FloatArray = np.zeros(d)
 
     @property
     def position(self) -> FloatArray:
-        """:math:`x_d` [m] (a copy)."""
-        return self._state[: self._dimension].copy()
+        """:math:`x_d`, a point of the task space (a copy)."""
+        return self._position.copy()
 
     @property
     def velocity(self) -> FloatArray:
-        r""":math:`\dot x_d` [m/s] (a copy)."""
-        return self._state[self._dimension :].copy()
+        r""":math:`\dot x_d` (a copy)."""
+        return self._velocity.copy()
 
     def set_state(self, position: FloatArray, velocity: FloatArray) -> None:
-        r"""Set :math:`(x_d, \dot x_d)` [m], [m/s]."""
-        d = self._dimension
-        self._state[:d] = position
-        self._state[d:] = velocity
+        r"""Set :math:`(x_d, \dot x_d)`."""
+        self._position = np.array(position, dtype=float)
+        self._velocity = np.array(velocity, dtype=float)
+
+    def error(self, reference: TaskReference) -> tuple[FloatArray, FloatArray]:
+        r""":math:`(e_d, \dot e_d)` relative to ``reference``."""
+        return (
+            self.space.difference(self._position, reference.position),
+            self._velocity - reference.velocity,
+        )
 
     def advance(
         self,
         wrench_ext: FloatArray,
-        reference_position: FloatArray,
-        reference_velocity: FloatArray,
-        reference_acceleration: FloatArray,
+        reference: TaskReference,
+        model_inertia: FloatArray | None = None,
+        known_error: tuple[FloatArray, FloatArray] | None = None,
     ) -> None:
-        """Advance the filter by one sample with the inputs held."""
-        target = self.target
-        forcing = (
-            wrench_ext
-            + target.stiffness @ reference_position
-            + target.damping @ reference_velocity
-            + self._inertia @ reference_acceleration
-        )
-        self._state = self._transition @ self._state + self._input @ forcing
+        """Advance one sample with ``wrench_ext`` held; ``model_inertia`` is the model's
+        task inertia, needed when the target's inertia is the model's; ``known_error`` is
+        :meth:`error` for this reference if the caller has it already."""
+        error, error_rate = self.error(reference) if known_error is None else known_error
+        dt = self.dt
+        if self._transition is not None and self._input is not None:
+            state = self._transition @ np.concatenate([error, error_rate])
+            state += self._input @ wrench_ext
+            error, error_rate = state[: self._dimension], state[self._dimension :]
+        else:
+            if model_inertia is None:
+                raise DimensionError("model_inertia", (0,), "the model's task inertia")
+            damping, stiffness = self.target.damping, self.target.stiffness
+            quarter = 0.25 * dt * dt
+            left = model_inertia + 0.5 * dt * damping + quarter * stiffness
+            right = model_inertia - 0.5 * dt * damping - quarter * stiffness
+            new_rate, info = _posv(
+                left, right @ error_rate + dt * (wrench_ext - stiffness @ error)
+            )[1:]
+            if info != 0:  # not positive definite: fall back to a general solve
+                new_rate = np.linalg.solve(
+                    left, right @ error_rate + dt * (wrench_ext - stiffness @ error)
+                )
+            error = error + 0.5 * dt * (error_rate + new_rate)
+            error_rate = new_rate
+        if reference.velocity.any() or reference.acceleration.any():
+            drift = reference.velocity * dt + 0.5 * dt * dt * reference.acceleration
+            anchor = self.space.retract(reference.position, drift)
+        else:
+            anchor = reference.position
+        self._position = self.space.retract(anchor, error)
+        self._velocity = reference.velocity + reference.acceleration * dt + error_rate

@@ -10,7 +10,9 @@ from unified_ic.controllers.laws import (
     impedance_force,
     impedance_force_rate,
 )
+from unified_ic.exceptions import DimensionError
 from unified_ic.gains import TargetImpedance
+from unified_ic.spaces import EuclideanSpace, TaskSpace
 from unified_ic.task import TaskReference, TaskState, WrenchMeasurement
 from unified_ic.validation import FloatArray
 
@@ -30,11 +32,15 @@ class ImpedanceController(InteractionController):
     Args:
         target: Desired impedance (2).
         dt: Sampling period [s].
+        space: Task space that forms the errors (default Euclidean).
     """
 
-    def __init__(self, target: TargetImpedance, dt: float) -> None:
+    def __init__(self, target: TargetImpedance, dt: float, space: TaskSpace | None = None) -> None:
         super().__init__(dt, target.dimension)
         self.target = target
+        self.space = space if space is not None else EuclideanSpace(target.dimension)
+        if self.space.dimension != target.dimension:
+            raise DimensionError("space", (self.space.dimension,), f"({target.dimension},)")
         self._inverse_inertia = None if target.inertia is None else np.linalg.inv(target.inertia)
         self.mode = IMPEDANCE
         self.duty_cycle = 0.0
@@ -52,9 +58,17 @@ class ImpedanceController(InteractionController):
         self, state: TaskState, reference: TaskReference, measurement: WrenchMeasurement
     ) -> FloatArray:
         """The impedance force (3) [N] for this sample."""
+        error = self.space.difference(state.position, reference.position)
+        error_rate = state.velocity - reference.velocity
+        if self._inverse_inertia is None:  # M_d = Lambda: (3) needs no measured force
+            target = self.target
+            force = state.inertia @ reference.acceleration
+            force -= target.damping @ error_rate
+            force -= target.stiffness @ error
+            return force
         return impedance_force(
-            state.position - reference.position,
-            state.velocity - reference.velocity,
+            error,
+            error_rate,
             measurement.wrench,
             self.inertia_ratio(state.inertia),
             state.inertia,
@@ -73,7 +87,7 @@ class ImpedanceController(InteractionController):
     ) -> FloatArray:
         """Derivative [N/s] of the impedance force along the motion (model-predicted)."""
         error_accel = error_acceleration(
-            force, measurement.wrench, state.inertia, reference.acceleration
+            force, measurement.wrench, state.inertia, reference.acceleration, state.inverse_inertia
         )
         return impedance_force_rate(
             state.velocity - reference.velocity,

@@ -69,11 +69,14 @@ def error_acceleration(
     wrench_ext: FloatArray,
     task_inertia: FloatArray,
     reference_acceleration: FloatArray,
+    inverse_inertia: FloatArray | None = None,
 ) -> FloatArray:
     r"""Model-predicted error acceleration.
 
     .. math::  \ddot e = \Lambda^{-1}(F + F_{ext}) - \ddot x_0
     """
+    if inverse_inertia is not None:
+        return inverse_inertia @ (force + wrench_ext) - reference_acceleration
     return np.linalg.solve(task_inertia, force + wrench_ext) - reference_acceleration
 
 

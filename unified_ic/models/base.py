@@ -22,29 +22,77 @@ regular value); away from singularities it is the exact inverse.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+import scipy.linalg.lapack
 
 from unified_ic.validation import FloatArray
 
-__all__ = ["TaskModel", "TaskSpaceDynamics", "regularized_task_inertia"]
+__all__ = [
+    "TaskModel",
+    "TaskSpaceDynamics",
+    "regularized_task_inertia",
+    "symmetrize_upper",
+]
+
+_potrf = scipy.linalg.lapack.dpotrf
+_potri = scipy.linalg.lapack.dpotri
 
 
-def regularized_task_inertia(inverse_inertia: FloatArray, tolerance: float) -> FloatArray:
-    """:math:`\\Lambda` from :math:`J M^{-1} J^T`, with its eigenvalues floored at
-    ``tolerance`` times the largest (see the module docstring)."""
+def regularized_task_inertia(
+    inverse_inertia: FloatArray, tolerance: float
+) -> tuple[FloatArray, FloatArray]:
+    r""":math:`\Lambda` from :math:`J M^{-1} J^T`, with its eigenvalues floored at
+    ``tolerance`` times the largest (see the module docstring).
+
+    The regular case costs one Cholesky factorization and inversion (LAPACK): with
+    :math:`A = J M^{-1} J^T` and :math:`\Lambda = A^{-1}`, both positive definite,
+    :math:`\lambda_{min}(A) = 1/\lambda_{max}(\Lambda) \ge 1 / \mathrm{tr}\,\Lambda` and
+    :math:`\lambda_{max}(A) \le \mathrm{tr}\,A`, so
+    :math:`\mathrm{tr}\,\Lambda\; \mathrm{tr}\,A < 1/\text{tolerance}` proves that no
+    eigenvalue needs the floor; otherwise the eigenvalues are computed and floored.
+
+    Returns:
+        :math:`(\Lambda, \Lambda^{-1})`, the second being :math:`J M^{-1} J^T` itself when no
+        floor was needed and its floored version otherwise.
+    """
+    factor, info = _potrf(inverse_inertia, lower=False, clean=False)
+    if info == 0:
+        inverse, info = _potri(factor, lower=False)
+        if info == 0 and inverse.trace() * inverse_inertia.trace() * tolerance < 1.0:
+            return symmetrize_upper(inverse), inverse_inertia
     eigenvalues, vectors = np.linalg.eigh(inverse_inertia)
     floor = tolerance * max(float(eigenvalues[-1]), 0.0)
-    if float(eigenvalues[0]) > floor:
-        return (vectors / eigenvalues) @ vectors.T
-    return (vectors / np.maximum(eigenvalues, floor if floor > 0 else 1.0)) @ vectors.T
+    floored = np.maximum(eigenvalues, floor if floor > 0 else 1.0)
+    return (vectors / floored) @ vectors.T, (vectors * floored) @ vectors.T
 
 
-@dataclass(frozen=True, eq=False)
+class _LowerIndices(dict[int, tuple[np.ndarray, np.ndarray]]):
+    def __missing__(self, size: int) -> tuple[np.ndarray, np.ndarray]:
+        self[size] = np.tril_indices(size, -1)
+        return self[size]
+
+
+#: Strictly lower-triangular indices by matrix size (to symmetrize LAPACK's upper results).
+_LOWER = _LowerIndices()
+
+
+def symmetrize_upper(matrix: FloatArray) -> FloatArray:
+    """Copy the upper triangle onto the lower one, in place; returns ``matrix``."""
+    lower = _LOWER[matrix.shape[0]]
+    matrix[lower] = matrix.T[lower]
+    return matrix
+
+
+@dataclass(eq=False)
 class TaskSpaceDynamics:
     """Kinematics and dynamics of the task frame at one state; all in the world frame.
+
+    A record computed once per sample: treat it as read-only (it is not frozen because a
+    frozen dataclass costs microseconds to build, and one is built every sample).
 
     Attributes:
         position: Task frame origin in the world [m], shape (3,) (or (d,) for a point mass).
@@ -53,22 +101,38 @@ class TaskSpaceDynamics:
             (linear velocity of the origin, then angular velocity; both in world axes).
         jacobian_dot_v: :math:`\\dot J \\dot q`, shape (m,): the task acceleration at
             :math:`\\ddot q = 0` (classical, not spatial).
-        mass_matrix: :math:`M`, shape (nv, nv), symmetric.
         mass_matrix_inverse: :math:`M^{-1}`, shape (nv, nv), symmetric.
         nonlinear_effects: :math:`C \\dot q + g`, shape (nv,) [N m].
-        gravity: :math:`g`, shape (nv,) [N m].
         task_inertia: :math:`\\Lambda`, shape (m, m).
+        task_inertia_inverse: :math:`\\Lambda^{-1}`, shape (m, m): :math:`J M^{-1} J^T` away
+            from singularities, floored like :math:`\\Lambda` near them.
+        joint_terms: Computes :math:`(M, g)` on first use of :attr:`mass_matrix` or
+            :attr:`gravity` (they are not needed on the control path).
     """
 
     position: FloatArray
     rotation: FloatArray | None
     jacobian: FloatArray
     jacobian_dot_v: FloatArray
-    mass_matrix: FloatArray
     mass_matrix_inverse: FloatArray
     nonlinear_effects: FloatArray
-    gravity: FloatArray
     task_inertia: FloatArray
+    task_inertia_inverse: FloatArray
+    joint_terms: Callable[[], tuple[FloatArray, FloatArray]]
+
+    @cached_property
+    def _joint_terms(self) -> tuple[FloatArray, FloatArray]:
+        return self.joint_terms()
+
+    @property
+    def mass_matrix(self) -> FloatArray:
+        """:math:`M`, shape (nv, nv), symmetric."""
+        return self._joint_terms[0]
+
+    @property
+    def gravity(self) -> FloatArray:
+        """:math:`g`, shape (nv,) [N m]."""
+        return self._joint_terms[1]
 
     @property
     def coriolis(self) -> FloatArray:
@@ -87,8 +151,12 @@ class TaskSpaceDynamics:
         return np.eye(nv) - self.jacobian.T @ self.dynamically_consistent_inverse.T
 
     def project_to_nullspace(self, torque: FloatArray) -> FloatArray:
-        """:math:`N \\tau_0` without forming :math:`N` [N m]."""
-        return torque - self.jacobian.T @ (self.dynamically_consistent_inverse.T @ torque)
+        """:math:`N \\tau_0 = \\tau_0 - J^T \\Lambda J M^{-1} \\tau_0` by matrix-vector
+        products only [N m]."""
+        jacobian = self.jacobian
+        return torque - jacobian.T @ (
+            self.task_inertia @ (jacobian @ (self.mass_matrix_inverse @ torque))
+        )
 
     @cached_property
     def task_coriolis(self) -> FloatArray:

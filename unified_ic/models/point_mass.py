@@ -35,9 +35,9 @@ class PointMassModel(TaskModel):
             rotation=None,
             jacobian=self._jacobian,
             jacobian_dot_v=self._zeros,
-            mass_matrix=self._inertia,
             mass_matrix_inverse=self._inverse,
             nonlinear_effects=self._zeros,
-            gravity=self._zeros,
             task_inertia=self._inertia,
+            task_inertia_inverse=self._inverse,
+            joint_terms=lambda: (self._inertia, self._zeros),
         )

@@ -9,7 +9,12 @@ import numpy as np
 import pinocchio as pin
 
 from unified_ic.exceptions import DimensionError, InvalidParameterError, UnknownNameError
-from unified_ic.models.base import TaskModel, TaskSpaceDynamics, regularized_task_inertia
+from unified_ic.models.base import (
+    TaskModel,
+    TaskSpaceDynamics,
+    regularized_task_inertia,
+    symmetrize_upper,
+)
 from unified_ic.validation import FloatArray, check_positive
 
 if TYPE_CHECKING:  # the robots package imports this module
@@ -65,6 +70,7 @@ class RobotModel(TaskModel):
                 )
         self.model = model
         self.data = model.createData()
+        self._lazy_data = model.createData()  # for M and g on demand, apart from the hot path
         self.nq, self.nv, self.dimension = model.nq, model.nv, 6
         names = [model.names[i] for i in range(1, model.njoints)]
         if names != list(settings.arm_joints):
@@ -116,7 +122,8 @@ class RobotModel(TaskModel):
         return pin.updateFramePlacement(self.model, self.data, frame_index).copy()
 
     def compute(self, q: FloatArray, v: FloatArray) -> TaskSpaceDynamics:
-        """Task pose, Jacobian, :math:`\\dot J v`, M, :math:`M^{-1}`, C v + g, g and Lambda."""
+        """Task pose, Jacobian, :math:`\\dot J v`, :math:`M^{-1}`, C v + g and Lambda
+        (M and g on demand)."""
         q = self._check("q", q, self.nq)
         v = self._check("v", v, self.nv)
         model, data, frame = self.model, self.data, self.task_frame_id
@@ -125,23 +132,26 @@ class RobotModel(TaskModel):
         placement = pin.updateFramePlacement(model, data, frame)
         jacobian = pin.getFrameJacobian(model, data, frame, _WORLD_ALIGNED)
         bias = pin.getFrameClassicalAcceleration(model, data, frame, _WORLD_ALIGNED).vector
-        mass = pin.crba(model, data, q)
-        mass = np.triu(mass) + np.triu(mass, 1).T
         nonlinear = pin.nonLinearEffects(model, data, q, v).copy()
-        gravity = pin.computeGeneralizedGravity(model, data, q).copy()
-        inverse = pin.computeMinverse(model, data, q)
-        inverse = np.triu(inverse) + np.triu(inverse, 1).T
-        task_inertia = regularized_task_inertia(
+        inverse = symmetrize_upper(pin.computeMinverse(model, data, q).copy())
+        task_inertia, inverse_inertia = regularized_task_inertia(
             jacobian @ inverse @ jacobian.T, self.singularity_tolerance
         )
+        posture = q.copy()
+
+        def joint_terms() -> tuple[FloatArray, FloatArray]:
+            lazy = self._lazy_data
+            mass = symmetrize_upper(pin.crba(model, lazy, posture).copy())
+            return mass, pin.computeGeneralizedGravity(model, lazy, posture).copy()
+
         return TaskSpaceDynamics(
             position=placement.translation.copy(),
             rotation=placement.rotation.copy(),
             jacobian=jacobian,
             jacobian_dot_v=bias,
-            mass_matrix=mass,
             mass_matrix_inverse=inverse,
             nonlinear_effects=nonlinear,
-            gravity=gravity,
             task_inertia=task_inertia,
+            task_inertia_inverse=inverse_inertia,
+            joint_terms=joint_terms,
         )

@@ -127,7 +127,8 @@ class Table:
         for i, first in enumerate(self.patches):
             for second in self.patches[i + 1 :]:
                 if all(
-                    abs(first.center[a] - second.center[a]) < 0.5 * (first.size[a] + second.size[a])
+                    abs(first.center[a] - second.center[a])
+                    < 0.5 * (first.size[a] + second.size[a]) - 1e-9  # sharing an edge is fine
                     for a in (0, 1)
                 ):
                     raise InvalidParameterError(

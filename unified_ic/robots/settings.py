@@ -21,6 +21,9 @@ class SettingsFileError(UnifiedICError, ValueError):
         self.problem = problem
         super().__init__(f"{path}: {problem}")
 
+    def __reduce__(self) -> tuple[type, tuple[object, ...]]:  # picklable across processes
+        return (type(self), (self.path, self.problem))
+
 
 @dataclass(frozen=True)
 class ToolSettings:

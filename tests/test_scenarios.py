@@ -1,0 +1,87 @@
+"""Scenario files: parsing, overrides, errors, and the waypoint motion."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from unified_ic.exceptions import InvalidParameterError, UnknownNameError
+from unified_ic.robots.settings import SettingsFileError
+from unified_ic.scenarios.library import available_scenarios, load_scenario
+from unified_ic.scenarios.motion import Waypoint, WaypointMotion
+from unified_ic.scenarios.spec import apply_overrides, parse_scenario, read_scenario_table
+
+
+def test_the_four_scenarios_are_listed_and_parse():
+    listing = available_scenarios()
+    assert {"table_press", "soft_pad", "varying_stiffness", "wipe"} <= set(listing)
+    assert all(description for description in listing.values())
+    for name in listing:
+        spec = load_scenario(name)
+        assert spec.duration > spec.metrics.contact_window[1] - 1e-9
+
+
+def test_overrides_are_typed_and_validated():
+    spec = load_scenario(
+        "table_press",
+        ["controller.n=0.65", "controller.kind=impedance", "world.table.stiffness=2e4"],
+    )
+    assert spec.controller.n == 0.65 and spec.controller.kind == "impedance"
+    assert spec.table_stiffness == 2e4
+    with pytest.raises(InvalidParameterError, match=r"controller\.n"):
+        load_scenario("table_press", ["controller.n=1.5"])
+    with pytest.raises(UnknownNameError, match="stiffnes") as info:
+        load_scenario("table_press", ["world.table.stiffnes=1e4"])
+    assert "stiffness" in str(info.value)  # the allowed keys are listed
+    with pytest.raises(InvalidParameterError, match="KEY=VALUE"):
+        apply_overrides({}, ["controller.n"])
+    with pytest.raises(UnknownNameError, match="pid"):
+        load_scenario("table_press", ["controller.kind=pid"])
+
+
+def test_malformed_and_unknown_files(tmp_path):
+    broken = tmp_path / "broken.toml"
+    broken.write_text("duration = [")
+    with pytest.raises(SettingsFileError, match="not valid TOML"):
+        load_scenario(str(broken))
+    with pytest.raises(UnknownNameError, match="table_press"):
+        load_scenario("table_pres")
+    wrong = tmp_path / "wrong.toml"
+    wrong.write_text('duration = 2.0\ncolour = "red"\n')
+    with pytest.raises(UnknownNameError, match="colour"):
+        load_scenario(str(wrong))
+    missing = tmp_path / "missing.toml"
+    missing.write_text("duration = 2.0\n")
+    with pytest.raises(InvalidParameterError, match="waypoints"):
+        load_scenario(str(missing))
+
+
+def test_metric_windows_must_fit_the_duration():
+    table = apply_overrides(read_scenario_table(_path("table_press")), ["duration=3.0"])
+    with pytest.raises(InvalidParameterError, match="metrics"):
+        parse_scenario(table, "table_press")
+
+
+def _path(name):
+    from unified_ic.scenarios.library import scenario_path
+
+    return scenario_path(name)
+
+
+def test_minimum_jerk_motion_between_waypoints():
+    motion = WaypointMotion(
+        [Waypoint(0.0, (0.0, 0.0, 0.0)), Waypoint(1.0, (0.0, 0.0, -0.1))],
+        origin=np.array([0.3, 0.0, 0.4]), rotation=np.eye(3),
+    )  # fmt: skip
+    position, velocity, acceleration = motion.position(0.5)
+    np.testing.assert_allclose(position, [0.3, 0.0, 0.35])
+    assert velocity[2] == pytest.approx(-0.1 * 30 * 0.5**2 * 0.5**2)  # peak speed 1.875 d/T
+    assert acceleration[2] == pytest.approx(0.0, abs=1e-12)
+    for t in (0.0, 1.0, 2.0):
+        assert np.allclose(motion.position(t)[1], 0.0) and np.allclose(motion.position(t)[2], 0.0)
+    # the velocity is the derivative of the position
+    h = 1e-6
+    numeric = (motion.position(0.3 + h)[0] - motion.position(0.3 - h)[0]) / (2 * h)
+    np.testing.assert_allclose(motion.position(0.3)[1], numeric, atol=1e-8)
+    with pytest.raises(InvalidParameterError, match="increasing"):
+        WaypointMotion([Waypoint(1.0, (0, 0, 0)), Waypoint(1.0, (0, 0, 0))], np.zeros(3), np.eye(3))

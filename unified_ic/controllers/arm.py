@@ -1,0 +1,179 @@
+r"""Run a task-space interaction controller on an arm: torques, posture, limits.
+
+The task is the pose of the robot's task frame (:class:`~unified_ic.spaces.PoseSpace`). With
+the model's :class:`~unified_ic.models.TaskSpaceDynamics` at :math:`(q, \dot q)` and the task
+force :math:`F` of the interaction controller, the joint torque is
+
+.. math::
+    \tau = J^T (F - \Lambda \dot J \dot q) + C \dot q + g + N \tau_0,
+    \qquad \tau_0 = K_n (q_n - q) - D_n \dot q
+
+so that (for a model equal to the arm) the task obeys :math:`\Lambda \ddot x = F + F_{ext}`,
+the dynamics every law of :mod:`unified_ic.controllers.laws` is written for, and the posture
+torque :math:`\tau_0` acts in the dynamically consistent null space only. The torque is then
+saturated to the robot's limits, first its rate (:math:`|\Delta\tau| \le \dot\tau_{max}
+\Delta t`), then its magnitude.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from unified_ic.controllers.base import InteractionController
+from unified_ic.exceptions import DimensionError, InvalidParameterError
+from unified_ic.models.base import TaskSpaceDynamics
+from unified_ic.models.robot import RobotModel
+from unified_ic.spaces import pose_array
+from unified_ic.task import TaskReference, TaskState, WrenchMeasurement
+from unified_ic.validation import FloatArray, as_vector
+
+__all__ = ["ArmController", "NullspacePosture", "TorqueLimits"]
+
+
+@dataclass(frozen=True, eq=False, init=False)
+class NullspacePosture:
+    """Joint-space PD toward a posture, applied through the null-space projector.
+
+    Attributes:
+        posture: :math:`q_n` [rad].
+        stiffness: :math:`K_n` per joint [N m/rad].
+        damping: :math:`D_n` per joint [N m s/rad].
+    """
+
+    posture: FloatArray
+    stiffness: FloatArray
+    damping: FloatArray
+
+    def __init__(
+        self, posture: npt.ArrayLike, stiffness: npt.ArrayLike = 10.0, damping: npt.ArrayLike = 1.0
+    ) -> None:
+        q = np.asarray(posture, dtype=float).reshape(-1)
+        object.__setattr__(self, "posture", as_vector("nullspace.posture", q, q.size))
+        for name, value in (("stiffness", stiffness), ("damping", damping)):
+            vector = as_vector(f"nullspace.{name}", value, q.size)
+            if np.any(vector < 0.0):
+                raise InvalidParameterError(f"nullspace.{name}", value, "values >= 0")
+            object.__setattr__(self, name, vector)
+
+    def torque(self, q: FloatArray, v: FloatArray) -> FloatArray:
+        """:math:`\\tau_0` [N m]."""
+        return self.stiffness * (self.posture - q) - self.damping * v
+
+
+@dataclass(frozen=True, eq=False, init=False)
+class TorqueLimits:
+    """Per-joint torque and torque-rate limits.
+
+    Attributes:
+        torque: :math:`|\\tau_i| \\le \\tau_{max,i}` [N m].
+        rate: :math:`|\\dot\\tau_i| \\le \\dot\\tau_{max,i}` [N m/s] (``None``: no rate limit).
+    """
+
+    torque: FloatArray
+    rate: FloatArray | None
+
+    def __init__(self, torque: npt.ArrayLike, rate: npt.ArrayLike | None = None) -> None:
+        limit = np.asarray(torque, dtype=float).reshape(-1)
+        if limit.size == 0 or np.any(np.isnan(limit)) or np.any(limit <= 0.0):
+            raise InvalidParameterError("torque_limit", torque, "values > 0 (inf: no limit)")
+        object.__setattr__(self, "torque", limit)
+        if rate is None:
+            object.__setattr__(self, "rate", None)
+        else:
+            rates = as_vector("torque_rate_limit", rate, limit.size)
+            if np.any(rates <= 0.0):
+                raise InvalidParameterError("torque_rate_limit", rate, "values > 0")
+            object.__setattr__(self, "rate", rates)
+
+    def apply(self, torque: FloatArray, previous: FloatArray | None, dt: float) -> FloatArray:
+        """Saturate ``torque``: rate against ``previous`` (if any), then magnitude."""
+        if previous is not None and self.rate is not None:
+            step = self.rate * dt
+            torque = np.minimum(np.maximum(torque, previous - step), previous + step)
+        return np.minimum(np.maximum(torque, -self.torque), self.torque)
+
+
+class ArmController:
+    """A task-space interaction controller driving an arm through joint torques.
+
+    Args:
+        model: The controller's model of the arm (it may differ from the simulated one).
+        controller: A 6-D interaction controller built on :class:`~unified_ic.spaces.PoseSpace`.
+        nullspace: Posture control in the null space (``None``: none).
+        limits: Torque saturation (``None``: none).
+
+    Attributes:
+        last_dynamics: Model quantities of the last step.
+        last_task_force: :math:`F` of the last step [N, N m].
+        last_raw_torque: The torque before saturation [N m].
+        saturated: Whether the last torque was clipped.
+    """
+
+    def __init__(
+        self,
+        model: RobotModel,
+        controller: InteractionController,
+        *,
+        nullspace: NullspacePosture | None = None,
+        limits: TorqueLimits | None = None,
+    ) -> None:
+        if controller.dimension != 6:
+            raise DimensionError("controller", (controller.dimension,), "(6,): a pose task")
+        sizes = {
+            "nullspace.posture": None if nullspace is None else nullspace.posture.shape,
+            "torque_limit": None if limits is None else limits.torque.shape,
+        }
+        for name, shape in sizes.items():
+            if shape is not None and shape != (model.nv,):
+                raise DimensionError(name, shape, f"({model.nv},)")
+        self.model = model
+        self.controller = controller
+        self.nullspace = nullspace
+        self.limits = limits
+        self.dt = controller.dt
+        self.reset()
+
+    def reset(self) -> None:
+        """Restart the interaction controller and forget the last torque."""
+        self.controller.reset()
+        self._previous: FloatArray | None = None
+        self.last_dynamics: TaskSpaceDynamics | None = None
+        self.last_task_force: FloatArray = np.zeros(6)
+        self.last_raw_torque: FloatArray = np.zeros(self.model.nv)
+        self.saturated = False
+
+    def task_state(self, q: FloatArray, v: FloatArray) -> tuple[TaskState, TaskSpaceDynamics]:
+        """The task state (pose ``[R | p]``, twist, Lambda) and the model quantities."""
+        dynamics = self.model.compute(q, v)
+        pose = pose_array(np.asarray(dynamics.rotation), dynamics.position)
+        return TaskState(pose, dynamics.jacobian @ v, dynamics.task_inertia), dynamics
+
+    def step(
+        self,
+        t: float,
+        q: FloatArray,
+        v: FloatArray,
+        reference: TaskReference,
+        measurement: WrenchMeasurement,
+    ) -> FloatArray:
+        """Joint torques [N m] for the sample at time ``t`` [s]."""
+        state, dynamics = self.task_state(q, v)
+        force = self.controller.step(t, state, reference, measurement)
+        torque: FloatArray = dynamics.jacobian.T @ (
+            force - dynamics.task_inertia @ dynamics.jacobian_dot_v
+        )
+        torque += dynamics.nonlinear_effects
+        if self.nullspace is not None:
+            torque += dynamics.project_to_nullspace(self.nullspace.torque(q, v))
+        self.last_dynamics = dynamics
+        self.last_task_force = force
+        self.last_raw_torque = torque
+        if self.limits is not None:
+            limited = self.limits.apply(torque, self._previous, self.dt)
+            self.saturated = bool((limited != torque).any())
+            torque = limited
+        self._previous = torque
+        return torque

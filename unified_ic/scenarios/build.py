@@ -1,0 +1,128 @@
+"""Build the world, the models and the controller a scenario describes."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from unified_ic.controllers import (
+    AdmittanceController,
+    ContactStiffnessEstimator,
+    HybridController,
+    ImpedanceController,
+    InteractionController,
+    StiffnessAdaptiveDutyCycle,
+)
+from unified_ic.controllers.arm import ArmController, NullspacePosture, TorqueLimits
+from unified_ic.gains import InertiaShapedGains, TargetImpedance, damping_for_ratio
+from unified_ic.models.robot import RobotModel
+from unified_ic.plants import SurfacePatch, Table, WrenchSensor
+from unified_ic.plants.arm_world import ArmTableWorld
+from unified_ic.robots import load_robot
+from unified_ic.scenarios.motion import Waypoint, WaypointMotion
+from unified_ic.scenarios.spec import ScenarioSpec
+from unified_ic.spaces import PoseSpace
+
+__all__ = ["CONTACT_NORMAL", "ScenarioSetup", "build_scenario"]
+
+#: Direction into the table (world -z): the contact normal of the stiffness estimate.
+CONTACT_NORMAL = (0.0, 0.0, -1.0)
+
+
+@dataclass
+class ScenarioSetup:
+    """Everything a scenario run needs.
+
+    Attributes:
+        spec: The scenario.
+        world: The simulated arm and table (true inertias).
+        model: The controller's model of the arm (with the scenario's uncertainty).
+        controller: The arm controller (interaction controller, posture, limits).
+        motion: The virtual equilibrium.
+        estimator: The contact-stiffness estimate of the adaptive controller, else ``None``.
+    """
+
+    spec: ScenarioSpec
+    world: ArmTableWorld
+    model: RobotModel
+    controller: ArmController
+    motion: WaypointMotion
+    estimator: ContactStiffnessEstimator | None
+
+
+def _interaction_controller(
+    spec: ScenarioSpec, model: RobotModel
+) -> tuple[InteractionController, ContactStiffnessEstimator | None]:
+    c = spec.controller
+    dt = spec.dt
+    start = model.compute(model.home, np.zeros(model.nv))
+    stiffness = np.diag(c.impedance_stiffness)
+    inertia = None if c.impedance_inertia == "model" else np.diag(c.impedance_inertia)
+    damping = damping_for_ratio(
+        start.task_inertia if inertia is None else inertia, stiffness, c.impedance_damping_ratio
+    )
+    target = TargetImpedance(inertia, damping, stiffness)
+    space = PoseSpace()
+    impedance = ImpedanceController(target, dt, space)
+    admittance = AdmittanceController(
+        target, InertiaShapedGains(c.position_bandwidth, c.position_damping_ratio), dt, space
+    )
+    if c.kind == "impedance":
+        return impedance, None
+    if c.kind == "admittance":
+        return admittance, None
+    if c.kind == "hybrid":
+        return HybridController(impedance, admittance, c.delta, c.n, reset_map=c.reset_map), None
+    estimator = ContactStiffnessEstimator(
+        dt, CONTACT_NORMAL, time_constant=c.adaptive_time_constant, prior=c.adaptive_prior,
+        contact_force=c.adaptive_contact_force, space=space,
+    )  # fmt: skip
+    schedule = StiffnessAdaptiveDutyCycle(
+        estimator, c.adaptive_reference_stiffness, n_min=c.adaptive_n_min, n_max=c.adaptive_n_max
+    )
+    return HybridController(
+        impedance, admittance, c.delta, schedule, reset_map=c.reset_map
+    ), estimator
+
+
+def build_scenario(spec: ScenarioSpec, *, gui: bool = False) -> ScenarioSetup:
+    """Create the simulation, the controller model and the controller of ``spec``."""
+    true_model = load_robot(spec.robot)
+    model = (
+        true_model
+        if spec.model_inertia_scale == 1.0
+        else load_robot(spec.robot, inertia_scale=spec.model_inertia_scale)
+    )
+    settings = model.settings
+    table = Table(
+        height=spec.table_height, center=spec.table_center, size=spec.table_size,
+        thickness=spec.table_thickness, stiffness=spec.table_stiffness, damping=spec.table_damping,
+        lateral_friction=spec.table_friction,
+        patches=tuple(
+            SurfacePatch(p.name, p.center, p.size, p.stiffness, p.damping, p.lateral_friction)
+            for p in spec.patches
+        ),
+    )  # fmt: skip
+    sensor = WrenchSensor(
+        spec.dt, 6, delay=spec.sensor_delay, noise_power=spec.sensor_noise_power,
+        bias=spec.sensor_bias, seed=spec.sensor_seed,
+    )  # fmt: skip
+    world = ArmTableWorld(
+        true_model, table, dt=spec.dt, sensor=sensor, friction=spec.friction_scale > 0.0,
+        friction_scale=spec.friction_scale, payload_mass=spec.payload_mass, gui=gui,
+    )  # fmt: skip
+    interaction, estimator = _interaction_controller(spec, model)
+    c = spec.controller
+    limits = None
+    if c.torque_limits or c.torque_rate_limits:
+        limits = TorqueLimits(
+            settings.torque_limit if c.torque_limits else np.full(model.nv, np.inf),
+            settings.torque_rate_limit if c.torque_rate_limits else None,
+        )
+    nullspace = NullspacePosture(model.home, c.nullspace_stiffness, c.nullspace_damping)
+    controller = ArmController(model, interaction, nullspace=nullspace, limits=limits)
+    start = model.frame_pose(model.home)
+    origin = start.translation if spec.motion_frame == "start" else np.zeros(3)
+    motion = WaypointMotion([Waypoint(t, p) for t, p in spec.waypoints], origin, start.rotation)
+    return ScenarioSetup(spec, world, model, controller, motion, estimator)

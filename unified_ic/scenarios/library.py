@@ -1,0 +1,46 @@
+"""The scenario files in scenarios/, looked up by name or path."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+from unified_ic.data import data_folder
+from unified_ic.exceptions import UnknownNameError
+from unified_ic.scenarios.spec import (
+    ScenarioSpec,
+    apply_overrides,
+    parse_scenario,
+    read_scenario_table,
+)
+
+__all__ = ["available_scenarios", "load_scenario", "scenario_path"]
+
+
+def available_scenarios() -> dict[str, str]:
+    """Scenario names with their one-line descriptions."""
+    listing = {}
+    for path in sorted(data_folder("scenarios").glob("*.toml")):
+        table = read_scenario_table(path)
+        listing[path.stem] = str(table.get("description", "")).strip().splitlines()[0:1]
+    return {name: (lines[0] if lines else "") for name, lines in listing.items()}
+
+
+def scenario_path(name_or_path: str) -> Path:
+    """The file of a scenario given by name (in scenarios/) or by path."""
+    candidate = Path(name_or_path)
+    if candidate.suffix == ".toml" or candidate.parent != Path("."):
+        if not candidate.is_file():
+            raise UnknownNameError("scenario file", name_or_path, [])
+        return candidate
+    path = data_folder("scenarios") / f"{name_or_path}.toml"
+    if not path.is_file():
+        raise UnknownNameError("scenario", name_or_path, available_scenarios())
+    return path
+
+
+def load_scenario(name_or_path: str, overrides: Sequence[str] = ()) -> ScenarioSpec:
+    """Parse a scenario, with ``KEY=VALUE`` overrides applied before validation."""
+    path = scenario_path(name_or_path)
+    table = apply_overrides(read_scenario_table(path), overrides)
+    return parse_scenario(table, str(path))

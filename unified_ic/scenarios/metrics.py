@@ -1,0 +1,96 @@
+"""Summary metrics of a scenario run."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from unified_ic.scenarios.spec import ScenarioSpec
+
+__all__ = ["OSCILLATION_FRACTION", "summarize"]
+
+#: A contact phase oscillates when the true contact force's oscillation (its RMS deviation
+#: from its own 50 ms moving average) over the contact window exceeds this fraction of the
+#: mean force, and 0.5 N.
+OSCILLATION_FRACTION = 0.1
+_TREND_WINDOW = 0.05
+
+
+def _window(t: np.ndarray, window: tuple[float, float]) -> np.ndarray:
+    return (t >= window[0] - 1e-9) & (t <= window[1] + 1e-9)
+
+
+def _finite(value: float) -> float | None:
+    return value if math.isfinite(value) else None
+
+
+def summarize(
+    spec: ScenarioSpec, log: dict[str, np.ndarray], *, diverged: bool, wall_time: float
+) -> dict[str, object]:
+    """The run's metrics; non-finite values (empty windows) become ``None``.
+
+    - ``free_steady_state_error_m``: mean distance of the probe centre from x_0 over the
+      free-motion window;
+    - ``contact_force_mean_N`` / ``contact_force_std_N``: of the true normal contact force over
+      the contact window;
+    - ``contact_force_oscillation_N``: RMS of the true normal force minus its 50 ms moving
+      average over the contact window: oscillation, not slow changes (as when wiping);
+    - ``impedance_error_rms_N``: RMS over the contact window of
+      :math:`F_z - K_{d,z} (z - z_0)`, the residual of the target impedance (2) at rest along
+      the contact normal: 0 for an ideal impedance, friction and oscillation make it grow;
+    - ``max_contact_force_N``: largest true normal contact force of the run;
+    - ``max_torque_jump_at_switch_Nm``: largest ``max_i |tau_i(k) - tau_i(k-1)|`` at the
+      samples k where the admittance filter was reset; ``median_torque_step_Nm`` is the median
+      of that quantity over all samples, for scale;
+    - ``stable``: the run did not diverge and its contact force does not oscillate
+      (oscillation at most ``OSCILLATION_FRACTION`` of the mean force, or 0.5 N);
+    - ``realtime_factor``: simulated time / wall-clock time of the loop.
+    """
+    t = log["t"]
+    free = _window(t, spec.metrics.free_window)
+    contact = _window(t, spec.metrics.contact_window)
+    error = np.linalg.norm(log["x_ee"] - log["x0"], axis=1)
+    normal = log["f_contact_true"][:, 2]
+    steps = np.abs(np.diff(log["tau"], axis=0)).max(axis=1) if len(t) > 1 else np.zeros(0)
+    switches = np.flatnonzero(log["switched"][1:]) + 1 if len(t) > 1 else np.zeros(0, int)
+    free_error = float(error[free].mean()) if free.any() else math.nan
+    force_mean = float(normal[contact].mean()) if contact.any() else math.nan
+    force_std = float(normal[contact].std()) if contact.any() else math.nan
+    width = max(1, round(_TREND_WINDOW / spec.dt))
+    trend = np.convolve(normal, np.ones(width) / width, mode="same") if len(t) else normal
+    oscillation = (
+        float(np.sqrt(np.mean((normal - trend)[contact] ** 2))) if contact.any() else math.nan
+    )
+    stiffness_z = spec.controller.impedance_stiffness[2]
+    residual = normal - stiffness_z * (log["x_ee"][:, 2] - log["x0"][:, 2])
+    impedance_error = float(np.sqrt(np.mean(residual[contact] ** 2))) if contact.any() else math.nan
+    complete = bool(free.any() and contact.any()) and not diverged
+    oscillating = not math.isfinite(oscillation) or oscillation > max(
+        0.5, OSCILLATION_FRACTION * abs(force_mean)
+    )
+    simulated = float(t[-1]) if len(t) else 0.0
+    return {
+        "scenario": spec.name,
+        "controller": spec.controller.kind,
+        "n": spec.controller.n if spec.controller.kind == "hybrid" else None,
+        "delta_s": spec.controller.delta
+        if spec.controller.kind in ("hybrid", "adaptive")
+        else None,
+        "stable": bool(complete and not oscillating),
+        "diverged": bool(diverged),
+        "diverged_at_s": simulated if diverged else None,
+        "free_steady_state_error_m": _finite(free_error),
+        "contact_force_mean_N": _finite(force_mean),
+        "contact_force_std_N": _finite(force_std),
+        "contact_force_oscillation_N": _finite(oscillation),
+        "impedance_error_rms_N": _finite(impedance_error),
+        "max_contact_force_N": float(normal.max()) if len(t) else None,
+        "max_torque_jump_at_switch_Nm": float(steps[switches - 1].max()) if switches.size else None,
+        "median_torque_step_Nm": float(np.median(steps)) if steps.size else None,
+        "saturated_fraction": float(np.mean(log["saturated"])) if len(t) else None,
+        "mean_duty_cycle": float(np.nanmean(log["n"])) if len(t) else None,
+        "simulated_time_s": simulated,
+        "wall_time_s": wall_time,
+        "realtime_factor": simulated / wall_time if wall_time > 0 else None,
+    }

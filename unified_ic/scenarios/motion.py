@@ -1,0 +1,82 @@
+r"""Motion of the virtual equilibrium: waypoints joined by minimum-jerk segments."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from unified_ic.exceptions import InvalidParameterError
+from unified_ic.spaces import pose_array
+from unified_ic.task import TaskReference
+from unified_ic.validation import FloatArray
+
+__all__ = ["Waypoint", "WaypointMotion"]
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """The virtual equilibrium's position at a time.
+
+    Attributes:
+        time: [s], increasing along the motion.
+        position: Probe-centre position (x, y, z) [m], relative to the start or in the world.
+    """
+
+    time: float
+    position: tuple[float, float, float]
+
+
+class WaypointMotion:
+    r"""A pose reference whose position passes through waypoints, orientation fixed.
+
+    Between consecutive waypoints the position follows the minimum-jerk profile
+    :math:`s(\tau) = 10\tau^3 - 15\tau^4 + 6\tau^5`, so velocity and acceleration are zero at
+    every waypoint and continuous everywhere; before the first and after the last waypoint
+    it rests.
+
+    Args:
+        waypoints: At least one waypoint, strictly increasing in time.
+        origin: Added to every waypoint position (the start position for relative motions).
+        rotation: The reference orientation (3 x 3), fixed.
+    """
+
+    def __init__(
+        self, waypoints: Sequence[Waypoint], origin: FloatArray, rotation: FloatArray
+    ) -> None:
+        if not waypoints:
+            raise InvalidParameterError("motion.waypoints", [], "at least one waypoint")
+        times = np.array([w.time for w in waypoints], dtype=float)
+        if np.any(np.diff(times) <= 0.0) or not np.all(np.isfinite(times)):
+            raise InvalidParameterError(
+                "motion.waypoints.time", times.tolist(), "finite, strictly increasing times"
+            )
+        self.times = times
+        self.points = np.array([w.position for w in waypoints], dtype=float) + np.asarray(origin)
+        self.rotation = np.array(rotation, dtype=float)
+        self._zero = np.zeros(6)
+
+    def position(self, t: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Position [m], velocity [m/s] and acceleration [m/s^2] at ``t`` [s]."""
+        times, points = self.times, self.points
+        if t <= times[0]:
+            return points[0], np.zeros(3), np.zeros(3)
+        if t >= times[-1]:
+            return points[-1], np.zeros(3), np.zeros(3)
+        index = int(np.searchsorted(times, t, side="right")) - 1
+        span = times[index + 1] - times[index]
+        tau = (t - times[index]) / span
+        delta = points[index + 1] - points[index]
+        shape = tau * tau * tau * (10.0 - 15.0 * tau + 6.0 * tau * tau)
+        rate = 30.0 * tau * tau * (1.0 - tau) ** 2 / span
+        curvature = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau) / (span * span)
+        return points[index] + shape * delta, rate * delta, curvature * delta
+
+    def __call__(self, t: float) -> TaskReference:
+        position, velocity, acceleration = self.position(t)
+        twist = np.zeros(6)
+        twist[:3] = velocity
+        accel = np.zeros(6)
+        accel[:3] = acceleration
+        return TaskReference(pose_array(self.rotation, position), twist, accel)

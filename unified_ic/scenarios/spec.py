@@ -1,0 +1,451 @@
+"""Scenario files: declarative TOML, parsed strictly into validated settings.
+
+A scenario names the robot (and the controller model's uncertainty), the world (table,
+patches, friction), the sensor (delay, noise), the controller and its gains, the motion of
+the virtual equilibrium and the duration. Unknown keys, wrong types and values out of range
+raise a one-line error naming the key, the value and what is allowed. ``--set KEY=VALUE``
+overrides are applied to the raw table before validation, so they are checked the same way.
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+import math
+import tomllib
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from unified_ic.exceptions import InvalidParameterError, UnknownNameError
+from unified_ic.robots.settings import SettingsFileError
+
+__all__ = [
+    "CONTROLLER_KINDS",
+    "ControllerSpec",
+    "MetricsSpec",
+    "PatchSpec",
+    "ScenarioSpec",
+    "apply_overrides",
+    "parse_scenario",
+    "read_scenario_table",
+]
+
+#: Controllers a scenario can run; ``adaptive`` is the hybrid with the stiffness-adaptive n.
+CONTROLLER_KINDS = ("impedance", "admittance", "hybrid", "adaptive")
+
+# key -> (kind, default); kind is one of: float, nonneg, positive, fraction, int, bool, str,
+# vec2, vec3, vec6, floats, window, table (nested), patches, waypoints, inertia
+_SCHEMA: dict[str, Any] = {
+    "name": ("str", ""),
+    "description": ("str", ""),
+    "duration": ("positive", None),
+    "robot": {
+        "name": ("str", "panda"),
+        "model_inertia_scale": ("positive", 1.0),
+        "payload_mass": ("nonneg", 0.0),
+        "friction_scale": ("nonneg", 1.0),
+    },
+    "world": {
+        "dt": ("positive", 1e-3),
+        "table": {
+            "height": ("float", 0.3),
+            "center": ("vec2", (0.5, 0.0)),
+            "size": ("vec2", (0.6, 0.8)),
+            "thickness": ("positive", 0.05),
+            "stiffness": ("positive", 5e4),
+            "damping": ("nonneg_or_none", None),
+            "lateral_friction": ("nonneg", 0.5),
+            "patches": ("patches", ()),
+        },
+    },
+    "sensor": {
+        "delay": ("nonneg", 0.0),
+        "noise_power": ("nonneg", 0.0),
+        "bias": ("float", 0.0),
+        "seed": ("seed", 0),
+    },
+    "controller": {
+        "kind": ("str", "hybrid"),
+        "n": ("fraction", 0.5),
+        "delta": ("positive", 0.02),
+        "reset_map": ("str", "continuous"),
+        "impedance": {
+            "stiffness": ("vec6_nonneg", (800.0, 800.0, 800.0, 30.0, 30.0, 30.0)),
+            "damping_ratio": ("positive", 0.7),
+            "inertia": ("inertia", "model"),
+        },
+        "position_loop": {
+            "bandwidth": ("positive", 300.0),
+            "damping_ratio": ("positive", 0.7),
+        },
+        "adaptive": {
+            "reference_stiffness": ("positive", 2e4),
+            "n_min": ("fraction", 0.0),
+            "n_max": ("fraction", 1.0),
+            "time_constant": ("positive", 0.05),
+            "prior": ("nonneg", 5e4),
+            "contact_force": ("positive", 2.0),
+        },
+        "nullspace": {
+            "stiffness": ("nonneg", 10.0),
+            "damping": ("nonneg", 1.0),
+        },
+        "limits": {
+            "torque": ("bool", True),
+            "torque_rate": ("bool", True),
+        },
+    },
+    "motion": {
+        "frame": ("str", "start"),
+        "waypoints": ("waypoints", None),
+    },
+    "metrics": {
+        "free_window": ("window", None),
+        "contact_window": ("window", None),
+    },
+}
+
+_PATCH_KEYS = ("name", "center", "size", "stiffness", "damping", "lateral_friction")
+
+
+@dataclass(frozen=True)
+class PatchSpec:
+    """A flush surface patch (see :class:`~unified_ic.plants.SurfacePatch`)."""
+
+    name: str
+    center: tuple[float, float]
+    size: tuple[float, float]
+    stiffness: float
+    damping: float | None
+    lateral_friction: float | None
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """The controller of a scenario (gains in SI units; see the schema in this module)."""
+
+    kind: str
+    n: float
+    delta: float
+    reset_map: str
+    impedance_stiffness: tuple[float, ...]
+    impedance_damping_ratio: float
+    impedance_inertia: str | tuple[float, ...]
+    position_bandwidth: float
+    position_damping_ratio: float
+    adaptive_reference_stiffness: float
+    adaptive_n_min: float
+    adaptive_n_max: float
+    adaptive_time_constant: float
+    adaptive_prior: float
+    adaptive_contact_force: float
+    nullspace_stiffness: float
+    nullspace_damping: float
+    torque_limits: bool
+    torque_rate_limits: bool
+
+
+@dataclass(frozen=True)
+class MetricsSpec:
+    """Time windows [s] over which the summary metrics are taken."""
+
+    free_window: tuple[float, float]
+    contact_window: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class ScenarioSpec:
+    """A validated scenario."""
+
+    name: str
+    description: str
+    duration: float
+    robot: str
+    model_inertia_scale: float
+    payload_mass: float
+    friction_scale: float
+    dt: float
+    table_height: float
+    table_center: tuple[float, float]
+    table_size: tuple[float, float]
+    table_thickness: float
+    table_stiffness: float
+    table_damping: float | None
+    table_friction: float
+    patches: tuple[PatchSpec, ...]
+    sensor_delay: float
+    sensor_noise_power: float
+    sensor_bias: float
+    sensor_seed: int
+    controller: ControllerSpec
+    motion_frame: str
+    waypoints: tuple[tuple[float, tuple[float, float, float]], ...]
+    metrics: MetricsSpec
+    source: str
+
+
+def read_scenario_table(path: Path) -> dict[str, Any]:
+    """The raw TOML table of a scenario file."""
+    try:
+        return tomllib.loads(path.read_text())
+    except OSError as error:
+        raise SettingsFileError(path, f"cannot be read ({error.strerror})") from None
+    except tomllib.TOMLDecodeError as error:
+        raise SettingsFileError(path, f"is not valid TOML ({error})") from None
+    except UnicodeDecodeError:
+        raise SettingsFileError(path, "is not a text (UTF-8) file") from None
+
+
+def _schema_at(keys: list[str]) -> Any:
+    node: Any = _SCHEMA
+    for depth, key in enumerate(keys):
+        if not isinstance(node, dict) or key not in node:
+            where = ".".join(keys[:depth]) or "the top level"
+            allowed = list(node) if isinstance(node, dict) else []
+            raise UnknownNameError(f"scenario key in {where}", ".".join(keys), allowed)
+        node = node[key]
+    return node
+
+
+def _parse_value(text: str) -> Any:
+    try:
+        return tomllib.loads(f"value = {text}")["value"]
+    except tomllib.TOMLDecodeError:
+        return text  # a bare word, e.g. kind=impedance
+
+
+def apply_overrides(table: Mapping[str, Any], overrides: Iterable[str]) -> dict[str, Any]:
+    """A copy of ``table`` with ``KEY=VALUE`` overrides applied (KEY dotted, VALUE TOML).
+
+    Raises:
+        InvalidParameterError: An override without ``=``.
+        UnknownNameError: A key the scenario schema does not have (the message lists the
+            keys allowed at that level).
+    """
+    result = copy.deepcopy(dict(table))
+    for item in overrides:
+        key, sep, text = item.partition("=")
+        if not sep or not key.strip():
+            raise InvalidParameterError("--set", item, "KEY=VALUE, e.g. controller.n=0.65")
+        keys = key.strip().split(".")
+        if isinstance(_schema_at(keys), dict):
+            raise InvalidParameterError(
+                "--set", item, f"a value key below {key.strip()} (it is a table)"
+            )
+        node = result
+        for part in keys[:-1]:
+            child = node.setdefault(part, {})
+            if not isinstance(child, dict):
+                raise InvalidParameterError("--set", item, f"{part} to be a table in the file")
+            node = child
+        node[keys[-1]] = _parse_value(text.strip())
+    return result
+
+
+def _number(where: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise InvalidParameterError(where, value, "a finite number")
+    return float(value)
+
+
+def _vector(
+    where: str, value: Any, size: int, *, minimum: float | None = None
+) -> tuple[float, ...]:
+    if not isinstance(value, list | tuple) or len(value) != size:
+        raise InvalidParameterError(where, value, f"a list of {size} numbers")
+    numbers = tuple(_number(where, v) for v in value)
+    if minimum is not None and any(v < minimum for v in numbers):
+        raise InvalidParameterError(where, value, f"numbers >= {minimum:g}")
+    return numbers
+
+
+def _check(kind: str, where: str, value: Any) -> Any:
+    if kind == "str":
+        if not isinstance(value, str):
+            raise InvalidParameterError(where, value, "a string")
+        return value
+    if kind == "bool":
+        if not isinstance(value, bool):
+            raise InvalidParameterError(where, value, "true or false")
+        return value
+    if kind == "seed":
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise InvalidParameterError(where, value, "an integer >= 0")
+        return value
+    if kind == "float":
+        return _number(where, value)
+    if kind in ("positive", "nonneg", "fraction"):
+        number = _number(where, value)
+        if kind == "positive" and number <= 0.0:
+            raise InvalidParameterError(where, value, "a number > 0")
+        if kind == "nonneg" and number < 0.0:
+            raise InvalidParameterError(where, value, "a number >= 0")
+        if kind == "fraction" and not 0.0 <= number <= 1.0:
+            raise InvalidParameterError(where, value, "0 <= value <= 1")
+        return number
+    if kind == "nonneg_or_none":
+        return None if value is None else _check("nonneg", where, value)
+    if kind == "vec2":
+        return _vector(where, value, 2)
+    if kind == "vec6_nonneg":
+        return _vector(where, value, 6, minimum=0.0)
+    if kind == "inertia":
+        if value == "model":
+            return "model"
+        vector = _vector(where, value, 6)
+        if any(v <= 0.0 for v in vector):
+            raise InvalidParameterError(where, value, '"model" or 6 numbers > 0')
+        return vector
+    if kind == "window":
+        pair = _vector(where, value, 2)
+        if not 0.0 <= pair[0] < pair[1]:
+            raise InvalidParameterError(where, value, "[start, end] with 0 <= start < end")
+        return pair
+    raise AssertionError(kind)  # pragma: no cover - schema typo
+
+
+def _section(data: Any, schema: dict[str, Any], where: str) -> dict[str, Any]:
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise InvalidParameterError(where or "scenario", data, "a table")
+    for key in data:
+        if key not in schema:
+            raise UnknownNameError(f"scenario key in {where or 'the top level'}", key, schema)
+    values: dict[str, Any] = {}
+    for key, entry in schema.items():
+        name = f"{where}.{key}" if where else key
+        if isinstance(entry, dict):
+            values[key] = _section(data.get(key), entry, name)
+            continue
+        kind, default = entry
+        if key not in data:
+            if default is None and kind in ("positive", "waypoints", "window"):
+                raise InvalidParameterError(name, "(missing)", "a value: this key is required")
+            values[key] = default
+        elif kind == "patches":
+            values[key] = _patches(data[key], name)
+        elif kind == "waypoints":
+            values[key] = _waypoints(data[key], name)
+        else:
+            values[key] = _check(kind, name, data[key])
+    return values
+
+
+def _patches(value: Any, where: str) -> tuple[PatchSpec, ...]:
+    if not isinstance(value, list):
+        raise InvalidParameterError(where, value, "a list of tables")
+    patches = []
+    for index, item in enumerate(value):
+        name = f"{where}[{index}]"
+        if not isinstance(item, dict):
+            raise InvalidParameterError(name, item, "a table")
+        for key in item:
+            if key not in _PATCH_KEYS:
+                raise UnknownNameError(f"key of {name}", key, _PATCH_KEYS)
+        for key in ("name", "center", "size", "stiffness"):
+            if key not in item:
+                raise InvalidParameterError(f"{name}.{key}", "(missing)", "a value")
+        patches.append(
+            PatchSpec(
+                name=_check("str", f"{name}.name", item["name"]),
+                center=_vector(f"{name}.center", item["center"], 2),  # type: ignore[arg-type]
+                size=_vector(f"{name}.size", item["size"], 2),  # type: ignore[arg-type]
+                stiffness=_check("positive", f"{name}.stiffness", item["stiffness"]),
+                damping=_check("nonneg_or_none", f"{name}.damping", item.get("damping")),
+                lateral_friction=_check(
+                    "nonneg_or_none", f"{name}.lateral_friction", item.get("lateral_friction")
+                ),
+            )
+        )
+    return tuple(patches)
+
+
+def _waypoints(value: Any, where: str) -> tuple[tuple[float, tuple[float, float, float]], ...]:
+    if not isinstance(value, list) or not value:
+        raise InvalidParameterError(where, value, "a non-empty list of {time, position}")
+    points = []
+    for index, item in enumerate(value):
+        name = f"{where}[{index}]"
+        if not isinstance(item, dict) or set(item) != {"time", "position"}:
+            raise InvalidParameterError(name, item, "a table {time = t, position = [x, y, z]}")
+        time = _check("nonneg", f"{name}.time", item["time"])
+        position = _vector(f"{name}.position", item["position"], 3)
+        points.append((time, (position[0], position[1], position[2])))
+    times = [t for t, _ in points]
+    if any(b <= a for a, b in itertools.pairwise(times)):
+        raise InvalidParameterError(f"{where}.time", times, "strictly increasing times")
+    return tuple(points)
+
+
+def parse_scenario(table: Mapping[str, Any], source: str = "") -> ScenarioSpec:
+    """Validate a raw scenario table (after overrides) into a :class:`ScenarioSpec`."""
+    v = _section(dict(table), _SCHEMA, "")
+    controller, robot, world, sensor = v["controller"], v["robot"], v["world"], v["sensor"]
+    table_values, motion, metrics = world["table"], v["motion"], v["metrics"]
+    if controller["kind"] not in CONTROLLER_KINDS:
+        raise UnknownNameError("controller", controller["kind"], CONTROLLER_KINDS)
+    if motion["frame"] not in ("start", "world"):
+        raise UnknownNameError("motion.frame", motion["frame"], ("start", "world"))
+    adaptive = controller["adaptive"]
+    if adaptive["n_min"] > adaptive["n_max"]:
+        raise InvalidParameterError(
+            "controller.adaptive.n_min", adaptive["n_min"], f"<= n_max = {adaptive['n_max']:g}"
+        )
+    duration = v["duration"]
+    for key in ("free_window", "contact_window"):
+        if metrics[key][1] > duration + 1e-12:
+            raise InvalidParameterError(
+                f"metrics.{key}", list(metrics[key]), f"within the duration {duration:g} s"
+            )
+    impedance, loop = controller["impedance"], controller["position_loop"]
+    nullspace, limits = controller["nullspace"], controller["limits"]
+    return ScenarioSpec(
+        name=v["name"] or Path(source).stem,
+        description=v["description"],
+        duration=duration,
+        robot=robot["name"],
+        model_inertia_scale=robot["model_inertia_scale"],
+        payload_mass=robot["payload_mass"],
+        friction_scale=robot["friction_scale"],
+        dt=world["dt"],
+        table_height=table_values["height"],
+        table_center=table_values["center"],
+        table_size=table_values["size"],
+        table_thickness=table_values["thickness"],
+        table_stiffness=table_values["stiffness"],
+        table_damping=table_values["damping"],
+        table_friction=table_values["lateral_friction"],
+        patches=table_values["patches"],
+        sensor_delay=sensor["delay"],
+        sensor_noise_power=sensor["noise_power"],
+        sensor_bias=sensor["bias"],
+        sensor_seed=sensor["seed"],
+        controller=ControllerSpec(
+            kind=controller["kind"],
+            n=controller["n"],
+            delta=controller["delta"],
+            reset_map=controller["reset_map"],
+            impedance_stiffness=impedance["stiffness"],
+            impedance_damping_ratio=impedance["damping_ratio"],
+            impedance_inertia=impedance["inertia"],
+            position_bandwidth=loop["bandwidth"],
+            position_damping_ratio=loop["damping_ratio"],
+            adaptive_reference_stiffness=adaptive["reference_stiffness"],
+            adaptive_n_min=adaptive["n_min"],
+            adaptive_n_max=adaptive["n_max"],
+            adaptive_time_constant=adaptive["time_constant"],
+            adaptive_prior=adaptive["prior"],
+            adaptive_contact_force=adaptive["contact_force"],
+            nullspace_stiffness=nullspace["stiffness"],
+            nullspace_damping=nullspace["damping"],
+            torque_limits=limits["torque"],
+            torque_rate_limits=limits["torque_rate"],
+        ),
+        motion_frame=motion["frame"],
+        waypoints=motion["waypoints"],
+        metrics=MetricsSpec(metrics["free_window"], metrics["contact_window"]),
+        source=source,
+    )
