@@ -1,54 +1,177 @@
-"""Writing results atomically: a failed command leaves no half-written output behind."""
+"""Writing results atomically: a failed command leaves the file system as it was.
+
+Results are written into a staging area and moved into place only when the work succeeded.
+The staging area is made in a folder that already exists (the target folder itself, or the
+nearest existing ancestor of the target), and missing parent folders of the target are made
+only when the result is committed; if that fails, the folders made are removed again. New
+files get the usual mode ``0o666 & ~umask`` (new folders ``0o777 & ~umask``); a replaced
+file keeps its mode. JSON is written strictly (no ``NaN`` or ``Infinity``: non-finite
+numbers become ``null``).
+"""
 
 from __future__ import annotations
 
 import contextlib
+import json
+import math
 import os
+import secrets
 import shutil
-import tempfile
-from collections.abc import Iterator
+import stat
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
-__all__ = ["atomic_directory", "atomic_file"]
+import numpy as np
+
+__all__ = ["atomic_directory", "atomic_file", "finite_json", "json_text", "output_problem"]
+
+_ATTEMPTS = 100
+
+
+def output_problem(target: Path, *, directory: bool) -> str | None:
+    """Why ``target`` cannot be written as a folder (``directory``) or a file, else ``None``.
+
+    Checks what can be known without writing: the target's type and that its nearest
+    existing ancestor is a folder. Whether that folder is writable is found out by creating
+    the staging area (:func:`atomic_file`, :func:`atomic_directory`), before any work.
+    """
+    target = Path(target)
+    if directory and target.exists() and not target.is_dir():
+        return "it is an existing file (expected a folder)"
+    if not directory and target.is_dir():
+        return "it is an existing folder (expected a file name)"
+    for ancestor in target.parents:
+        if ancestor.exists():
+            return None if ancestor.is_dir() else f"{ancestor} is a file, not a folder"
+        if ancestor.is_symlink():
+            return f"{ancestor} is a broken symbolic link"
+    return None
+
+
+def _nearest_existing_folder(path: Path) -> Path:
+    for candidate in (path, *path.parents):
+        if candidate.is_dir():
+            return candidate
+    raise FileNotFoundError(f"no existing folder above {path}")
+
+
+def _unique(folder: Path, prefix: str, suffix: str, create: Callable[[Path], None]) -> Path:
+    for _ in range(_ATTEMPTS):
+        candidate = folder / f"{prefix}{secrets.token_hex(4)}{suffix}"
+        try:
+            create(candidate)
+        except FileExistsError:
+            continue
+        return candidate
+    raise FileExistsError(f"no free staging name in {folder}")
+
+
+def _create_file(path: Path) -> None:
+    # the mode 0o666 is reduced by the umask, as for open(path, "w")
+    os.close(os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+
+
+def _make_parents(folder: Path) -> list[Path]:
+    """Create ``folder`` and its missing ancestors; return those created, outermost first."""
+    missing = []
+    for candidate in (folder, *folder.parents):
+        if candidate.is_dir():
+            break
+        missing.append(candidate)
+    created: list[Path] = []
+    try:
+        for candidate in reversed(missing):
+            candidate.mkdir()
+            created.append(candidate)
+    except BaseException:
+        _remove_folders(created)
+        raise
+    return created
+
+
+def _remove_folders(created: list[Path]) -> None:
+    for folder in reversed(created):
+        with contextlib.suppress(OSError):
+            folder.rmdir()
 
 
 @contextlib.contextmanager
 def atomic_directory(target: Path) -> Iterator[Path]:
-    """Yield a fresh staging directory; on success its files move into ``target``.
+    """Yield a fresh staging folder; on success its content moves into the folder ``target``.
 
-    The staging directory lives beside ``target`` (same file system), so the final moves are
-    renames. If the body raises, the staging directory is deleted and ``target`` is left as
-    it was. Files already in ``target`` with other names are kept; same names are replaced.
+    If ``target`` does not exist, the staging folder (made in the nearest existing ancestor)
+    is renamed to it, after making its missing parents. If it exists, the staging folder is
+    made inside it and its items are moved in: files already in ``target`` with other names
+    are kept, same names are replaced. If the body raises, the staging folder is deleted
+    and nothing else has changed.
     """
-    target = Path(target)
-    parent = target.resolve().parent
-    parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{target.name}.partial-", dir=parent))
+    target = Path(target).absolute()
+    home = target if target.is_dir() else _nearest_existing_folder(target.parent)
+    staging = _unique(home, f".{target.name}.partial-", "", lambda p: p.mkdir(0o777))
     try:
         yield staging
-        target.mkdir(parents=True, exist_ok=True)
-        for item in staging.iterdir():
-            destination = target / item.name
-            if destination.is_dir() and not destination.is_symlink():
-                shutil.rmtree(destination)
-            os.replace(item, destination)
+        if target.is_dir():
+            for item in staging.iterdir():
+                destination = target / item.name
+                if destination.is_dir() and not destination.is_symlink():
+                    shutil.rmtree(destination)
+                os.replace(item, destination)
+        else:
+            created = _make_parents(target.parent)
+            try:
+                os.rename(staging, target)
+            except BaseException:
+                _remove_folders(created)
+                raise
     finally:
         shutil.rmtree(staging, ignore_errors=True)
 
 
 @contextlib.contextmanager
 def atomic_file(target: Path) -> Iterator[Path]:
-    """Yield a temporary path beside ``target``; on success it replaces ``target``."""
-    target = Path(target)
-    parent = target.resolve().parent
-    parent.mkdir(parents=True, exist_ok=True)
-    handle, name = tempfile.mkstemp(
-        prefix=f".{target.stem}.partial-", suffix=target.suffix, dir=parent
-    )
-    os.close(handle)
-    temporary = Path(name)
+    """Yield an empty temporary file (same suffix as ``target``); on success it replaces
+    ``target``.
+
+    The temporary file is made in the nearest existing folder above ``target``, with the
+    mode a new file gets (``0o666 & ~umask``); if ``target`` exists its mode is kept. Missing
+    parent folders are made only on success. If the body raises, the temporary file is
+    deleted and nothing else has changed.
+    """
+    target = Path(target).absolute()
+    home = _nearest_existing_folder(target.parent)
+    temporary = _unique(home, f".{target.stem}.partial-", target.suffix, _create_file)
     try:
         yield temporary
-        os.replace(temporary, target)
+        if target.exists():
+            os.chmod(temporary, stat.S_IMODE(os.stat(target).st_mode))
+        created = _make_parents(target.parent)
+        try:
+            os.replace(temporary, target)
+        except BaseException:
+            _remove_folders(created)
+            raise
     finally:
         temporary.unlink(missing_ok=True)
+
+
+def finite_json(value: object) -> object:
+    """``value`` with NumPy scalars and arrays as Python objects and every non-finite float
+    (``nan``, ``inf``) as ``None``, recursively through dicts, lists and tuples."""
+    if isinstance(value, dict):
+        return {key: finite_json(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return [finite_json(item) for item in value]
+    if isinstance(value, np.ndarray):
+        return finite_json(value.tolist())
+    if isinstance(value, np.generic):
+        return finite_json(value.item())
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, Path):
+        return str(value)
+    return value
+
+
+def json_text(data: object, *, indent: int | None = 2) -> str:
+    """Strict JSON of ``data`` (see :func:`finite_json`); never writes NaN or Infinity."""
+    return json.dumps(finite_json(data), indent=indent, allow_nan=False)

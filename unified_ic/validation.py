@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import math
-from typing import Any
+import operator
+from typing import Any, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -17,8 +18,11 @@ __all__ = [
     "as_gain_matrix",
     "as_vector",
     "check_fraction",
+    "check_integer",
     "check_nonnegative",
     "check_positive",
+    "check_range",
+    "format_number",
     "samples_in",
 ]
 
@@ -57,13 +61,61 @@ def check_fraction(name: str, value: object) -> float:
     return number
 
 
+def format_number(value: float) -> str:
+    """``value`` in short form for messages: 0.02, 3200, 1e6, 1e-6, 20000.001."""
+    text = f"{value:g}"
+    for digits in range(7, 18):  # more digits only when 6 do not give the value back
+        if not math.isfinite(value) or float(text) == value:
+            break
+        text = f"{value:.{digits}g}"
+    mantissa, _, exponent = text.partition("e")
+    return f"{mantissa}e{int(exponent)}" if exponent else mantissa
+
+
+def check_range(
+    name: str, value: object, low: float, high: float, *, low_open: bool = False
+) -> float:
+    """Return ``value`` as a float in [low, high] (or (low, high] if ``low_open``), or raise.
+
+    The message gives the whole interval, also for a value that is not a finite number.
+    """
+    opening = "(" if low_open else "["
+    allowed = f"a number in {opening}{format_number(low)}, {format_number(high)}]"
+    try:
+        number = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise InvalidParameterError(name, value, allowed) from None
+    inside = (low < number if low_open else low <= number) and number <= high
+    if not inside:  # also rejects nan and inf
+        raise InvalidParameterError(name, value, allowed)
+    return number
+
+
+def check_integer(name: str, value: object, low: int, high: int | None = None) -> int:
+    """Return ``value`` (an int, or a string of one) as an int in [low, high], or raise."""
+    allowed = f"an integer >= {low}" if high is None else f"an integer in [{low}, {high}]"
+    try:
+        number = int(value) if isinstance(value, str) else operator.index(cast(Any, value))
+    except (TypeError, ValueError):
+        raise InvalidParameterError(name, value, allowed) from None
+    if number < low or (high is not None and number > high):
+        raise InvalidParameterError(name, value, allowed)
+    return number
+
+
 def samples_in(name: str, duration: float, dt: float) -> int:
     """Number of samples of period ``dt`` [s] in ``duration`` [s]; raise unless whole.
 
     A relative tolerance of 1e-9 absorbs the round-off of decimal inputs such as 0.02 / 0.001.
     """
     duration = check_positive(name, duration)
-    count = round(duration / dt)
+    dt = check_positive("dt", dt)
+    ratio = duration / dt
+    if not math.isfinite(ratio):  # e.g. 1e306 / 1e-3: no sample count exists
+        raise InvalidParameterError(
+            name, duration, f"a positive whole number of samples of {dt:g} s"
+        )
+    count = round(ratio)
     if count < 1 or abs(count * dt - duration) > 1e-9 * max(duration, dt):
         raise InvalidParameterError(
             name, duration, f"a positive whole number of samples of {dt:g} s"

@@ -1,19 +1,20 @@
-"""The case-study figures of Sections IV-B and IV-C (Figs. 5-15) and their metrics."""
+"""The case-study figures of Sections IV-B and IV-C (Figs. 5-15) and their metrics.
+
+The figures are :class:`matplotlib.figure.Figure` objects saved directly (no pyplot, no
+backend selection). The metrics files are written by :mod:`unified_ic.casestudy.summary`.
+"""
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 from joblib import Parallel, delayed
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
 from tqdm import tqdm
 
 from unified_ic.casestudy.parameters import NOMINAL, CaseStudyParameters
@@ -30,8 +31,9 @@ from unified_ic.casestudy.stability import (
     case_study_system,
     time_domain_growth,
 )
+from unified_ic.casestudy.summary import summary_markdown, write_metrics
 
-__all__ = ["FIGURE_FILES", "RunSpec", "paper_figures"]
+__all__ = ["FIGURE_FILES", "RunSpec", "paper_figures", "summary_markdown"]
 
 FIGURE_FILES = {
     "fig05": "fig05_stability_borders.png",
@@ -105,7 +107,7 @@ def _run(spec: RunSpec, params: CaseStudyParameters, seed: int) -> CaseStudyRun:
     )
 
 
-def _deviation_axes(ax: plt.Axes, title: str, ylabel: str) -> None:
+def _deviation_axes(ax: Axes, title: str, ylabel: str) -> None:
     ax.set_xlabel("time t [s]")
     ax.set_ylabel(ylabel)
     ax.set_title(title, fontsize=10)
@@ -116,7 +118,8 @@ def _deviation_axes(ax: plt.Axes, title: str, ylabel: str) -> None:
 def _plot_group(
     runs: Sequence[tuple[RunSpec, CaseStudyRun]], title: str, path: Path, *, normalized: bool
 ) -> None:
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig = Figure(figsize=(7, 4))
+    ax = fig.subplots()
     hybrid_index = 0
     for spec, run in runs:
         style: dict[str, Any]
@@ -137,7 +140,6 @@ def _plot_group(
     _deviation_axes(ax, title, ylabel)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
-    plt.close(fig)
 
 
 def _fig05(path: Path) -> dict[str, object]:
@@ -185,7 +187,8 @@ def _fig06(path: Path) -> dict[str, object]:
 
 def _fig07(path: Path, params: CaseStudyParameters) -> None:
     times = np.arange(round(_STEP_DURATION / params.dt) + 1) * params.dt
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig = Figure(figsize=(7, 4))
+    ax = fig.subplots()
     for name, k in ENVIRONMENTS.items():
         x_ref = ideal_response(params, k, times)
         ax.plot(times, x_ref / (params.K_d / (params.K_d + k)), label=f"{name}: k_e = {k:g} N/m")
@@ -194,12 +197,12 @@ def _fig07(path: Path, params: CaseStudyParameters) -> None:
     )
     fig.tight_layout()
     fig.savefig(path, dpi=120)
-    plt.close(fig)
 
 
 def _fig12_13(path12: Path, path13: Path, params: CaseStudyParameters) -> None:
     times = np.arange(round(VARYING_DURATION / params.dt) + 1) * params.dt
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig = Figure(figsize=(7, 4))
+    ax = fig.subplots()
     shown = np.concatenate([[-0.25, -params.dt], times])
     ax.plot(shown, [varying_stiffness(max(t, 0.0)) for t in shown], color="k", label="k_e(t)")
     ax.set_xlabel("time t [s]")
@@ -216,13 +219,12 @@ def _fig12_13(path12: Path, path13: Path, params: CaseStudyParameters) -> None:
     ax.legend(handles=handles, fontsize=8, loc="center right")
     fig.tight_layout()
     fig.savefig(path12, dpi=120)
-    plt.close(fig)
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig = Figure(figsize=(7, 4))
+    ax = fig.subplots()
     ax.plot(times, ideal_response(params, varying_stiffness, times), color="k", label="x_ref")
     _deviation_axes(ax, "Fig. 13: ideal motion x_ref for the varying stiffness", "x_ref [m]")
     fig.tight_layout()
     fig.savefig(path13, dpi=120)
-    plt.close(fig)
 
 
 def paper_figures(
@@ -276,70 +278,5 @@ def paper_figures(
         _plot_group(group, title, out_dir / FIGURE_FILES[figure], normalized=normalized)
         metrics[figure] = [{"label": s.label, **r.metrics()} for s, r in group]
     metrics["files"] = FIGURE_FILES
-    (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, default=_json_default))
-    (out_dir / "summary.md").write_text(summary_markdown(metrics))
+    write_metrics(out_dir, metrics)
     return metrics
-
-
-def summary_markdown(metrics: dict[str, Any]) -> str:
-    """Markdown tables of the metrics written by :func:`paper_figures`."""
-    lines = [
-        "# Case-study metrics",
-        "",
-        "Written by `unified-ic paper`; deviations are "
-        "normalized by the final value of x_ref except the RMS error.",
-        "",
-    ]
-    triple = metrics["fig06"]["n_0.4_delta_20ms"]
-    lines += [
-        "## Stability, n = 0.4, δ = 20 ms (Section IV-B)",
-        "",
-        "| k_e [N/m] | spectral radius | stable | paper | time-domain growth per period |",
-        "|---|---|---|---|---|",
-    ]
-    for stiffness, row in triple.items():
-        lines.append(
-            f"| {float(stiffness):g} | {row['spectral_radius']:.4f} | {row['stable']} "
-            f"| {row['paper_stable']} | {row['time_domain_growth_per_period']:.4f} |"
-        )
-    fig5 = metrics["fig05"]
-    lines += [
-        "",
-        "## Fig. 5: first unstable k_e at n = 1",
-        "",
-        f"Plain admittance is stable up to k_e = {fig5['plain_admittance_limit_ke_N_per_m']:.5g}"
-        " N/m.",
-        "",
-        "| δ [ms] | first unstable k_e at n = 1 [N/m] | stable share of grid |",
-        "|---|---|---|",
-    ]
-    for delta, border, share in zip(
-        fig5["delta_s"],
-        fig5["first_unstable_ke_at_n1_N_per_m"],
-        fig5["stable_fraction_of_grid"],
-        strict=True,
-    ):
-        lines.append(f"| {delta * 1e3:g} | {border:.4g} | {share:.1%} |")
-    for delta, border in fig5["first_unstable_ke_at_n1_large_delta_N_per_m"].items():
-        lines.append(f"| {float(delta) * 1e3:g} | {border:.4g} | (n = 1 only) |")
-    for figure in ("fig08", "fig09", "fig10", "fig11", "fig14", "fig15"):
-        lines += [
-            "",
-            f"## {figure.replace('fig', 'Fig. ').replace('Fig. 0', 'Fig. ')}",
-            "",
-            "| controller | steady-state error | max abs deviation | RMS error [mm] | stable |",
-            "|---|---|---|---|---|",
-        ]
-        for row in metrics[figure]:
-            lines.append(
-                f"| {row['label']} | {row['steady_state_error']:+.4f} | "
-                f"{row['max_abs_deviation']:.4f} | {row['rms_error_m'] * 1e3:.2f} | "
-                f"{row['stable']} |"
-            )
-    return "\n".join(lines) + "\n"
-
-
-def _json_default(value: object) -> object:
-    if isinstance(value, np.generic):
-        return value.item()
-    raise TypeError(f"not JSON serializable: {type(value).__name__}")

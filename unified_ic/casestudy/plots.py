@@ -1,15 +1,18 @@
-"""Plots of single case-study results: a run's response, a stability map."""
+"""Plots of single case-study results: a run's response, a stability map.
+
+The figures are :class:`matplotlib.figure.Figure` objects saved directly: no pyplot and no
+backend selection, so that importing this module leaves matplotlib's global state (e.g. a
+notebook's inline backend) alone.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
 
 from unified_ic.analysis import StabilityMap
 from unified_ic.casestudy.runs import CaseStudyRun
@@ -19,7 +22,7 @@ __all__ = ["plot_response", "plot_stability_map", "shade_admittance"]
 _COLORS = ("tab:blue", "tab:green", "tab:orange", "tab:red", "tab:purple", "tab:brown")
 
 
-def shade_admittance(ax: plt.Axes, t: np.ndarray, mode: np.ndarray) -> None:
+def shade_admittance(ax: Axes, t: np.ndarray, mode: np.ndarray) -> None:
     """Shade the samples with admittance causality (mode 1) on ``ax``."""
     if len(t) < 2 or not np.any(mode == 1):
         return
@@ -32,7 +35,8 @@ def shade_admittance(ax: plt.Axes, t: np.ndarray, mode: np.ndarray) -> None:
 def plot_response(run: CaseStudyRun, path: Path) -> None:
     """Position vs ideal trajectory, normalized deviation, and force, admittance shaded."""
     log = run.log
-    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    fig = Figure(figsize=(8, 7))
+    axes = fig.subplots(3, 1, sharex=True)
     axes[0].plot(log.t, log.position[:, 0], label="x")
     axes[0].plot(log.t, run.x_ref, "k--", label="x_ref (28)")
     axes[0].plot(log.t, log.reference[:, 0], color="gray", linestyle=":", label="x_0")
@@ -52,7 +56,6 @@ def plot_response(run: CaseStudyRun, path: Path) -> None:
     axes[0].set_title(f"{run.kind}: {status} (admittance samples shaded)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 def plot_stability_map(
@@ -65,11 +68,14 @@ def plot_stability_map(
 ) -> None:
     """Contours rho(Phi) = 1 in the (n, k_e) plane, one per delta, with the plain
     admittance limit; ``points`` (n, k_e, stable) are marked o (stable) or x (unstable)."""
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig = Figure(figsize=(7, 4.5))
+    ax = fig.subplots()
+    # a contour needs a grid of at least 2 x 2; points where rho overflowed are left out
+    drawable = len(smap.ns) >= 2 and len(smap.stiffnesses) >= 2
     for i, delta in enumerate(smap.deltas):
         color = _COLORS[i % len(_COLORS)]
-        radius = smap.spectral_radius[i].T
-        if np.nanmin(radius) < 1.0 < np.nanmax(radius):
+        radius = np.ma.masked_invalid(smap.spectral_radius[i].T)
+        if drawable and radius.count() and radius.min() < 1.0 < radius.max():
             ax.contour(smap.ns, smap.stiffnesses, radius, levels=[1.0], colors=color)
         ax.plot([], [], color=color, label=f"δ = {delta * 1e3:g} ms")
     if np.isfinite(smap.admittance_limit):
@@ -94,4 +100,3 @@ def plot_stability_map(
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
-    plt.close(fig)

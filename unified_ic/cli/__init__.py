@@ -31,15 +31,31 @@ def build_parser() -> OneLineParser:
     return parser
 
 
+def _one_line(text: str) -> str:
+    return " ".join(text.split())
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point; returns the exit status (2 for bad input)."""
+    """Entry point; returns the exit status (2 for bad input, also from argparse)."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    prog = parser.prog
     try:
+        args = parser.parse_args(argv)
+        prog = args.prog
         return int(args.handler(args))
+    except SystemExit as exit_:
+        code = exit_.code
+        return code if isinstance(code, int) else (0 if code is None else 1)
     except UnifiedICError as error:
-        sys.stderr.write(f"{args.prog}: error: {error}\n")
+        sys.stderr.write(f"{prog}: error: {_one_line(str(error))}\n")
+        return 2
+    except OSError as error:
+        where = f": {error.filename}" if error.filename else ""
+        reason = error.strerror or str(error)
+        sys.stderr.write(
+            f"{prog}: error: {_one_line(f'cannot write the output{where}: {reason}')}\n"
+        )
         return 2
     except KeyboardInterrupt:
-        sys.stderr.write(f"{args.prog}: interrupted\n")
+        sys.stderr.write(f"{prog}: interrupted\n")
         return 130
