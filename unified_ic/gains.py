@@ -153,6 +153,12 @@ class PositionLoopGains:
         """:math:`(K_p, K_v)` for the model's current task inertia (fixed gains ignore it)."""
         return self.stiffness, self.damping
 
+    def force(
+        self, task_inertia: FloatArray, offset: FloatArray, error_rate: FloatArray
+    ) -> FloatArray:
+        r""":math:`K_p\, \mathrm{offset} - K_v \dot e` [N] (eq. (4) with offset :math:`e_d - e`)."""
+        return self.stiffness @ offset - self.damping @ error_rate
+
     @classmethod
     def with_damping_ratio(
         cls,
@@ -201,3 +207,12 @@ class InertiaShapedGains:
         r""":math:`(K_p, K_v)` for the task inertia :math:`\Lambda` (d x d)."""
         omega = self.bandwidth
         return omega * omega * task_inertia, 2.0 * self.damping_ratio * omega * task_inertia
+
+    def force(
+        self, task_inertia: FloatArray, offset: FloatArray, error_rate: FloatArray
+    ) -> FloatArray:
+        r""":math:`\Lambda (\omega^2\, \mathrm{offset} - 2\zeta\omega \dot e)` [N], one product."""
+        omega = self.bandwidth
+        return task_inertia @ (
+            (omega * omega) * offset - (2.0 * self.damping_ratio * omega) * error_rate
+        )

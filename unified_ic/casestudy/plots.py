@@ -11,25 +11,15 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from unified_ic.analysis import StabilityMap
 from unified_ic.casestudy.runs import CaseStudyRun
+from unified_ic.plotting import shade_admittance
 
-__all__ = ["plot_response", "plot_stability_map", "shade_admittance"]
+__all__ = ["plot_response", "plot_stability_map"]
 
 _COLORS = ("tab:blue", "tab:green", "tab:orange", "tab:red", "tab:purple", "tab:brown")
-
-
-def shade_admittance(ax: Axes, t: np.ndarray, mode: np.ndarray) -> None:
-    """Shade the samples with admittance causality (mode 1) on ``ax``."""
-    if len(t) < 2 or not np.any(mode == 1):
-        return
-    dt = float(t[1] - t[0])
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], (mode == 1).astype(int), [0]])))
-    for start, stop in zip(edges[::2], edges[1::2], strict=True):
-        ax.axvspan(t[start], t[stop - 1] + dt, color="gold", alpha=0.25, linewidth=0)
 
 
 def plot_response(run: CaseStudyRun, path: Path) -> None:

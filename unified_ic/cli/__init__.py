@@ -6,7 +6,7 @@ import sys
 from collections.abc import Sequence
 
 from unified_ic import __version__
-from unified_ic.cli import casestudy_commands
+from unified_ic.cli import casestudy_commands, compare, scenario_commands
 from unified_ic.cli.arguments import OneLineParser
 from unified_ic.exceptions import UnifiedICError
 
@@ -17,14 +17,16 @@ def build_parser() -> OneLineParser:
     """The argument parser with all subcommands."""
     parser = OneLineParser(
         prog="unified-ic",
-        description="Unified impedance and admittance control: the paper's 1-DoF case study "
-        "and its stability analysis.",
+        description="Unified impedance and admittance control: table-contact scenarios on the "
+        "Panda, the paper's 1-DoF case study and its stability analysis.",
     )
     parser.add_argument("--version", action="version", version=f"unified-ic {__version__}")
     subparsers = parser.add_subparsers(
         dest="command", metavar="COMMAND", parser_class=OneLineParser
     )
     subparsers.required = True
+    scenario_commands.register(subparsers)
+    compare.register(subparsers)
     casestudy_commands.register(subparsers)
     for name, subparser in subparsers.choices.items():
         subparser.set_defaults(prog=f"unified-ic {name}")
@@ -49,6 +51,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except UnifiedICError as error:
         sys.stderr.write(f"{prog}: error: {_one_line(str(error))}\n")
         return 2
+    except BrokenPipeError:  # the reader went away (e.g. | head): nothing left to say
+        sys.stderr.close()
+        return 0
     except OSError as error:
         where = f": {error.filename}" if error.filename else ""
         reason = error.strerror or str(error)

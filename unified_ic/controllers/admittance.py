@@ -104,13 +104,10 @@ class AdmittanceController(InteractionController):
         self, state: TaskState, reference: TaskReference
     ) -> tuple[FloatArray, tuple[FloatArray, FloatArray]]:
         filter_error = self.filter.error(reference)
-        stiffness, damping = self.position_gains.matrices(state.inertia)
-        force = position_loop_force(
-            self.space.difference(state.position, reference.position),
-            state.velocity - reference.velocity,
-            filter_error[0],
-            stiffness,
-            damping,
+        error = self.space.difference(state.position, reference.position)
+        # eq. (4): K_p (e_d - e) - K_v de, in one product for inertia-shaped gains
+        force = self.position_gains.force(
+            state.inertia, filter_error[0] - error, state.velocity - reference.velocity
         )
         return force, filter_error
 

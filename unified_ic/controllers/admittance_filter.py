@@ -64,6 +64,10 @@ class AdmittanceFilter:
             self._input: FloatArray | None = discrete[: 2 * d, 2 * d :].copy()
         else:
             self._transition = self._input = None
+        quarter = 0.25 * self.dt * self.dt
+        self._trapezoid = 0.5 * self.dt * target.damping + quarter * target.stiffness
+        quarter = 0.25 * self.dt * self.dt
+        self._trapezoid = 0.5 * self.dt * target.damping + quarter * target.stiffness
         self._position: FloatArray = np.zeros(d)
         self._velocity: FloatArray = np.zeros(d)
 
@@ -108,17 +112,14 @@ class AdmittanceFilter:
         else:
             if model_inertia is None:
                 raise DimensionError("model_inertia", (0,), "the model's task inertia")
-            damping, stiffness = self.target.damping, self.target.stiffness
-            quarter = 0.25 * dt * dt
-            left = model_inertia + 0.5 * dt * damping + quarter * stiffness
-            right = model_inertia - 0.5 * dt * damping - quarter * stiffness
-            new_rate, info = _posv(
-                left, right @ error_rate + dt * (wrench_ext - stiffness @ error)
-            )[1:]
+            stiffness = self.target.stiffness
+            # (M + dt/2 D + dt^2/4 K) de+ = (M - dt/2 D - dt^2/4 K) de + dt (F - K e)
+            left = model_inertia + self._trapezoid
+            rhs = (model_inertia - self._trapezoid) @ error_rate
+            rhs += dt * (wrench_ext - stiffness @ error)
+            new_rate, info = _posv(left, rhs)[1:]
             if info != 0:  # not positive definite: fall back to a general solve
-                new_rate = np.linalg.solve(
-                    left, right @ error_rate + dt * (wrench_ext - stiffness @ error)
-                )
+                new_rate = np.linalg.solve(left, rhs)
             error = error + 0.5 * dt * (error_rate + new_rate)
             error_rate = new_rate
         if reference.velocity.any() or reference.acceleration.any():

@@ -162,12 +162,18 @@ class ArmController:
         """Joint torques [N m] for the sample at time ``t`` [s]."""
         state, dynamics = self.task_state(q, v)
         force = self.controller.step(t, state, reference, measurement)
-        torque: FloatArray = dynamics.jacobian.T @ (
-            force - dynamics.task_inertia @ dynamics.jacobian_dot_v
-        )
-        torque += dynamics.nonlinear_effects
-        if self.nullspace is not None:
-            torque += dynamics.project_to_nullspace(self.nullspace.torque(q, v))
+        jacobian, inertia = dynamics.jacobian, dynamics.task_inertia
+        if self.nullspace is None:
+            task = force - inertia @ dynamics.jacobian_dot_v
+            torque: FloatArray = jacobian.T @ task + dynamics.nonlinear_effects
+        else:
+            # J^T (F - Lambda dJ v) + N tau_0 with N tau_0 = tau_0 - J^T Lambda J M^-1 tau_0:
+            # one product with J^T for both
+            posture = self.nullspace.torque(q, v)
+            task = force - inertia @ (
+                dynamics.jacobian_dot_v + jacobian @ (dynamics.mass_matrix_inverse @ posture)
+            )
+            torque = jacobian.T @ task + dynamics.nonlinear_effects + posture
         self.last_dynamics = dynamics
         self.last_task_force = force
         self.last_raw_torque = torque

@@ -254,6 +254,20 @@ class ArmTableWorld(Plant):
             wrench[3:] += np.cross(np.array(contact[5]) - center, force)
         return wrench
 
+    def probe_contact(self) -> tuple[FloatArray, float]:
+        """True contact force of the table on the probe (world frame) [N] and the probe's
+        penetration [m], both from the last step (cheaper than :meth:`contact_wrench`)."""
+        force = np.zeros(3)
+        if self.table is None:
+            return force, 0.0
+        for contact in pybullet.getContactPoints(
+            self.body, self.table_body, self.tool_link, -1, physicsClientId=self._client
+        ):
+            force += contact[9] * np.array(contact[7])
+            force += contact[10] * np.array(contact[11]) + contact[12] * np.array(contact[13])
+        depth = self.table.height + self.settings.tool.radius - self._tool_center[2]
+        return force, max(0.0, depth)
+
     def other_contacts(self) -> int:
         """Contact points between the table and robot links other than the probe."""
         if self.table_body < 0:

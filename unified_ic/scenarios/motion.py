@@ -2,6 +2,8 @@ r"""Motion of the virtual equilibrium: waypoints joined by minimum-jerk segments
 
 from __future__ import annotations
 
+import bisect
+import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -55,7 +57,12 @@ class WaypointMotion:
         self.times = times
         self.points = np.array([w.position for w in waypoints], dtype=float) + np.asarray(origin)
         self.rotation = np.array(rotation, dtype=float)
-        self._zero = np.zeros(6)
+        zero = np.zeros(6)
+        # the references at rest: before the first and after the last waypoint, and on holds
+        # between equal waypoints (the same objects are returned: treat them as read-only)
+        self._rest = [TaskReference(pose_array(self.rotation, p), zero, zero) for p in self.points]
+        self._time_list = [float(t) for t in times]
+        self._holds = [bool(np.array_equal(a, b)) for a, b in itertools.pairwise(self.points)]
 
     def position(self, t: float) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Position [m], velocity [m/s] and acceleration [m/s^2] at ``t`` [s]."""
@@ -74,6 +81,14 @@ class WaypointMotion:
         return points[index] + shape * delta, rate * delta, curvature * delta
 
     def __call__(self, t: float) -> TaskReference:
+        times = self._time_list
+        if t <= times[0]:
+            return self._rest[0]
+        if t >= times[-1]:
+            return self._rest[-1]
+        index = bisect.bisect_right(times, t) - 1
+        if self._holds[index]:
+            return self._rest[index]
         position, velocity, acceleration = self.position(t)
         twist = np.zeros(6)
         twist[:3] = velocity

@@ -88,10 +88,9 @@ def run_scenario(
             log["x_ee"][k], log["x0"][k] = dynamics.position, target[:, 3]
             log["wrench_measured"][k] = measurement.wrench
             log["f_contact"][k] = measurement.wrench[:3]
-            log["f_contact_true"][k] = world.contact_wrench()[:3]
+            log["f_contact_true"][k], log["penetration"][k] = world.probe_contact()
             log["n"][k], log["mode"][k] = interaction.duty_cycle, interaction.mode
             log["switched"][k], log["saturated"][k] = interaction.switched, controller.saturated
-            log["penetration"][k] = world.penetration()
             log["k_estimate"][k] = estimator.estimate(t) if estimator is not None else np.nan
             error = float(np.linalg.norm(dynamics.position - target[:, 3]))
             if (

@@ -1,0 +1,96 @@
+"""Speed of the arm stack: controller step latency, and whole scenario runs.
+
+- the controller step (Pinocchio dynamics + the law + torque mapping + limits), median over
+  samples of a table_press run, for impedance, admittance and hybrid (n = 0.5), against the
+  physics step of the same run (PyBullet's stepSimulation alone), in the same process;
+- the wrist sensor's cost (reaction read, tare, sensor model) per sample;
+- whole table_press runs on one core: the real-time factor (simulated / wall time), best
+  of 3.
+
+    python benchmarks/bench_arm.py [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+import pybullet
+from threadpoolctl import threadpool_limits
+
+from unified_ic.scenarios.build import build_scenario
+from unified_ic.scenarios.library import load_scenario
+from unified_ic.scenarios.runner import run_scenario
+
+
+def step_latencies(kind: str, samples: int = 5000) -> dict[str, float]:
+    """Median controller-step and physics-step times [us] along a table_press run."""
+    spec = load_scenario("table_press", [f"controller.kind={kind}", "controller.n=0.5"])
+    setup = build_scenario(spec)
+    world, controller, motion = setup.world, setup.controller, setup.motion
+    world.reset()
+    controller.reset()
+    control, physics, sensing = [], [], []
+    for k in range(samples):
+        t = k * spec.dt
+        q, v = world.read_state()
+        reference, measurement = motion(t), world.read_sensor()
+        start = time.perf_counter()
+        torque = controller.step(t, q, v, reference, measurement)
+        control.append(time.perf_counter() - start)
+        pybullet.setJointMotorControlArray(
+            world.body, world.arm_indices, pybullet.TORQUE_CONTROL, forces=torque.tolist(),
+            physicsClientId=world._client,
+        )  # fmt: skip
+        start = time.perf_counter()
+        pybullet.stepSimulation(physicsClientId=world._client)
+        physics.append(time.perf_counter() - start)
+        world._samples += 1
+        start = time.perf_counter()
+        world._read()
+        sensing.append(time.perf_counter() - start)
+    world.close()
+    return {
+        "controller_step_us": float(np.median(control)) * 1e6,
+        "physics_step_us": float(np.median(physics)) * 1e6,
+        "state_and_sensor_read_us": float(np.median(sensing)) * 1e6,
+    }
+
+
+def realtime_factor(kind: str) -> float:
+    spec = load_scenario("table_press", [f"controller.kind={kind}", "controller.n=0.5"])
+    best = 0.0
+    for _ in range(3):
+        result = run_scenario(spec)
+        best = max(best, float(result.summary["realtime_factor"]))
+    return best
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args()
+    results: dict[str, dict[str, float]] = {}
+    with threadpool_limits(limits=1, user_api="blas"):
+        for kind in ("impedance", "admittance", "hybrid"):
+            results[kind] = step_latencies(kind)
+    for kind in ("impedance", "hybrid"):
+        results[kind]["table_press_realtime_factor"] = realtime_factor(kind)
+    if args.json:
+        print(json.dumps(results, indent=2))
+        return
+    for kind, row in results.items():
+        line = (
+            f"{kind:>10}: controller step {row['controller_step_us']:.1f} us, physics step "
+            f"{row['physics_step_us']:.1f} us, state+sensor read "
+            f"{row['state_and_sensor_read_us']:.1f} us"
+        )
+        if "table_press_realtime_factor" in row:
+            line += f"; table_press {row['table_press_realtime_factor']:.1f}x real time"
+        print(line)
+
+
+if __name__ == "__main__":
+    main()

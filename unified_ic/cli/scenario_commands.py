@@ -1,0 +1,139 @@
+"""``unified-ic list`` and ``unified-ic run``: the table-contact scenarios on the arm."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+import numpy as np
+
+from unified_ic.cli.arguments import bounded, check_whole_samples, fail, flag_help
+from unified_ic.cli.output import output_target, print_json
+from unified_ic.outputs import json_text
+from unified_ic.validation import format_number
+
+__all__ = ["register", "scenario_overrides", "summary_line"]
+
+RUN_CONTROLLERS = ("impedance", "admittance", "hybrid", "adaptive")
+
+
+def scenario_overrides(args: argparse.Namespace) -> list[str]:
+    """``--set`` items plus the ``--controller``, ``--n`` and ``--delta`` shortcuts."""
+    overrides = list(args.set or [])
+    if getattr(args, "controller", None):
+        overrides.append(f"controller.kind={args.controller}")
+    if getattr(args, "n", None) is not None and not isinstance(args.n, list):
+        overrides.append(f"controller.n={args.n!r}")
+    if args.delta is not None:
+        overrides.append(f"controller.delta={args.delta!r}")
+    return overrides
+
+
+def check_switching_options(args: argparse.Namespace, kind: str, dt: float) -> None:
+    """``--n`` only for the hybrid, ``--delta`` only for the switching controllers, and
+    ``--delta`` a whole number of samples."""
+    n = getattr(args, "n", None)
+    if n is not None and not isinstance(n, list) and kind != "hybrid":
+        fail(args.prog, f"argument --n: {format_number(n)} is not allowed: --n applies only "
+             f"to the hybrid controller (this run: {kind})")  # fmt: skip
+    if args.delta is not None:
+        if kind not in ("hybrid", "adaptive"):
+            fail(args.prog, f"argument --delta: {format_number(args.delta)} is not allowed: "
+                 f"--delta applies only to hybrid and adaptive (this run: {kind})")  # fmt: skip
+        check_whole_samples(args, "delta", args.delta, dt, given=True)
+
+
+def summary_line(summary: dict[str, Any]) -> str:
+    """One human-readable line of a run's metrics."""
+    state = (
+        "DIVERGED" if summary["diverged"] else ("stable" if summary["stable"] else "OSCILLATING")
+    )
+
+    def number(key: str, scale: float = 1.0, unit: str = "") -> str:
+        value = summary.get(key)
+        return "n/a" if value is None else f"{value * scale:.3g}{unit}"
+
+    return (
+        f"{state}; free-motion error {number('free_steady_state_error_m', 1e3, ' mm')}, contact "
+        f"force {number('contact_force_mean_N', 1, ' N')} (oscillation "
+        f"{number('contact_force_oscillation_N', 1, ' N')}), max "
+        f"{number('max_contact_force_N', 1, ' N')}, torque jump at switches "
+        f"{number('max_torque_jump_at_switch_Nm', 1, ' N m')}, "
+        f"{number('realtime_factor', 1, 'x')} real time"
+    )
+
+
+def _list(args: argparse.Namespace) -> int:
+    from unified_ic.scenarios.library import available_scenarios
+
+    listing = available_scenarios()
+    width = max(len(name) for name in listing)
+    for name, description in listing.items():
+        print(f"{name:<{width}}  {description}")
+    return 0
+
+
+def _run(args: argparse.Namespace) -> int:
+    from unified_ic.scenarios.build import build_scenario
+    from unified_ic.scenarios.library import load_scenario
+    from unified_ic.scenarios.plots import RUN_FIGURES, plot_run
+    from unified_ic.scenarios.runner import run_scenario
+
+    spec = load_scenario(args.scenario, scenario_overrides(args))
+    check_switching_options(args, spec.controller.kind, spec.dt)
+    setup = build_scenario(spec)
+    out = args.out if args.out is not None else f"results/{spec.name}"
+    with output_target(args.prog, out, directory=True) as staging:
+        assert staging is not None  # --out has a default
+        result = run_scenario(spec, progress=not args.quiet, setup=setup)
+        summary = {**result.summary, "source": spec.source, "overrides": scenario_overrides(args)}
+        arrays: dict[str, Any] = dict(result.log)
+        np.savez_compressed(staging / "log.npz", **arrays)
+        (staging / "summary.json").write_text(json_text(summary))
+        plot_run(result, staging)
+    if args.json:
+        print_json(summary)
+    else:
+        print(f"{spec.name} with {spec.controller.kind}: {summary_line(summary)}")
+        print(f"wrote {out}/log.npz, summary.json, {', '.join(RUN_FIGURES)}")
+    return 0
+
+
+def add_scenario_options(p: argparse.ArgumentParser) -> None:
+    """SCENARIO, --set, --delta, --out, --json and --quiet."""
+    p.add_argument(
+        "scenario", nargs="?", default="table_press",
+        help="a scenario name (see 'unified-ic list') or a .toml file (default table_press)",
+    )  # fmt: skip
+    p.add_argument(
+        "--set", action="append", metavar="KEY=VALUE", default=[],
+        help="override a scenario entry, e.g. --set world.table.stiffness=2e4 (repeatable)",
+    )  # fmt: skip
+    p.add_argument("--delta", type=bounded("delta"), default=None,
+                   help=flag_help("delta", "switching period", "the scenario's"))  # fmt: skip
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``list`` and ``run``."""
+    p = subparsers.add_parser(
+        "list",
+        help="list the table-contact scenarios",
+        description="The scenarios in scenarios/, one line each.",
+    )
+    p.set_defaults(handler=_list)
+    p = subparsers.add_parser(
+        "run",
+        help="run a table-contact scenario on the simulated Panda (headless)",
+        description="Run a scenario: the controller drives the Panda in PyBullet at 1 kHz "
+        "against the table. Writes log.npz, summary.json and PNG plots into --out. A run that "
+        "diverges is stopped and reported as unstable; its log up to then is kept.",
+    )
+    add_scenario_options(p)
+    p.add_argument("--controller", choices=RUN_CONTROLLERS, default=None,
+                   help="the controller (default: the scenario's)")  # fmt: skip
+    p.add_argument("--n", type=bounded("n"), default=None,
+                   help=flag_help("n", "duty cycle of the hybrid", "the scenario's"))  # fmt: skip
+    p.add_argument("--out", default=None, help="output folder (default results/<scenario>)")
+    p.set_defaults(handler=_run)
