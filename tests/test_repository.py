@@ -17,7 +17,7 @@ def _quickstart_commands() -> list[str]:
 def test_readme_quickstart_has_two_commands_install_run_and_test():
     commands = _quickstart_commands()
     assert len(commands) == 2
-    assert "pip install ." in commands[0] and "unified-ic paper" in commands[0]
+    assert "pip install ." in commands[0] and "unified-ic run" in commands[0]
     assert 'pip install -e ".[test]"' in commands[1] and "pytest" in commands[1]
 
 
@@ -26,12 +26,21 @@ def test_ci_runs_exactly_the_readme_test_command():
     assert _quickstart_commands()[1] in ci_lines
 
 
-def test_readme_figures_exist():
-    readme = (ROOT / "README.md").read_text()
-    images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", readme)
-    assert images
-    for image in images:
-        assert (ROOT / image).is_file(), image
+def test_figures_of_the_readme_and_docs_exist():
+    for document in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]:
+        images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", document.read_text())
+        if document.name == "README.md":
+            assert images
+        for image in images:
+            assert (document.parent / image).is_file(), (document.name, image)
+
+
+def test_no_placeholder_is_left_in_the_docs():
+    for document in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]:
+        text = document.read_text()
+        for marker in ("TABLE_PRESS_", "VARYING_", "SOFT_TABLE", "WIPE_TABLE", "ARM_FACTS",
+                       "SPEED_TABLE"):  # fmt: skip
+            assert marker not in text, (document.name, marker)
 
 
 def test_every_package_is_listed_in_pyproject():

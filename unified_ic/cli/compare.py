@@ -26,7 +26,8 @@ _COLUMNS = (
     ("oscillation [N]", "contact_force_oscillation_N", 1.0),
     ("impedance residual RMS [N]", "impedance_error_rms_N", 1.0),
     ("max contact force [N]", "max_contact_force_N", 1.0),
-    ("max torque jump at switch [N m]", "max_torque_jump_at_switch_Nm", 1.0),
+    ("torque jump at reset [N m]", "max_torque_jump_at_switch_Nm", 1.0),
+    ("torque jump back [N m]", "max_torque_jump_back_Nm", 1.0),
     ("mean n", "mean_duty_cycle", 1.0),
 )
 

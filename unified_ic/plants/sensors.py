@@ -13,6 +13,8 @@ from unified_ic.validation import FloatArray, as_vector, check_nonnegative, chec
 
 __all__ = ["WrenchSensor"]
 
+_NOISE_BLOCK = 1024  # noise values drawn at a time (the same stream as one by one)
+
 
 class WrenchSensor:
     r"""A sampled force/torque sensor.
@@ -101,6 +103,8 @@ class WrenchSensor:
         )
         self._noise = np.zeros(self.dimension)
         self._count = 0
+        self._block = np.zeros((0, self.dimension))
+        self._block_index = 0
 
     def measure(self, wrench: FloatArray, rate: FloatArray | None = None) -> WrenchMeasurement:
         """Take the sample of this instant; call exactly once per sample.
@@ -117,7 +121,13 @@ class WrenchSensor:
         measured = wrench
         if self._noisy:
             if self._count % self.noise_hold == 0:
-                self._noise = self.noise_std * self._rng.standard_normal(self.dimension)
+                if self._block_index == len(self._block):  # draws in blocks: the same stream
+                    self._block = self.noise_std * self._rng.standard_normal(
+                        (_NOISE_BLOCK, self.dimension)
+                    )
+                    self._block_index = 0
+                self._noise = self._block[self._block_index]
+                self._block_index += 1
             measured = measured + self._noise
         if self._biased:
             measured = measured + self.bias

@@ -7,6 +7,7 @@ from pathlib import Path
 
 from unified_ic.data import data_folder
 from unified_ic.exceptions import UnknownNameError
+from unified_ic.robots.settings import SettingsFileError
 from unified_ic.scenarios.spec import (
     ScenarioSpec,
     apply_overrides,
@@ -31,7 +32,7 @@ def scenario_path(name_or_path: str) -> Path:
     candidate = Path(name_or_path)
     if candidate.suffix == ".toml" or candidate.parent != Path("."):
         if not candidate.is_file():
-            raise UnknownNameError("scenario file", name_or_path, [])
+            raise SettingsFileError(candidate, "no such scenario file")
         return candidate
     path = data_folder("scenarios") / f"{name_or_path}.toml"
     if not path.is_file():

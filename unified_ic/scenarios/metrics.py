@@ -40,9 +40,13 @@ def summarize(
       :math:`F_z - K_{d,z} (z - z_0)`, the residual of the target impedance (2) at rest along
       the contact normal: 0 for an ideal impedance, friction and oscillation make it grow;
     - ``max_contact_force_N``: largest true normal contact force of the run;
-    - ``max_torque_jump_at_switch_Nm``: largest ``max_i |tau_i(k) - tau_i(k-1)|`` at the
-      samples k where the admittance filter was reset; ``median_torque_step_Nm`` is the median
-      of that quantity over all samples, for scale;
+    - ``max_torque_jump_at_switch_Nm``: largest ``max_i |tau_i(k) - tau_i(k-1)|`` of the
+      controller's torque before saturation at the impedance -> admittance switches (the
+      samples where the reset map acts after an impedance sample);
+      ``max_torque_jump_back_Nm`` the same at the admittance -> impedance switches and at the
+      resets of n = 1 periods (after an admittance sample), where the admittance force hands
+      over to the impedance law: the paper's :math:`S_{ia}` does not make those continuous;
+      ``median_torque_step_Nm`` is the median step of the applied torque, for scale;
     - ``stable``: the run did not diverge and its contact force does not oscillate
       (oscillation at most ``OSCILLATION_FRACTION`` of the mean force, or 0.5 N);
     - ``realtime_factor``: simulated time / wall-clock time of the loop.
@@ -53,7 +57,17 @@ def summarize(
     error = np.linalg.norm(log["x_ee"] - log["x0"], axis=1)
     normal = log["f_contact_true"][:, 2]
     steps = np.abs(np.diff(log["tau"], axis=0)).max(axis=1) if len(t) > 1 else np.zeros(0)
-    switches = np.flatnonzero(log["switched"][1:]) + 1 if len(t) > 1 else np.zeros(0, int)
+    raw_steps = np.abs(np.diff(log["tau_raw"], axis=0)).max(axis=1) if len(t) > 1 else steps
+    mode, reset = log["mode"], log["switched"].astype(bool)
+    if len(t) > 1:
+        after_impedance = mode[:-1] == 0
+        # impedance -> admittance: a reset right after an impedance sample
+        switches = np.flatnonzero(reset[1:] & after_impedance) + 1
+        # admittance -> impedance, and the resets of n = 1 periods (right after an admittance
+        # sample), where the admittance force hands over to the impedance law's
+        backs = np.flatnonzero((reset[1:] | (mode[1:] == 0)) & ~after_impedance) + 1
+    else:
+        switches = backs = np.zeros(0, int)
     free_error = float(error[free].mean()) if free.any() else math.nan
     force_mean = float(normal[contact].mean()) if contact.any() else math.nan
     force_std = float(normal[contact].std()) if contact.any() else math.nan
@@ -86,7 +100,10 @@ def summarize(
         "contact_force_oscillation_N": _finite(oscillation),
         "impedance_error_rms_N": _finite(impedance_error),
         "max_contact_force_N": float(normal.max()) if len(t) else None,
-        "max_torque_jump_at_switch_Nm": float(steps[switches - 1].max()) if switches.size else None,
+        "max_torque_jump_at_switch_Nm": float(raw_steps[switches - 1].max())
+        if switches.size
+        else None,
+        "max_torque_jump_back_Nm": float(raw_steps[backs - 1].max()) if backs.size else None,
         "median_torque_step_Nm": float(np.median(steps)) if steps.size else None,
         "saturated_fraction": float(np.mean(log["saturated"])) if len(t) else None,
         "mean_duty_cycle": float(np.nanmean(log["n"])) if len(t) else None,

@@ -81,7 +81,7 @@ _SCHEMA: dict[str, Any] = {
             "damping_ratio": ("positive", 0.7),
         },
         "adaptive": {
-            "reference_stiffness": ("positive", 2e4),
+            "reference_stiffness": ("positive", 1.5e5),
             "n_min": ("fraction", 0.0),
             "n_max": ("fraction", 1.0),
             "time_constant": ("positive", 0.05),

@@ -1,0 +1,94 @@
+"""The scenario commands: list, run, compare."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from unified_ic.cli import main
+
+
+def test_list_shows_every_scenario_with_a_description(capsys):
+    assert main(["list"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    names = {line.split()[0] for line in lines}
+    assert {"table_press", "soft_pad", "varying_stiffness", "wipe"} <= names
+    assert all(len(line.split(maxsplit=1)) == 2 for line in lines)
+
+
+def test_run_writes_log_summary_and_plots(tmp_path, capsys):
+    out = tmp_path / "press"
+    assert main(["run", "--quiet", "--json", "--out", str(out)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["scenario"] == "table_press" and summary["controller"] == "hybrid"
+    assert summary["stable"] is True
+    for key in ("free_steady_state_error_m", "contact_force_std_N", "max_contact_force_N",
+                "max_torque_jump_at_switch_Nm", "realtime_factor"):  # fmt: skip
+        assert isinstance(summary[key], float), key
+    files = sorted(p.name for p in out.iterdir())
+    assert files == ["contact_force.png", "log.npz", "position_error.png", "summary.json",
+                     "torques.png"]  # fmt: skip
+    log = np.load(out / "log.npz")
+    for name in ("t", "q", "dq", "tau", "mode", "n", "x_ee", "x0", "f_contact"):
+        assert log[name].shape[0] == 8001, name
+    assert set(np.unique(log["mode"])) == {0, 1}
+    assert json.loads((out / "summary.json").read_text())["stable"] is True
+
+
+def test_a_diverging_run_is_reported_unstable_and_keeps_its_log(tmp_path, capsys):
+    out = tmp_path / "adm"
+    assert main(["run", "--quiet", "--json", "--controller", "admittance", "--out", str(out)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["stable"] is False and summary["diverged"] is True
+    log = np.load(out / "log.npz")
+    assert 0 < log["t"].shape[0] < 8001 and np.all(np.isfinite(log["q"]))
+
+
+@pytest.mark.parametrize(
+    ("args", "fragment"),
+    [
+        (["run", "table_pres"], "table_pres"),
+        (["run", "--controller", "pid"], "pid"),
+        (["run", "--n", "1.5"], "--n: 1.5"),
+        (["run", "--controller", "impedance", "--n", "0.5"], "--n applies only"),
+        (["run", "--delta", "0.0105"], "--delta"),
+        (["run", "--set", "world.table.stiffnes=1e4"], "stiffnes"),
+        (["run", "--set", "world.table.stiffness=-5"], "world.table.stiffness"),
+        (["run", "--set", "controller.n"], "KEY=VALUE"),
+        (["run", "broken.toml"], "broken.toml"),
+        (["compare", "--n", "0.2", "7"], "--n: 7"),
+        (["compare", "--jobs", "0"], "--jobs: 0"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line_and_no_output(tmp_path, args, fragment):
+    (tmp_path / "broken.toml").write_text("duration = [")
+    before = sorted(p.name for p in tmp_path.iterdir())
+    result = subprocess.run(
+        [sys.executable, "-m", "unified_ic", *args, "--out", str(tmp_path / "out")],
+        capture_output=True, text=True, cwd=tmp_path, timeout=120,
+    )  # fmt: skip
+    assert result.returncode == 2, result.stderr
+    lines = [line for line in result.stderr.splitlines() if not line.startswith("pybullet build")]
+    assert len(lines) == 1 and fragment in lines[0] and "Traceback" not in result.stderr
+    assert result.stdout == ""
+    assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+def test_compare_tabulates_the_controllers(tmp_path, capsys):
+    out = tmp_path / "cmp"
+    args = ["compare", "soft_pad", "--controllers", "impedance", "hybrid", "--n", "0.9",
+            "--jobs", "1", "--quiet", "--json", "--out", str(out)]  # fmt: skip
+    assert main(args) == 0
+    data = json.loads(capsys.readouterr().out)
+    labels = [run["label"] for run in data["runs"]]
+    assert labels == ["impedance", "hybrid n = 0.9"]
+    free = {run["label"]: run["free_steady_state_error_m"] for run in data["runs"]}
+    assert free["hybrid n = 0.9"] < 0.5 * free["impedance"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        "comparison.json", "comparison.md", "comparison.png",
+    ]  # fmt: skip
+    assert "| hybrid n = 0.9 |" in (out / "comparison.md").read_text()
