@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from typing import Any
 
 import numpy as np
 
 from unified_ic.cli.arguments import bounded, check_whole_samples, fail, flag_help
 from unified_ic.cli.output import output_target, print_json
+from unified_ic.cli.viewing import add_viewer_options
 from unified_ic.outputs import json_text
 from unified_ic.validation import format_number
 
@@ -74,28 +76,47 @@ def _list(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from unified_ic.cli.viewing import check_html, html_target, start_viewer
     from unified_ic.scenarios.build import build_scenario
-    from unified_ic.scenarios.library import load_scenario
+    from unified_ic.scenarios.library import load_scenario_table
     from unified_ic.scenarios.plots import RUN_FIGURES, plot_run
     from unified_ic.scenarios.runner import run_scenario
+    from unified_ic.scenarios.spec import parse_scenario
 
-    spec = load_scenario(args.scenario, scenario_overrides(args))
+    table, source = load_scenario_table(args.scenario, scenario_overrides(args))
+    spec = parse_scenario(table, source)
     check_switching_options(args, spec.controller.kind, spec.dt)
+    check_html(args)
     setup = build_scenario(spec)
     out = args.out if args.out is not None else f"results/{spec.name}"
-    with output_target(args.prog, out, directory=True) as staging:
+    with output_target(args.prog, out, directory=True) as staging, html_target(args) as html:
         assert staging is not None  # --out has a default
-        result = run_scenario(spec, progress=not args.quiet, setup=setup)
+        viewer = None
+        if args.meshcat or html is not None:
+            viewer = start_viewer(args, spec, setup.model, live=args.meshcat)
+        observer = viewer.observe if viewer is not None and args.meshcat else None
+        result = run_scenario(spec, progress=not args.quiet, setup=setup, observer=observer)
         summary = {**result.summary, "source": spec.source, "overrides": scenario_overrides(args)}
         arrays: dict[str, Any] = dict(result.log)
         np.savez_compressed(staging / "log.npz", **arrays)
         (staging / "summary.json").write_text(json_text(summary))
+        (staging / "scenario.json").write_text(json_text({**table, "name": spec.name}))
         plot_run(result, staging)
+        if viewer is not None:
+            viewer.animate(result.log)
+            if html is not None:
+                viewer.save_html(html)
+    if viewer is not None and args.meshcat and sys.stdin.isatty() and not args.json:
+        input(f"Meshcat replay at {viewer.url()}; press Enter to close ")
+    if viewer is not None:
+        viewer.close()
     if args.json:
         print_json(summary)
     else:
         print(f"{spec.name} with {spec.controller.kind}: {summary_line(summary)}")
-        print(f"wrote {out}/log.npz, summary.json, {', '.join(RUN_FIGURES)}")
+        print(f"wrote {out}/log.npz, summary.json, scenario.json, {', '.join(RUN_FIGURES)}")
+        if args.html is not None and viewer is not None:
+            print(f"wrote {args.html}")
     return 0
 
 
@@ -136,4 +157,5 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--n", type=bounded("n"), default=None,
                    help=flag_help("n", "duty cycle of the hybrid", "the scenario's"))  # fmt: skip
     p.add_argument("--out", default=None, help="output folder (default results/<scenario>)")
+    add_viewer_options(p)
     p.set_defaults(handler=_run)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from unified_ic.data import data_folder
 from unified_ic.exceptions import UnknownNameError
@@ -15,7 +16,7 @@ from unified_ic.scenarios.spec import (
     read_scenario_table,
 )
 
-__all__ = ["available_scenarios", "load_scenario", "scenario_path"]
+__all__ = ["available_scenarios", "load_scenario", "load_scenario_table", "scenario_path"]
 
 
 def available_scenarios() -> dict[str, str]:
@@ -40,8 +41,15 @@ def scenario_path(name_or_path: str) -> Path:
     return path
 
 
+def load_scenario_table(
+    name_or_path: str, overrides: Sequence[str] = ()
+) -> tuple[dict[str, Any], str]:
+    """The raw table of a scenario with the overrides applied, and its source path."""
+    path = scenario_path(name_or_path)
+    return apply_overrides(read_scenario_table(path), overrides), str(path)
+
+
 def load_scenario(name_or_path: str, overrides: Sequence[str] = ()) -> ScenarioSpec:
     """Parse a scenario, with ``KEY=VALUE`` overrides applied before validation."""
-    path = scenario_path(name_or_path)
-    table = apply_overrides(read_scenario_table(path), overrides)
-    return parse_scenario(table, str(path))
+    table, source = load_scenario_table(name_or_path, overrides)
+    return parse_scenario(table, source)

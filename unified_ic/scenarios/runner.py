@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -55,9 +56,16 @@ LOG_FIELDS = ("t", *_LOG_SHAPES)
 
 
 def run_scenario(
-    spec: ScenarioSpec, *, progress: bool = False, setup: ScenarioSetup | None = None
+    spec: ScenarioSpec,
+    *,
+    progress: bool = False,
+    setup: ScenarioSetup | None = None,
+    observer: Callable[[np.ndarray, np.ndarray, np.ndarray, int], None] | None = None,
 ) -> ScenarioResult:
-    """Run ``spec`` to its end, or until it diverges (the log up to then is kept)."""
+    """Run ``spec`` to its end, or until it diverges (the log up to then is kept).
+
+    ``observer(q, x0, measured_contact_force, mode)`` is called at every sample (a live
+    viewer throttles itself)."""
     setup = setup if setup is not None else build_scenario(spec)
     world, controller, motion = setup.world, setup.controller, setup.motion
     steps = round(spec.duration / spec.dt) + 1
@@ -92,6 +100,8 @@ def run_scenario(
             log["n"][k], log["mode"][k] = interaction.duty_cycle, interaction.mode
             log["switched"][k], log["saturated"][k] = interaction.switched, controller.saturated
             log["k_estimate"][k] = estimator.estimate(t) if estimator is not None else np.nan
+            if observer is not None:
+                observer(q, target[:, 3], measurement.wrench[:3], int(interaction.mode))
             error = float(np.linalg.norm(dynamics.position - target[:, 3]))
             if (
                 not np.all(np.isfinite(torque))

@@ -1,0 +1,243 @@
+"""Meshcat views of arm scenarios: live during a run, animated replays, self-contained HTML.
+
+A thin layer over :class:`pinocchio.visualize.MeshcatVisualizer`, which draws the robot's
+meshes from the same derived URDF the simulation loads. On top of it the viewer draws:
+
+- the table and its patches, coloured by stiffness (blue is stiff, red is soft);
+- the virtual equilibrium's frame (a triad);
+- the measured contact force on the probe, as an arrow;
+- the current mode, as a marker around the probe (blue: impedance, orange: admittance).
+
+Meshcat runs a server in a child process (``meshcat-server``); the viewer never opens a
+browser and never waits for one. :meth:`ScenarioViewer.save_html` writes a self-contained page
+that replays the run from ``file://`` with no server.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from unified_ic.exceptions import UnifiedICError
+from unified_ic.models.robot import RobotModel
+from unified_ic.outputs import atomic_file
+from unified_ic.scenarios.spec import ScenarioSpec
+from unified_ic.validation import FloatArray, check_positive
+
+__all__ = ["MODE_COLORS", "ScenarioViewer", "ViewerError"]
+
+#: Colour (r, g, b) of the probe's mode marker: impedance, admittance.
+MODE_COLORS = ((0.15, 0.35, 1.0), (1.0, 0.55, 0.05))
+#: Length of the force arrow per newton [m/N].
+FORCE_SCALE = 0.01
+_ROOT = "unified_ic"
+_HIDDEN = (0.0, 0.0, -50.0)
+
+
+class ViewerError(UnifiedICError, RuntimeError):
+    """Meshcat could not be started or used."""
+
+
+def _stiffness_color(stiffness: float) -> int:
+    """A colour for a contact stiffness: red (100 N/m) to blue (1e5 N/m), log scale."""
+    fraction = min(max((math.log10(max(stiffness, 1e-9)) - 2.0) / 3.0, 0.0), 1.0)
+    red, green, blue = 0.85 - 0.6 * fraction, 0.3 + 0.15 * fraction, 0.25 + 0.6 * fraction
+    return (int(red * 255) << 16) | (int(green * 255) << 8) | int(blue * 255)
+
+
+def _arrow_transform(origin: FloatArray, force: FloatArray) -> tuple[FloatArray, float]:
+    """The rigid transform of meshcat's unit cylinder (along y, centred) onto the force
+    arrow, and the arrow's length (applied as the cylinder's y scale) [m]."""
+    length = float(np.linalg.norm(force)) * FORCE_SCALE
+    transform = np.eye(4)
+    if length < 1e-6:
+        transform[:3, 3] = origin
+        return transform, 1e-6
+    direction = force / np.linalg.norm(force)
+    y_axis = np.array([0.0, 1.0, 0.0])
+    axis = np.cross(y_axis, direction)
+    sine, cosine = float(np.linalg.norm(axis)), float(y_axis @ direction)
+    if sine < 1e-9:
+        rotation = np.eye(3) if cosine > 0 else np.diag([1.0, -1.0, -1.0])
+    else:
+        k = axis / sine
+        skew = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+        angle = math.atan2(sine, cosine)
+        rotation = np.eye(3) + math.sin(angle) * skew + (1 - math.cos(angle)) * skew @ skew
+    transform[:3, :3] = rotation
+    transform[:3, 3] = origin + 0.5 * length * direction
+    return transform, length
+
+
+def _set_scale(target: Any, scale: list[float]) -> None:
+    if hasattr(target, "current_frame"):  # an animation frame: typed property tracks
+        target.set_property("scale", "vector3", scale)
+    else:
+        target.set_property("scale", scale)
+
+
+class ScenarioViewer:
+    """The robot, the table and the controller's state of an arm scenario, in Meshcat.
+
+    Args:
+        spec: The scenario (table, patches).
+        robot: The robot model (its derived URDF has the meshes).
+        zmq_url: Connect to a running ``meshcat-server``; by default a new one is started.
+        frame_rate: Live updates per second of wall-clock time (more are skipped).
+
+    Raises:
+        ViewerError: Meshcat is not importable or its server cannot be started or reached.
+    """
+
+    def __init__(
+        self,
+        spec: ScenarioSpec,
+        robot: RobotModel,
+        *,
+        zmq_url: str | None = None,
+        frame_rate: float = 30.0,
+    ) -> None:
+        try:
+            import meshcat
+            import meshcat.geometry as geometry
+            import pinocchio as pin
+            from pinocchio.visualize import MeshcatVisualizer
+        except ImportError as error:  # pragma: no cover - dependencies of the package
+            raise ViewerError(f"Meshcat is not available ({error}): pip install meshcat") from None
+        self.spec = spec
+        self.robot = robot
+        self.frame_period = 1.0 / check_positive("frame_rate", frame_rate)
+        self._last_update = -math.inf
+        self._geometry = geometry
+        try:
+            # meshcat announces its URL on stdout: keep stdout for the program's output
+            with contextlib.redirect_stdout(sys.stderr):
+                self.viewer = meshcat.Visualizer(zmq_url=zmq_url)
+        except Exception as error:  # meshcat raises bare exceptions (zmq, subprocess)
+            raise ViewerError(f"could not start or reach the Meshcat server: {error}") from None
+        model, collision, visual = pin.buildModelsFromUrdf(str(robot.urdf_path))
+        self._visualizer = MeshcatVisualizer(model, collision, visual)
+        self._visualizer.initViewer(viewer=self.viewer)
+        self._visualizer.loadViewerModel(rootNodeName=f"{_ROOT}/robot")
+        self._draw_world()
+        self._probe = robot.settings.tool.radius
+
+    # -- the static scene ------------------------------------------------------------------
+    def _draw_world(self) -> None:
+        g, spec, root = self._geometry, self.spec, self.viewer[_ROOT]
+        table = root["table"]
+        table.set_object(
+            g.Box([spec.table_size[0], spec.table_size[1], spec.table_thickness]),
+            g.MeshLambertMaterial(color=_stiffness_color(spec.table_stiffness)),
+        )
+        center_z = spec.table_height - 0.5 * spec.table_thickness
+        table.set_transform(_translation(spec.table_center[0], spec.table_center[1], center_z))
+        for index, patch in enumerate(spec.patches):
+            node = root["patches"][f"{index}"]
+            node.set_object(
+                g.Box([patch.size[0], patch.size[1], 0.002]),
+                g.MeshLambertMaterial(color=_stiffness_color(patch.stiffness)),
+            )
+            node.set_transform(_translation(patch.center[0], patch.center[1], spec.table_height))
+        root["x0"].set_object(g.triad(0.08))
+        root["force"].set_object(g.Cylinder(1.0, 0.004), g.MeshLambertMaterial(color=0x10B010))
+        for name, color in zip(("impedance", "admittance"), MODE_COLORS, strict=True):
+            rgb = (int(color[0] * 255) << 16) | (int(color[1] * 255) << 8) | int(color[2] * 255)
+            root["mode"][name].set_object(
+                g.Sphere(0.03), g.MeshLambertMaterial(color=rgb, opacity=0.5, transparent=True)
+            )
+            root["mode"][name].set_transform(_translation(*_HIDDEN))
+        self.viewer["/Cameras/default"].set_transform(_translation(0.4, 0.0, 0.25))
+        self.viewer["/Cameras/default/rotated/<object>"].set_property("position", [1.2, 0.6, 0.9])
+
+    # -- frames ------------------------------------------------------------------------------
+    def _draw(
+        self, target: Any, q: FloatArray, x0: FloatArray, force: FloatArray, mode: int
+    ) -> None:
+        visualizer = self._visualizer
+        previous = visualizer.viewer
+        visualizer.viewer = target  # pinocchio writes the link transforms into ``target``
+        try:
+            visualizer.display(np.asarray(q, dtype=float))
+        finally:
+            visualizer.viewer = previous
+        probe = self.robot.frame_pose(np.asarray(q, dtype=float)).translation
+        target[_ROOT]["x0"].set_transform(_translation(*x0))
+        contact = probe - np.array([0.0, 0.0, self._probe])
+        transform, length = _arrow_transform(contact, np.asarray(force))
+        target[_ROOT]["force"].set_transform(transform)
+        _set_scale(target[_ROOT]["force"], [1.0, length, 1.0])
+        # the marker of the current mode sits on the probe, the other one out of view
+        active, hidden = ("admittance", "impedance") if int(mode) else ("impedance", "admittance")
+        target[_ROOT]["mode"][active].set_transform(_translation(*probe))
+        target[_ROOT]["mode"][hidden].set_transform(_translation(*_HIDDEN))
+
+    def show(self, q: FloatArray, x0: FloatArray, force: FloatArray, mode: int) -> None:
+        """Draw one state now: posture ``q`` [rad], virtual equilibrium position ``x0`` [m],
+        measured contact force ``force`` (world) [N], ``mode`` (0 impedance, 1 admittance)."""
+        self._draw(self.viewer, q, x0, force, mode)
+
+    def observe(self, q: FloatArray, x0: FloatArray, force: FloatArray, mode: int) -> None:
+        """Like :meth:`show`, but at most ``frame_rate`` times per second of wall time."""
+        now = time.monotonic()
+        if now - self._last_update >= self.frame_period:
+            self._last_update = now
+            self.show(q, x0, force, mode)
+
+    def animate(self, log: dict[str, np.ndarray], frame_rate: float = 30.0) -> int:
+        """Load ``log`` (a scenario run's arrays) as a looping animation; returns its number of
+        frames. Frames are taken at ``frame_rate`` per second of simulated time."""
+        from meshcat.animation import Animation
+
+        check_positive("frame_rate", frame_rate)
+        t = log["t"]
+        if len(t) == 0:
+            raise ViewerError("the log has no samples to replay")
+        dt = float(t[1] - t[0]) if len(t) > 1 else 1.0
+        stride = max(1, round(1.0 / (frame_rate * dt)))
+        animation = Animation(default_framerate=frame_rate)
+        samples = range(0, len(t), stride)
+        for frame_index, k in enumerate(samples):
+            with animation.at_frame(self.viewer, frame_index) as frame:
+                self._draw(
+                    frame, log["q"][k], log["x0"][k], log["f_contact"][k], int(log["mode"][k])
+                )
+        self.viewer.set_animation(animation, play=True, repetitions=10_000)
+        return len(samples)
+
+    # -- output ------------------------------------------------------------------------------
+    def url(self) -> str:
+        """The address of the live page."""
+        return str(self.viewer.url())
+
+    def static_html(self) -> str:
+        """The scene (and animation, if any) as one self-contained HTML page."""
+        return str(self.viewer.static_html())
+
+    def save_html(self, path: Path) -> None:
+        """Write :meth:`static_html` to ``path`` atomically."""
+        with atomic_file(Path(path)) as temporary:
+            temporary.write_text(self.static_html())
+
+    def close(self) -> None:
+        """Close the connection and stop the Meshcat server this viewer started (if any)."""
+        window = getattr(self.viewer, "window", None)
+        socket = getattr(window, "zmq_socket", None)
+        if socket is not None and not socket.closed:
+            socket.close(linger=0)
+        server = getattr(window, "server_proc", None)
+        if server is not None and server.poll() is None:
+            server.kill()
+            server.wait(timeout=5)
+
+
+def _translation(x: float, y: float, z: float) -> FloatArray:
+    transform = np.eye(4)
+    transform[:3, 3] = (x, y, z)
+    return transform
