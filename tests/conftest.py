@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+import tempfile
+
 import numpy as np
 import pytest
 
@@ -12,6 +15,14 @@ from unified_ic.controllers import (
     ImpedanceController,
 )
 from unified_ic.gains import PositionLoopGains, TargetImpedance
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """Kernels of the executed notebooks (and Meshcat) keep their files in a temporary
+    folder, not in the user's home."""
+    scratch = tempfile.mkdtemp(prefix="unified-ic-tests-")
+    for name in ("JUPYTER_RUNTIME_DIR", "JUPYTER_DATA_DIR", "IPYTHONDIR", "MPLCONFIGDIR"):
+        os.environ.setdefault(name, os.path.join(scratch, name.lower()))
 
 
 @pytest.fixture

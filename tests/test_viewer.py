@@ -104,7 +104,8 @@ def test_live_page_draws_the_robot(browser, scene):
 
 
 def test_saved_html_replay_moves_between_two_moments(browser, scene, tmp_path):
-    _, setup, viewer = scene
+    spec, setup, _ = scene
+    viewer = ScenarioViewer(spec, setup.model)  # its own: the animation keeps playing
     home = setup.model.home
     samples = 4001
     t = np.arange(samples) * 1e-3
@@ -117,6 +118,7 @@ def test_saved_html_replay_moves_between_two_moments(browser, scene, tmp_path):
     path = tmp_path / "replay.html"
     viewer.save_html(path)
     assert path.stat().st_size > 1e6
+    viewer.close()
     page = browser.new_page(viewport={"width": 900, "height": 700})
     page.goto(path.as_uri())
     first = wait_for_robot(page)  # loaded; the animation is already playing
@@ -143,3 +145,25 @@ def test_a_meshcat_server_that_cannot_start_is_a_clear_error(monkeypatch, tmp_pa
                  "--out", str(out)]) == 0  # fmt: skip
     captured = capsys.readouterr()
     assert "running headless" in captured.err and (out / "log.npz").is_file()
+
+
+def _green(image: np.ndarray) -> int:
+    return int(((image[:, :, 1] > 120) & (image[:, :, 0] < 60) & (image[:, :, 2] < 80)).sum())
+
+
+def test_force_arrow_scales_with_the_force_also_for_late_clients(browser, scene):
+    """The arrow's length is part of its transform, which the server keeps for pages that
+    connect later (a scale property alone would be lost and show a 1 m arrow)."""
+    _, setup, viewer = scene
+    x0 = np.array([0.35, 0.0, 0.3])
+    viewer.show(setup.model.home, x0, np.array([0.0, 0.0, 10.0]), 0)
+    page = browser.new_page(viewport={"width": 900, "height": 700})
+    page.goto(viewer.url())
+    ten = _green(screenshot(page))
+    viewer.show(setup.model.home, x0, np.array([0.0, 0.0, 30.0]), 0)
+    thirty = _green(screenshot(page))
+    viewer.show(setup.model.home, x0, np.zeros(3), 0)
+    none = _green(screenshot(page))
+    page.close()
+    assert none < 5 < ten < thirty
+    assert 1.5 < thirty / ten < 4.0

@@ -75,11 +75,17 @@ def _arrow_transform(origin: FloatArray, force: FloatArray) -> tuple[FloatArray,
     return transform, length
 
 
-def _set_scale(target: Any, scale: list[float]) -> None:
-    if hasattr(target, "current_frame"):  # an animation frame: typed property tracks
-        target.set_property("scale", "vector3", scale)
+def _place_arrow(target: Any, transform: FloatArray, length: float) -> None:
+    """Put the unit cylinder onto the arrow. Live, the length goes into the transform matrix
+    (the server keeps transforms for clients that connect later, not scale properties); in
+    an animation frame, which records only position and rotation, into a scale track."""
+    if hasattr(target, "current_frame"):
+        target.set_transform(transform)
+        target.set_property("scale", "vector3", [1.0, length, 1.0])
     else:
-        target.set_property("scale", scale)
+        scaled = transform.copy()
+        scaled[:3, :3] = transform[:3, :3] @ np.diag([1.0, length, 1.0])
+        target.set_transform(scaled)
 
 
 class ScenarioViewer:
@@ -147,6 +153,7 @@ class ScenarioViewer:
             node.set_transform(_translation(patch.center[0], patch.center[1], spec.table_height))
         root["x0"].set_object(g.triad(0.08))
         root["force"].set_object(g.Cylinder(1.0, 0.004), g.MeshLambertMaterial(color=0x10B010))
+        _place_arrow(root["force"], *_arrow_transform(np.zeros(3), np.zeros(3)))
         for name, color in zip(("impedance", "admittance"), MODE_COLORS, strict=True):
             rgb = (int(color[0] * 255) << 16) | (int(color[1] * 255) << 8) | int(color[2] * 255)
             root["mode"][name].set_object(
@@ -154,7 +161,7 @@ class ScenarioViewer:
             )
             root["mode"][name].set_transform(_translation(*_HIDDEN))
         self.viewer["/Cameras/default"].set_transform(_translation(0.4, 0.0, 0.25))
-        self.viewer["/Cameras/default/rotated/<object>"].set_property("position", [1.2, 0.6, 0.9])
+        self.viewer["/Cameras/default/rotated/<object>"].set_property("position", [0.85, 0.45, 0.5])
 
     # -- frames ------------------------------------------------------------------------------
     def _draw(
@@ -171,8 +178,7 @@ class ScenarioViewer:
         target[_ROOT]["x0"].set_transform(_translation(*x0))
         contact = probe - np.array([0.0, 0.0, self._probe])
         transform, length = _arrow_transform(contact, np.asarray(force))
-        target[_ROOT]["force"].set_transform(transform)
-        _set_scale(target[_ROOT]["force"], [1.0, length, 1.0])
+        _place_arrow(target[_ROOT]["force"], transform, length)
         # the marker of the current mode sits on the probe, the other one out of view
         active, hidden = ("admittance", "impedance") if int(mode) else ("impedance", "admittance")
         target[_ROOT]["mode"][active].set_transform(_translation(*probe))
@@ -232,9 +238,13 @@ class ScenarioViewer:
         if socket is not None and not socket.closed:
             socket.close(linger=0)
         server = getattr(window, "server_proc", None)
-        if server is not None and server.poll() is None:
-            server.kill()
-            server.wait(timeout=5)
+        if server is not None:
+            if server.poll() is None:
+                server.kill()
+                server.wait(timeout=5)
+            for stream in (server.stdin, server.stdout, server.stderr):
+                if stream is not None:
+                    stream.close()
 
 
 def _translation(x: float, y: float, z: float) -> FloatArray:
