@@ -30,8 +30,8 @@ def test_run_writes_log_summary_and_plots(tmp_path, capsys):
                 "max_torque_jump_at_switch_Nm", "realtime_factor"):  # fmt: skip
         assert isinstance(summary[key], float), key
     files = sorted(p.name for p in out.iterdir())
-    assert files == ["contact_force.png", "log.npz", "position_error.png", "summary.json",
-                     "torques.png"]  # fmt: skip
+    assert files == ["contact_force.png", "log.npz", "position_error.png", "scenario.json",
+                     "summary.json", "torques.png"]  # fmt: skip
     log = np.load(out / "log.npz")
     for name in ("t", "q", "dq", "tau", "mode", "n", "x_ee", "x0", "f_contact"):
         assert log[name].shape[0] == 8001, name

@@ -54,3 +54,14 @@ def test_every_package_is_listed_in_pyproject():
         for init in (ROOT / "unified_ic").rglob("__init__.py")
     }
     assert found <= listed, found - listed
+
+
+def test_notebooks_are_stored_without_outputs():
+    import json
+
+    notebooks = sorted((ROOT / "notebooks").glob("*.ipynb"))
+    assert len(notebooks) >= 3
+    for path in notebooks:
+        for cell in json.loads(path.read_text())["cells"]:
+            if cell["cell_type"] == "code":
+                assert cell.get("outputs") == [] and cell.get("execution_count") is None, path.name

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
+from threadpoolctl import threadpool_limits
 
 from unified_ic.controllers.base import InteractionController
 from unified_ic.exceptions import InvalidParameterError
@@ -105,34 +106,35 @@ def simulate(
     wrench_true_of = getattr(plant, "external_wrench", None)
     count = samples
     diverged_at = None
-    for k in range(samples):
-        t = k * plant.dt
-        position, velocity = plant.read_state()
-        target = reference(t)
-        if not (
-            np.all(np.isfinite(position))
-            and np.all(np.isfinite(velocity))
-            and float(np.max(np.abs(position - target.position))) <= bound
-        ):
-            count, diverged_at = k, t
-            break
-        measurement = plant.read_sensor()
-        force = controller.step(t, TaskState(position, velocity, inertia), target, measurement)
-        log["position"][k] = position
-        log["velocity"][k] = velocity
-        log["reference"][k] = target.position
-        log["force"][k] = force
-        log["wrench_measured"][k] = measurement.wrench
-        if wrench_true_of is not None:
-            log["wrench_true"][k] = wrench_true_of()
-        mode[k] = controller.mode
-        duty[k] = controller.duty_cycle
-        switched[k] = controller.switched
-        if k + 1 < samples:
-            if not np.all(np.isfinite(force)) or float(np.max(np.abs(force))) > 1e12:
-                count, diverged_at = k + 1, t
+    with threadpool_limits(limits=1, user_api="blas"):  # small matrices: threads only cost
+        for k in range(samples):
+            t = k * plant.dt
+            position, velocity = plant.read_state()
+            target = reference(t)
+            if not (
+                np.all(np.isfinite(position))
+                and np.all(np.isfinite(velocity))
+                and float(np.max(np.abs(position - target.position))) <= bound
+            ):
+                count, diverged_at = k, t
                 break
-            plant.step(force)
+            measurement = plant.read_sensor()
+            force = controller.step(t, TaskState(position, velocity, inertia), target, measurement)
+            log["position"][k] = position
+            log["velocity"][k] = velocity
+            log["reference"][k] = target.position
+            log["force"][k] = force
+            log["wrench_measured"][k] = measurement.wrench
+            if wrench_true_of is not None:
+                log["wrench_true"][k] = wrench_true_of()
+            mode[k] = controller.mode
+            duty[k] = controller.duty_cycle
+            switched[k] = controller.switched
+            if k + 1 < samples:
+                if not np.all(np.isfinite(force)) or float(np.max(np.abs(force))) > 1e12:
+                    count, diverged_at = k + 1, t
+                    break
+                plant.step(force)
     keep = slice(0, count)
     return SimulationLog(
         t=times[keep],
