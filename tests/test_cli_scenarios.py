@@ -48,6 +48,30 @@ def test_a_diverging_run_is_reported_unstable_and_keeps_its_log(tmp_path, capsys
     assert 0 < log["t"].shape[0] < 8001 and np.all(np.isfinite(log["q"]))
 
 
+def test_a_run_that_diverges_at_once_keeps_its_short_log(tmp_path, capsys):
+    # an equilibrium 5 m away: the error limit stops the run in its first samples, fewer
+    # than the 50 ms window of the oscillation metric
+    out = tmp_path / "far"
+    far = "motion.waypoints=[{time = 0.0, position = [5.0, 0.0, 0.0]}]"
+    assert main(["run", "--quiet", "--json", "--set", far, "--out", str(out)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["diverged"] is True and summary["stable"] is False
+    log = np.load(out / "log.npz")
+    assert 0 < log["t"].shape[0] < 50
+    assert summary["diverged_at_s"] == pytest.approx(log["t"][-1])
+
+
+def test_empty_or_enclosing_output_folders_are_refused(tmp_path):
+    for out in ("", ".", ".."):
+        result = subprocess.run(
+            [sys.executable, "-m", "unified_ic", "run", "--out", out],
+            capture_output=True, text=True, cwd=tmp_path, timeout=120,
+        )  # fmt: skip
+        assert result.returncode == 2, (out, result.stderr)
+        assert len(result.stderr.splitlines()) == 1 and "--out" in result.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
 @pytest.mark.parametrize(
     ("args", "fragment"),
     [
@@ -60,7 +84,13 @@ def test_a_diverging_run_is_reported_unstable_and_keeps_its_log(tmp_path, capsys
         (["run", "--set", "world.table.stiffness=-5"], "world.table.stiffness"),
         (["run", "--set", "controller.n"], "KEY=VALUE"),
         (["run", "broken.toml"], "broken.toml"),
+        (["run", "--set", "world.dt=1e-9"], "world.dt"),
+        (["run", "--set", "duration=1e9"], "duration"),
+        (["run", "--set", "world.dt=0.003"], "world.dt = 0.003"),  # the 2 ms sensor delay
+        (["run", "--set", "controller.reset_map=sideways"], "sideways"),
         (["compare", "--n", "0.2", "7"], "--n: 7"),
+        (["compare", "--set", "controller.reset_map=sideways"], "sideways"),
+        (["compare", "--delta", "0.0105"], "--delta"),
         (["compare", "--jobs", "0"], "--jobs: 0"),
     ],
 )
@@ -72,7 +102,7 @@ def test_bad_input_exits_2_with_one_line_and_no_output(tmp_path, args, fragment)
         capture_output=True, text=True, cwd=tmp_path, timeout=120,
     )  # fmt: skip
     assert result.returncode == 2, result.stderr
-    lines = [line for line in result.stderr.splitlines() if not line.startswith("pybullet build")]
+    lines = result.stderr.splitlines()
     assert len(lines) == 1 and fragment in lines[0] and "Traceback" not in result.stderr
     assert result.stdout == ""
     assert sorted(p.name for p in tmp_path.iterdir()) == before
@@ -80,14 +110,18 @@ def test_bad_input_exits_2_with_one_line_and_no_output(tmp_path, args, fragment)
 
 def test_compare_tabulates_the_controllers(tmp_path, capsys):
     out = tmp_path / "cmp"
-    args = ["compare", "soft_pad", "--controllers", "impedance", "hybrid", "--n", "0.9",
-            "--jobs", "1", "--quiet", "--json", "--out", str(out)]  # fmt: skip
+    args = ["compare", "soft_pad", "--controllers", "impedance", "hybrid", "--n", "0.9", "0.9",
+            "--delta", "0.01", "--jobs", "1", "--quiet", "--json", "--out", str(out)]  # fmt: skip
     assert main(args) == 0
     data = json.loads(capsys.readouterr().out)
     labels = [run["label"] for run in data["runs"]]
-    assert labels == ["impedance", "hybrid n = 0.9"]
+    assert labels == ["impedance", "hybrid n = 0.9"]  # the repeated n runs once
+    # --delta is the hybrid's; the impedance run has no switching period
+    assert [run["delta_s"] for run in data["runs"]] == [None, 0.01]
     free = {run["label"]: run["free_steady_state_error_m"] for run in data["runs"]}
-    assert free["hybrid n = 0.9"] < 0.5 * free["impedance"]
+    # at delta = 10 ms: 2.5 mm against 3.9 mm (1.35 mm at the scenario's 20 ms, where the
+    # admittance has longer to converge after each reset)
+    assert free["hybrid n = 0.9"] < 0.7 * free["impedance"]
     assert sorted(p.name for p in out.iterdir()) == [
         "comparison.json", "comparison.md", "comparison.png",
     ]  # fmt: skip

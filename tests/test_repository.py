@@ -46,14 +46,20 @@ def test_no_placeholder_is_left_in_the_docs():
 def test_every_package_is_listed_in_pyproject():
     import tomllib
 
-    listed = set(
-        tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]
-    )
-    found = {
-        ".".join(init.parent.relative_to(ROOT).parts)
-        for init in (ROOT / "unified_ic").rglob("__init__.py")
-    }
+    setuptools = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    listed = set(setuptools["packages"])
+    folders = {path.parent for path in (ROOT / "unified_ic").rglob("*.py")}
+    folders = {folder for folder in folders if "__pycache__" not in folder.parts}
+    missing_init = [str(folder) for folder in folders if not (folder / "__init__.py").is_file()]
+    assert not missing_init, missing_init  # a folder without it is left out of the wheel
+    found = {".".join(folder.relative_to(ROOT).parts) for folder in folders}
     assert found <= listed, found - listed
+    # the data folders ship inside the wheel under the names unified_ic.data looks up
+    assert setuptools["package-dir"] == {
+        "unified_ic.robot_files": "robots",
+        "unified_ic.scenario_files": "scenarios",
+    }
+    assert {"unified_ic.robot_files", "unified_ic.scenario_files"} <= listed
 
 
 def test_notebooks_are_stored_without_outputs():
@@ -65,3 +71,20 @@ def test_notebooks_are_stored_without_outputs():
         for cell in json.loads(path.read_text())["cells"]:
             if cell["cell_type"] == "code":
                 assert cell.get("outputs") == [] and cell.get("execution_count") is None, path.name
+
+
+def test_the_public_api_resolves_and_loads_the_arm_stack_lazily():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, unified_ic, unified_ic.scenarios as s\n"
+        "heavy = [m for m in ('pybullet', 'meshcat') if m in sys.modules]\n"
+        "assert not heavy, heavy\n"
+        "for module in (unified_ic, s):\n"
+        "    missing = [n for n in module.__all__ if not hasattr(module, n)]\n"
+        "    assert not missing, missing\n"
+        "assert 'pybullet' in sys.modules\n"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr

@@ -85,3 +85,31 @@ def test_minimum_jerk_motion_between_waypoints():
     np.testing.assert_allclose(motion.position(0.3)[1], numeric, atol=1e-8)
     with pytest.raises(InvalidParameterError, match="increasing"):
         WaypointMotion([Waypoint(1.0, (0, 0, 0)), Waypoint(1.0, (0, 0, 0))], np.zeros(3), np.eye(3))
+
+
+def test_sensor_noise_and_bias_of_forces_and_moments():
+    spec = load_scenario("table_press")
+    assert spec.sensor_noise_power == (1e-5,) * 6  # the moments default to the force's
+    spec = load_scenario(
+        "table_press",
+        ["sensor.torque_noise_power=1e-9", "sensor.bias=0.2", "sensor.torque_bias=-0.01"],
+    )
+    assert spec.sensor_noise_power == (1e-5, 1e-5, 1e-5, 1e-9, 1e-9, 1e-9)
+    assert spec.sensor_bias == (0.2, 0.2, 0.2, -0.01, -0.01, -0.01)
+    with pytest.raises(InvalidParameterError, match=r"sensor\.torque_noise_power"):
+        load_scenario("table_press", ["sensor.torque_noise_power=-1"])
+
+
+def test_timing_keys_are_bounded_and_consistent():
+    for override, key in [
+        ("world.dt=1e-9", "world.dt"),
+        ("world.dt=0.5", "world.dt"),
+        ("duration=1e7", "duration"),
+        ("sensor.delay=0.0015", "sensor.delay"),
+        ("controller.delta=0.0205", "controller.delta"),
+    ]:
+        with pytest.raises(InvalidParameterError, match=key.replace(".", r"\.")):
+            load_scenario("table_press", [override])
+    # delta is the switching controllers' only: an impedance run ignores it
+    spec = load_scenario("table_press", ["controller.kind=impedance", "controller.delta=0.0205"])
+    assert spec.controller.kind == "impedance"

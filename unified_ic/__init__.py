@@ -8,20 +8,31 @@ mass is the smallest task space. Main entry points:
 - :mod:`unified_ic.analysis`: the switched linear system, its monodromy matrix and
   batched stability maps (Section III-C);
 - :mod:`unified_ic.plants`: the 1-DoF case-study plant and the force sensor model;
-- :mod:`unified_ic.casestudy`: the case study of Section IV and its figures.
+- :mod:`unified_ic.casestudy`: the case study of Section IV and its figures;
+- the arm: :func:`load_robot` (Pinocchio), :class:`ArmController`, :class:`ArmTableWorld`
+  (PyBullet), :func:`load_scenario` / :func:`run_scenario` (:mod:`unified_ic.scenarios`) and
+  :class:`ScenarioViewer` (Meshcat). These load on first use, so that ``import unified_ic``
+  does not start PyBullet or Meshcat.
 """
 
+from typing import TYPE_CHECKING
+
+from unified_ic._lazy import lazy_attributes
 from unified_ic.analysis import LinearHybridSystem, StabilityMap, stability_map
 from unified_ic.controllers import (
     ADMITTANCE,
     IMPEDANCE,
     AdmittanceController,
+    ArmController,
     ConstantDutyCycle,
+    ContactStiffnessEstimator,
     HybridController,
     ImpedanceController,
     KnownStiffness,
+    NullspacePosture,
     RecursiveStiffnessEstimator,
     StiffnessAdaptiveDutyCycle,
+    TorqueLimits,
 )
 from unified_ic.exceptions import (
     DimensionError,
@@ -33,37 +44,78 @@ from unified_ic.gains import PositionLoopGains, TargetImpedance
 from unified_ic.plants import MassSpringPlant, WrenchSensor
 from unified_ic.references import ConstantReference, StepReference
 from unified_ic.simulation import SimulationLog, simulate
+from unified_ic.spaces import EuclideanSpace, PoseSpace
 from unified_ic.task import TaskReference, TaskState, WrenchMeasurement
 
+if TYPE_CHECKING:
+    from unified_ic.models.robot import RobotModel
+    from unified_ic.plants.arm_world import ArmTableWorld
+    from unified_ic.plants.table import SurfacePatch, Table
+    from unified_ic.robots import load_robot
+    from unified_ic.scenarios import ScenarioResult, ScenarioSpec, load_scenario, run_scenario
+    from unified_ic.viewer import ScenarioViewer
+
 __version__ = "0.1.0"
+
+_LAZY = {
+    "RobotModel": "unified_ic.models.robot",
+    "ArmTableWorld": "unified_ic.plants.arm_world",
+    "SurfacePatch": "unified_ic.plants.table",
+    "Table": "unified_ic.plants.table",
+    "load_robot": "unified_ic.robots",
+    "ScenarioResult": "unified_ic.scenarios",
+    "ScenarioSpec": "unified_ic.scenarios",
+    "load_scenario": "unified_ic.scenarios",
+    "run_scenario": "unified_ic.scenarios",
+    "ScenarioViewer": "unified_ic.viewer",
+}
+
 
 __all__ = [
     "ADMITTANCE",
     "IMPEDANCE",
     "AdmittanceController",
+    "ArmController",
+    "ArmTableWorld",
     "ConstantDutyCycle",
     "ConstantReference",
+    "ContactStiffnessEstimator",
     "DimensionError",
+    "EuclideanSpace",
     "HybridController",
     "ImpedanceController",
     "InvalidParameterError",
     "KnownStiffness",
     "LinearHybridSystem",
     "MassSpringPlant",
+    "NullspacePosture",
+    "PoseSpace",
     "PositionLoopGains",
     "RecursiveStiffnessEstimator",
+    "RobotModel",
+    "ScenarioResult",
+    "ScenarioSpec",
+    "ScenarioViewer",
     "SimulationLog",
     "StabilityMap",
     "StepReference",
     "StiffnessAdaptiveDutyCycle",
+    "SurfacePatch",
+    "Table",
     "TargetImpedance",
     "TaskReference",
     "TaskState",
+    "TorqueLimits",
     "UnifiedICError",
     "UnknownNameError",
     "WrenchMeasurement",
     "WrenchSensor",
     "__version__",
+    "load_robot",
+    "load_scenario",
+    "run_scenario",
     "simulate",
     "stability_map",
 ]
+
+__getattr__, __dir__ = lazy_attributes(__name__, _LAZY, __all__)

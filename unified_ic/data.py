@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import importlib.resources
+import importlib.util
 from pathlib import Path
 
 __all__ = ["data_folder"]
@@ -19,8 +19,9 @@ def data_folder(kind: str) -> Path:
     checkout = Path(__file__).resolve().parents[1] / kind
     if checkout.is_dir():
         return checkout
-    try:
-        packaged = importlib.resources.files(_PACKAGED[kind])
-    except ModuleNotFoundError:  # pragma: no cover - a broken install
+    # the packaged folders hold data only (no __init__.py): namespace packages, whose
+    # importlib.resources.files() is a MultiplexedPath, not a path; their spec names the folder
+    spec = importlib.util.find_spec(_PACKAGED[kind])
+    if spec is None or not spec.submodule_search_locations:  # pragma: no cover - broken install
         return checkout
-    return Path(str(packaged))
+    return Path(next(iter(spec.submodule_search_locations)))

@@ -36,6 +36,10 @@ def output_problem(target: Path, *, directory: bool) -> str | None:
     the staging area (:func:`atomic_file`, :func:`atomic_directory`), before any work.
     """
     target = Path(target)
+    if not str(target) or target.name in ("", ".", ".."):
+        return "expected a path ending in a file or folder name"
+    if directory and target.exists() and Path.cwd().resolve().is_relative_to(target.resolve()):
+        return "it contains the current folder, which the output would replace"
     if directory and target.exists() and not target.is_dir():
         return "it is an existing file (expected a folder)"
     if not directory and target.is_dir():

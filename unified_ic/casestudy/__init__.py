@@ -13,7 +13,13 @@ from unified_ic.casestudy.runs import (
     ideal_response,
     run_step_response,
 )
-from unified_ic.casestudy.stability import PAPER_TRIPLE, case_study_map, case_study_system
+from unified_ic.casestudy.stability import (
+    PAPER_TRIPLE,
+    case_study_map,
+    case_study_system,
+    sampled_case_study_system,
+    time_domain_decay,
+)
 
 __all__ = [
     "CONTROLLER_KINDS",
@@ -28,5 +34,7 @@ __all__ = [
     "case_study_system",
     "ideal_response",
     "run_step_response",
+    "sampled_case_study_system",
+    "time_domain_decay",
     "varying_stiffness",
 ]

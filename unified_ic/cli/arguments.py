@@ -248,11 +248,18 @@ def case_parameters(
 
 
 def check_whole_samples(
-    args: argparse.Namespace, name: str, value: float, dt: float, *, given: bool = True
+    args: argparse.Namespace,
+    name: str,
+    value: float,
+    dt: float,
+    *,
+    given: bool = True,
+    period: str = "--dt",
 ) -> int:
     """Samples of ``dt`` in ``value`` (option ``name``); exit 2 unless a whole number.
 
-    ``given`` is False when ``value`` is a default: then ``--dt`` is the option to blame.
+    ``given`` is False when ``value`` is a default: then ``period`` (the option or scenario
+    key that sets ``dt``) is the one to blame.
     """
     option = OPTION_NAMES[name]
     try:
@@ -262,12 +269,12 @@ def check_whole_samples(
             fail(
                 args.prog,
                 f"argument {option}: {format_number(value)} is not allowed: expected a positive "
-                f"whole number of samples of --dt {format_number(dt)} s",
+                f"whole number of samples of {period} {format_number(dt)} s",
             )
         fail(
             args.prog,
-            f"argument --dt: {format_number(dt)} is not allowed: the default {option} "
-            f"{format_number(value)} s is not a whole number of samples of --dt "
+            f"argument {period}: {format_number(dt)} is not allowed: the default {option} "
+            f"{format_number(value)} s is not a whole number of samples of {period} "
             f"{format_number(dt)} s (give {option} too)",
         )
 

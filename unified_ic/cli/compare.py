@@ -10,16 +10,18 @@ from unified_ic.cli.output import output_target, print_json
 from unified_ic.cli.scenario_commands import (
     add_scenario_options,
     check_switching_options,
+    load_run_spec,
     scenario_overrides,
 )
 from unified_ic.outputs import json_text
+from unified_ic.scenarios.metrics import verdict
 
 __all__ = ["register"]
 
 _DEFAULT_NS = (0.2, 0.5, 0.65, 0.9)
 _CONTROLLERS = ("impedance", "admittance", "hybrid", "adaptive")
 _COLUMNS = (
-    ("stable", "stable", None),
+    ("verdict", "verdict", None),
     ("free-motion error [mm]", "free_steady_state_error_m", 1e3),
     ("contact force mean [N]", "contact_force_mean_N", 1.0),
     ("contact force std [N]", "contact_force_std_N", 1.0),
@@ -27,6 +29,7 @@ _COLUMNS = (
     ("impedance residual RMS [N]", "impedance_error_rms_N", 1.0),
     ("max contact force [N]", "max_contact_force_N", 1.0),
     ("torque jump at reset [N m]", "max_torque_jump_at_switch_Nm", 1.0),
+    ("torque step after reset [N m]", "max_torque_step_after_switch_Nm", 1.0),
     ("torque jump back [N m]", "max_torque_jump_back_Nm", 1.0),
     ("mean n", "mean_duty_cycle", 1.0),
 )
@@ -37,7 +40,7 @@ def _runs(args: argparse.Namespace) -> list[tuple[str, list[str]]]:
     for kind in args.controllers:
         if kind == "hybrid":
             runs += [(f"hybrid n = {n:g}", ["controller.kind=hybrid", f"controller.n={n!r}"])
-                     for n in args.n]  # fmt: skip
+                     for n in dict.fromkeys(args.n)]  # fmt: skip
         else:
             runs.append((kind, [f"controller.kind={kind}"]))
     return runs
@@ -58,13 +61,12 @@ def comparison_markdown(name: str, rows: list[tuple[str, dict[str, Any]]]) -> st
     for label, summary in rows:
         cells = []
         for _, key, scale in _COLUMNS:
-            value = summary.get(key)
+            value: Any = verdict(summary) if key == "verdict" else summary.get(key)
             if scale is None or value is None or isinstance(value, bool):
                 cells.append("n/a" if value is None else str(value))
             else:
                 cells.append(f"{value * scale:.3g}")
-        suffix = " (diverged)" if summary.get("diverged") else ""
-        lines.append(f"| {label}{suffix} | " + " | ".join(cells) + " |")
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 
@@ -72,14 +74,16 @@ def _compare(args: argparse.Namespace) -> int:
     from joblib import Parallel, delayed
     from tqdm import tqdm
 
-    from unified_ic.scenarios.library import load_scenario
+    from unified_ic.scenarios.build import build_scenario
     from unified_ic.scenarios.plots import plot_comparison
 
     base = scenario_overrides(args)
     runs = [(label, base + extra) for label, extra in _runs(args)]
-    for _, overrides in runs:  # validate every run before any work
-        spec = load_scenario(args.scenario, overrides)
-        check_switching_options(args, spec.controller.kind, spec.dt)
+    for _, overrides in runs:  # validate (and build) every run before any work starts
+        _, spec = load_run_spec(args, overrides)
+        if spec.controller.kind in ("hybrid", "adaptive"):  # --delta is for those only
+            check_switching_options(args, spec.controller.kind, spec.dt)
+        build_scenario(spec).world.close()
     out = args.out if args.out is not None else f"results/compare-{spec.name}"
     with output_target(args.prog, out, directory=True) as staging:
         assert staging is not None

@@ -13,17 +13,19 @@ __all__ = ["output_target", "print_json"]
 
 
 @contextlib.contextmanager
-def output_target(prog: str, out: str | None, *, directory: bool) -> Iterator[Path | None]:
-    """The staging path of the output ``--out`` (``None`` without one), checked and created
-    before the work: exit 2 if ``out`` cannot be written. The result moves into place when
-    the body succeeds; if it raises, nothing is left behind."""
+def output_target(
+    prog: str, out: str | None, *, directory: bool, option: str = "--out"
+) -> Iterator[Path | None]:
+    """The staging path of the output ``out`` of ``option`` (``None`` without one), checked
+    and created before the work: exit 2 if ``out`` cannot be written. The result moves into
+    place when the body succeeds; if it raises, nothing is left behind."""
     if out is None:
         yield None
         return
     target = Path(out)
     problem = output_problem(target, directory=directory)
     if problem is not None:
-        fail(prog, f"argument --out: {out} is not allowed: {problem}")
+        fail(prog, f"argument {option}: {out} is not allowed: {problem}")
     stack = contextlib.ExitStack()
     try:
         staging = stack.enter_context(
@@ -31,7 +33,7 @@ def output_target(prog: str, out: str | None, *, directory: bool) -> Iterator[Pa
         )
     except OSError as error:
         reason = error.strerror or str(error)
-        fail(prog, f"argument --out: {out} is not allowed: cannot write there ({reason})")
+        fail(prog, f"argument {option}: {out} is not allowed: cannot write there ({reason})")
     with stack:
         yield staging
 

@@ -14,7 +14,14 @@ from unified_ic.cli.viewing import add_viewer_options
 from unified_ic.outputs import json_text
 from unified_ic.validation import format_number
 
-__all__ = ["register", "scenario_overrides", "summary_line"]
+__all__ = [
+    "add_scenario_options",
+    "check_switching_options",
+    "load_run_spec",
+    "register",
+    "scenario_overrides",
+    "summary_line",
+]
 
 RUN_CONTROLLERS = ("impedance", "admittance", "hybrid", "adaptive")
 
@@ -31,6 +38,23 @@ def scenario_overrides(args: argparse.Namespace) -> list[str]:
     return overrides
 
 
+def load_run_spec(args: argparse.Namespace, overrides: list[str]) -> tuple[dict[str, Any], Any]:
+    """The scenario table (with ``overrides``) and its parsed spec; an error in the value
+    ``--delta`` gave names ``--delta``."""
+    from unified_ic.exceptions import InvalidParameterError
+    from unified_ic.scenarios.library import load_scenario_table
+    from unified_ic.scenarios.spec import parse_scenario
+
+    table, source = load_scenario_table(args.scenario, overrides)
+    try:
+        return table, parse_scenario(table, source)
+    except InvalidParameterError as error:
+        if error.name == "controller.delta" and args.delta is not None:
+            fail(args.prog, f"argument --delta: {format_number(args.delta)} is not allowed: "
+                 f"expected {error.allowed}")  # fmt: skip
+        raise
+
+
 def check_switching_options(args: argparse.Namespace, kind: str, dt: float) -> None:
     """``--n`` only for the hybrid, ``--delta`` only for the switching controllers, and
     ``--delta`` a whole number of samples."""
@@ -42,14 +66,15 @@ def check_switching_options(args: argparse.Namespace, kind: str, dt: float) -> N
         if kind not in ("hybrid", "adaptive"):
             fail(args.prog, f"argument --delta: {format_number(args.delta)} is not allowed: "
                  f"--delta applies only to hybrid and adaptive (this run: {kind})")  # fmt: skip
-        check_whole_samples(args, "delta", args.delta, dt, given=True)
+        check_whole_samples(args, "delta", args.delta, dt, given=True, period="world.dt")
 
 
 def summary_line(summary: dict[str, Any]) -> str:
     """One human-readable line of a run's metrics."""
-    state = (
-        "DIVERGED" if summary["diverged"] else ("stable" if summary["stable"] else "OSCILLATING")
-    )
+    from unified_ic.scenarios.metrics import verdict
+
+    state = verdict(summary)
+    state = state if state == "stable" else state.upper()
 
     def number(key: str, scale: float = 1.0, unit: str = "") -> str:
         value = summary.get(key)
@@ -66,9 +91,12 @@ def summary_line(summary: dict[str, Any]) -> str:
 
 
 def _list(args: argparse.Namespace) -> int:
+    from unified_ic.data import data_folder
     from unified_ic.scenarios.library import available_scenarios
 
     listing = available_scenarios()
+    if not listing:
+        fail(args.prog, f"no scenario files in {data_folder('scenarios')} (a broken install?)")
     width = max(len(name) for name in listing)
     for name, description in listing.items():
         print(f"{name:<{width}}  {description}")
@@ -78,45 +106,50 @@ def _list(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace) -> int:
     from unified_ic.cli.viewing import check_html, html_target, start_viewer
     from unified_ic.scenarios.build import build_scenario
-    from unified_ic.scenarios.library import load_scenario_table
     from unified_ic.scenarios.plots import RUN_FIGURES, plot_run
     from unified_ic.scenarios.runner import run_scenario
-    from unified_ic.scenarios.spec import parse_scenario
 
-    table, source = load_scenario_table(args.scenario, scenario_overrides(args))
-    spec = parse_scenario(table, source)
+    table, spec = load_run_spec(args, scenario_overrides(args))
     check_switching_options(args, spec.controller.kind, spec.dt)
     check_html(args)
     setup = build_scenario(spec)
     out = args.out if args.out is not None else f"results/{spec.name}"
-    with output_target(args.prog, out, directory=True) as staging, html_target(args) as html:
-        assert staging is not None  # --out has a default
-        viewer = None
-        if args.meshcat or html is not None:
-            viewer = start_viewer(args, spec, setup.model, live=args.meshcat)
-        observer = viewer.observe if viewer is not None and args.meshcat else None
-        result = run_scenario(spec, progress=not args.quiet, setup=setup, observer=observer)
-        summary = {**result.summary, "source": spec.source, "overrides": scenario_overrides(args)}
-        arrays: dict[str, Any] = dict(result.log)
-        np.savez_compressed(staging / "log.npz", **arrays)
-        (staging / "summary.json").write_text(json_text(summary))
-        (staging / "scenario.json").write_text(json_text({**table, "name": spec.name}))
-        plot_run(result, staging)
+    viewer = None
+    try:
+        with (
+            output_target(args.prog, out, directory=True) as staging,
+            html_target(args) as html,
+        ):
+            assert staging is not None  # --out has a default
+            if args.meshcat or html is not None:
+                viewer = start_viewer(args, spec, setup.model, live=args.meshcat)
+            observer = viewer.observe if viewer is not None and args.meshcat else None
+            result = run_scenario(spec, progress=not args.quiet, setup=setup, observer=observer)
+            summary = {
+                **result.summary, "source": spec.source, "overrides": scenario_overrides(args)
+            }  # fmt: skip
+            arrays: dict[str, Any] = dict(result.log)
+            np.savez_compressed(staging / "log.npz", **arrays)
+            (staging / "summary.json").write_text(json_text(summary))
+            (staging / "scenario.json").write_text(json_text({**table, "name": spec.name}))
+            plot_run(result, staging)
+            if viewer is not None:
+                viewer.animate(result.log)
+                if html is not None:
+                    viewer.save_html(html)
+        if args.json:
+            print_json(summary)
+        else:
+            print(f"{spec.name} with {spec.controller.kind}: {summary_line(summary)}")
+            print(f"wrote {out}/log.npz, summary.json, scenario.json, {', '.join(RUN_FIGURES)}")
+            if args.html is not None and viewer is not None:
+                print(f"wrote {args.html}")
+        if viewer is not None and args.meshcat and sys.stdin.isatty() and not args.json:
+            sys.stdout.flush()
+            input(f"Meshcat replay at {viewer.url()}; press Enter to close ")
+    finally:
         if viewer is not None:
-            viewer.animate(result.log)
-            if html is not None:
-                viewer.save_html(html)
-    if viewer is not None and args.meshcat and sys.stdin.isatty() and not args.json:
-        input(f"Meshcat replay at {viewer.url()}; press Enter to close ")
-    if viewer is not None:
-        viewer.close()
-    if args.json:
-        print_json(summary)
-    else:
-        print(f"{spec.name} with {spec.controller.kind}: {summary_line(summary)}")
-        print(f"wrote {out}/log.npz, summary.json, scenario.json, {', '.join(RUN_FIGURES)}")
-        if args.html is not None and viewer is not None:
-            print(f"wrote {args.html}")
+            viewer.close()
     return 0
 
 

@@ -2,6 +2,7 @@
 
 from unified_ic.controllers.admittance import AdmittanceController
 from unified_ic.controllers.admittance_filter import AdmittanceFilter
+from unified_ic.controllers.arm import ArmController, NullspacePosture, TorqueLimits
 from unified_ic.controllers.base import (
     ADMITTANCE,
     IMPEDANCE,
@@ -29,6 +30,7 @@ __all__ = [
     "RESET_MAPS",
     "AdmittanceController",
     "AdmittanceFilter",
+    "ArmController",
     "ConstantDutyCycle",
     "ContactStiffnessEstimator",
     "ControlMode",
@@ -37,8 +39,10 @@ __all__ = [
     "ImpedanceController",
     "InteractionController",
     "KnownStiffness",
+    "NullspacePosture",
     "RecursiveStiffnessEstimator",
     "StiffnessAdaptiveDutyCycle",
     "StiffnessSource",
     "TimeVaryingDutyCycle",
+    "TorqueLimits",
 ]

@@ -66,8 +66,6 @@ class AdmittanceFilter:
             self._transition = self._input = None
         quarter = 0.25 * self.dt * self.dt
         self._trapezoid = 0.5 * self.dt * target.damping + quarter * target.stiffness
-        quarter = 0.25 * self.dt * self.dt
-        self._trapezoid = 0.5 * self.dt * target.damping + quarter * target.stiffness
         self._position: FloatArray = np.zeros(d)
         self._velocity: FloatArray = np.zeros(d)
 

@@ -25,10 +25,10 @@ import math
 import os
 
 import numpy as np
-import pybullet
 
 from unified_ic.exceptions import DimensionError, InvalidParameterError, UnifiedICError
 from unified_ic.models.robot import RobotModel
+from unified_ic.plants._pybullet import pybullet
 from unified_ic.plants.base import Plant
 from unified_ic.plants.sensors import WrenchSensor
 from unified_ic.plants.table import Table

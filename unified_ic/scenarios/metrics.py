@@ -8,13 +8,16 @@ import numpy as np
 
 from unified_ic.scenarios.spec import ScenarioSpec
 
-__all__ = ["OSCILLATION_FRACTION", "summarize"]
+__all__ = ["CONTACT_FORCE_MIN_N", "OSCILLATION_FRACTION", "summarize", "verdict"]
 
 #: A contact phase oscillates when the true contact force's oscillation (its RMS deviation
 #: from its own 50 ms moving average) over the contact window exceeds this fraction of the
 #: mean force, and 0.5 N.
 OSCILLATION_FRACTION = 0.1
 _TREND_WINDOW = 0.05
+#: A run is in contact when its mean normal contact force over the contact window is at least
+#: this [N]; a run that misses the table is not called stable.
+CONTACT_FORCE_MIN_N = 1.0
 
 
 def _window(t: np.ndarray, window: tuple[float, float]) -> np.ndarray:
@@ -23,6 +26,15 @@ def _window(t: np.ndarray, window: tuple[float, float]) -> np.ndarray:
 
 def _finite(value: float) -> float | None:
     return value if math.isfinite(value) else None
+
+
+def verdict(summary: dict[str, object]) -> str:
+    """``"diverged"``, ``"no contact"``, ``"oscillating"`` or ``"stable"`` for a summary."""
+    if summary["diverged"]:
+        return "diverged"
+    if summary["stable"]:
+        return "stable"
+    return "oscillating" if summary["in_contact"] else "no contact"
 
 
 def summarize(
@@ -46,9 +58,14 @@ def summarize(
       ``max_torque_jump_back_Nm`` the same at the admittance -> impedance switches and at the
       resets of n = 1 periods (after an admittance sample), where the admittance force hands
       over to the impedance law: the paper's :math:`S_{ia}` does not make those continuous;
+      ``max_torque_step_after_switch_Nm`` is the largest step one sample later
+      (``tau(k+1) - tau(k)`` at the impedance -> admittance switches): the reset makes the
+      torque continuous at the switch by construction, this shows that its rate is too;
       ``median_torque_step_Nm`` is the median step of the applied torque, for scale;
-    - ``stable``: the run did not diverge and its contact force does not oscillate
-      (oscillation at most ``OSCILLATION_FRACTION`` of the mean force, or 0.5 N);
+    - ``in_contact``: the mean normal contact force over the contact window is at least
+      ``CONTACT_FORCE_MIN_N``;
+    - ``stable``: the run did not diverge, is in contact, and its contact force does not
+      oscillate (oscillation at most ``OSCILLATION_FRACTION`` of the mean force, or 0.5 N);
     - ``realtime_factor``: simulated time / wall-clock time of the loop.
     """
     t = log["t"]
@@ -68,10 +85,12 @@ def summarize(
         backs = np.flatnonzero((reset[1:] | (mode[1:] == 0)) & ~after_impedance) + 1
     else:
         switches = backs = np.zeros(0, int)
+    after = switches[switches < len(raw_steps)]  # tau(k+1) - tau(k) for a switch at k
     free_error = float(error[free].mean()) if free.any() else math.nan
     force_mean = float(normal[contact].mean()) if contact.any() else math.nan
     force_std = float(normal[contact].std()) if contact.any() else math.nan
-    width = max(1, round(_TREND_WINDOW / spec.dt))
+    # capped at the log's length: np.convolve(mode="same") returns max(len, width) samples
+    width = max(1, min(round(_TREND_WINDOW / spec.dt), len(t)))
     trend = np.convolve(normal, np.ones(width) / width, mode="same") if len(t) else normal
     oscillation = (
         float(np.sqrt(np.mean((normal - trend)[contact] ** 2))) if contact.any() else math.nan
@@ -79,7 +98,8 @@ def summarize(
     stiffness_z = spec.controller.impedance_stiffness[2]
     residual = normal - stiffness_z * (log["x_ee"][:, 2] - log["x0"][:, 2])
     impedance_error = float(np.sqrt(np.mean(residual[contact] ** 2))) if contact.any() else math.nan
-    complete = bool(free.any() and contact.any()) and not diverged
+    in_contact = math.isfinite(force_mean) and force_mean >= CONTACT_FORCE_MIN_N
+    complete = bool(free.any() and in_contact) and not diverged
     oscillating = not math.isfinite(oscillation) or oscillation > max(
         0.5, OSCILLATION_FRACTION * abs(force_mean)
     )
@@ -92,6 +112,7 @@ def summarize(
         if spec.controller.kind in ("hybrid", "adaptive")
         else None,
         "stable": bool(complete and not oscillating),
+        "in_contact": bool(in_contact),
         "diverged": bool(diverged),
         "diverged_at_s": simulated if diverged else None,
         "free_steady_state_error_m": _finite(free_error),
@@ -103,6 +124,7 @@ def summarize(
         "max_torque_jump_at_switch_Nm": float(raw_steps[switches - 1].max())
         if switches.size
         else None,
+        "max_torque_step_after_switch_Nm": float(raw_steps[after].max()) if after.size else None,
         "max_torque_jump_back_Nm": float(raw_steps[backs - 1].max()) if backs.size else None,
         "median_torque_step_Nm": float(np.median(steps)) if steps.size else None,
         "saturated_fraction": float(np.mean(log["saturated"])) if len(t) else None,

@@ -9,6 +9,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from unified_ic.plotting import shade_admittance
+from unified_ic.scenarios.metrics import verdict
 from unified_ic.scenarios.runner import ScenarioResult
 
 __all__ = ["RUN_FIGURES", "plot_comparison", "plot_run"]
@@ -19,7 +20,7 @@ RUN_FIGURES = ("position_error.png", "contact_force.png", "torques.png")
 
 def _title(result: ScenarioResult) -> str:
     summary = result.summary
-    state = "diverged" if result.diverged else ("stable" if summary["stable"] else "oscillating")
+    state = verdict(summary)
     kind = result.spec.controller.kind
     if kind == "hybrid":
         kind += f" n = {result.spec.controller.n:g}, δ = {result.spec.controller.delta * 1e3:g} ms"

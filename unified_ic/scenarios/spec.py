@@ -23,6 +23,8 @@ from unified_ic.robots.settings import SettingsFileError
 
 __all__ = [
     "CONTROLLER_KINDS",
+    "DT_RANGE",
+    "MAX_SAMPLES",
     "ControllerSpec",
     "MetricsSpec",
     "PatchSpec",
@@ -31,6 +33,11 @@ __all__ = [
     "parse_scenario",
     "read_scenario_table",
 ]
+
+#: Allowed sampling periods ``world.dt`` [s] (PyBullet steps at the control period).
+DT_RANGE = (1e-5, 0.01)
+#: Most samples (duration / world.dt) of a run: the log holds about 100 numbers a sample.
+MAX_SAMPLES = 2_000_000
 
 #: Controllers a scenario can run; ``adaptive`` is the hybrid with the stiffness-adaptive n.
 CONTROLLER_KINDS = ("impedance", "admittance", "hybrid", "adaptive")
@@ -64,6 +71,8 @@ _SCHEMA: dict[str, Any] = {
         "delay": ("nonneg", 0.0),
         "noise_power": ("nonneg", 0.0),
         "bias": ("float", 0.0),
+        "torque_noise_power": ("nonneg_or_none", None),
+        "torque_bias": ("float_or_none", None),
         "seed": ("seed", 0),
     },
     "controller": {
@@ -77,7 +86,7 @@ _SCHEMA: dict[str, Any] = {
             "inertia": ("inertia", "model"),
         },
         "position_loop": {
-            "bandwidth": ("positive", 300.0),
+            "bandwidth": ("positive", 100.0),
             "damping_ratio": ("positive", 0.7),
         },
         "adaptive": {
@@ -176,8 +185,10 @@ class ScenarioSpec:
     table_friction: float
     patches: tuple[PatchSpec, ...]
     sensor_delay: float
-    sensor_noise_power: float
-    sensor_bias: float
+    # per wrench axis (f_x, f_y, f_z, m_x, m_y, m_z): sensor.noise_power / sensor.bias on the
+    # forces, sensor.torque_noise_power / sensor.torque_bias (default the same) on the moments
+    sensor_noise_power: tuple[float, ...]
+    sensor_bias: tuple[float, ...]
     sensor_seed: int
     controller: ControllerSpec
     motion_frame: str
@@ -287,6 +298,8 @@ def _check(kind: str, where: str, value: Any) -> Any:
         return number
     if kind == "nonneg_or_none":
         return None if value is None else _check("nonneg", where, value)
+    if kind == "float_or_none":
+        return None if value is None else _check("float", where, value)
     if kind == "vec2":
         return _vector(where, value, 2)
     if kind == "vec6_nonneg":
@@ -380,6 +393,35 @@ def _waypoints(value: Any, where: str) -> tuple[tuple[float, tuple[float, float,
     return tuple(points)
 
 
+def _wrench_axes(force: float, torque: float | None) -> tuple[float, ...]:
+    """Per-axis values of the six wrench axes: ``force`` on the forces, ``torque`` (default
+    the same number) on the moments."""
+    return (force,) * 3 + ((force if torque is None else torque),) * 3
+
+
+def _check_timing(duration: float, dt: float, delay: float, controller: dict[str, Any]) -> None:
+    """``world.dt`` and ``duration`` in range; the delay and the switching period whole
+    numbers of samples of ``world.dt`` (named in the message: it may be the one to change)."""
+    low, high = DT_RANGE
+    if not low <= dt <= high:
+        raise InvalidParameterError("world.dt", dt, f"{low:g} <= world.dt <= {high:g} s")
+    if duration / dt > MAX_SAMPLES:
+        raise InvalidParameterError(
+            "duration", duration,
+            f"at most {MAX_SAMPLES:g} samples of world.dt = {dt:g} s "
+            f"(duration <= {MAX_SAMPLES * dt:g} s)",
+        )  # fmt: skip
+    periods = [("sensor.delay", delay)] if delay > 0.0 else []
+    if controller["kind"] in ("hybrid", "adaptive"):
+        periods.append(("controller.delta", controller["delta"]))
+    for key, value in periods:
+        count = round(value / dt)
+        if count < 1 or abs(count * dt - value) > 1e-9 * max(value, dt):
+            raise InvalidParameterError(
+                key, value, f"a whole number of samples of world.dt = {dt:g} s"
+            )
+
+
 def parse_scenario(table: Mapping[str, Any], source: str = "") -> ScenarioSpec:
     """Validate a raw scenario table (after overrides) into a :class:`ScenarioSpec`."""
     v = _section(dict(table), _SCHEMA, "")
@@ -394,7 +436,8 @@ def parse_scenario(table: Mapping[str, Any], source: str = "") -> ScenarioSpec:
         raise InvalidParameterError(
             "controller.adaptive.n_min", adaptive["n_min"], f"<= n_max = {adaptive['n_max']:g}"
         )
-    duration = v["duration"]
+    duration, dt = v["duration"], world["dt"]
+    _check_timing(duration, dt, sensor["delay"], controller)
     for key in ("free_window", "contact_window"):
         if metrics[key][1] > duration + 1e-12:
             raise InvalidParameterError(
@@ -420,8 +463,8 @@ def parse_scenario(table: Mapping[str, Any], source: str = "") -> ScenarioSpec:
         table_friction=table_values["lateral_friction"],
         patches=table_values["patches"],
         sensor_delay=sensor["delay"],
-        sensor_noise_power=sensor["noise_power"],
-        sensor_bias=sensor["bias"],
+        sensor_noise_power=_wrench_axes(sensor["noise_power"], sensor["torque_noise_power"]),
+        sensor_bias=_wrench_axes(sensor["bias"], sensor["torque_bias"]),
         sensor_seed=sensor["seed"],
         controller=ControllerSpec(
             kind=controller["kind"],

@@ -1,0 +1,66 @@
+"""Scenario metrics on synthetic logs, where every value is known in closed form."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from unified_ic.scenarios.library import load_scenario
+from unified_ic.scenarios.metrics import summarize, verdict
+
+SPEC = load_scenario("table_press")  # dt = 1 ms; free window [2, 2.5] s, contact [5, 6] s
+
+
+def _log(samples: int, *, force: float = 8.0, ripple: float = 0.0) -> dict[str, np.ndarray]:
+    t = np.arange(samples) * SPEC.dt
+    x0 = np.tile([0.5, 0.0, 0.3], (samples, 1))
+    x_ee = x0 + np.array([0.003, 0.004, 0.0])  # 5 mm from x_0 everywhere
+    normal = np.where(t >= 4.0, force + ripple * np.sin(2 * np.pi * 100 * t), 0.0)
+    contact = np.zeros((samples, 3))
+    contact[:, 2] = normal
+    tau = np.zeros((samples, 7))
+    mode = np.zeros(samples, int)
+    mode[(t >= 1.0) & (np.arange(samples) % 20 >= 10)] = 1  # 10 ms admittance per 20 ms
+    switched = np.zeros(samples, bool)
+    switched[1:] = mode[1:] != mode[:-1]
+    tau[switched & (mode == 1), 0] = 0.25  # a step at every impedance -> admittance reset
+    return {
+        "t": t, "x0": x0, "x_ee": x_ee, "f_contact_true": contact, "tau": tau,
+        "tau_raw": tau.copy(), "mode": mode, "switched": switched,
+        "saturated": np.zeros(samples, bool), "n": np.full(samples, 0.5),
+    }  # fmt: skip
+
+
+def test_metrics_of_a_known_log():
+    summary = summarize(SPEC, _log(8001, ripple=2.0), diverged=False, wall_time=2.0)
+    assert summary["free_steady_state_error_m"] == pytest.approx(0.005)
+    assert summary["contact_force_mean_N"] == pytest.approx(8.0, abs=1e-9)
+    # a 100 Hz ripple of amplitude 2 N: the 50 ms moving average removes it exactly, and
+    # its RMS is 2 / sqrt(2) N
+    assert summary["contact_force_oscillation_N"] == pytest.approx(np.sqrt(2.0), rel=1e-3)
+    assert summary["contact_force_std_N"] == pytest.approx(np.sqrt(2.0), rel=1e-3)
+    # the torque steps by 0.25 N m at the reset and back one sample later
+    assert summary["max_torque_jump_at_switch_Nm"] == pytest.approx(0.25)
+    assert summary["max_torque_step_after_switch_Nm"] == pytest.approx(0.25)
+    assert summary["realtime_factor"] == pytest.approx(8.0 / 2.0)
+    assert summary["in_contact"] is True and summary["stable"] is False  # 1.4 N > 0.5 N, 10 %
+    assert verdict(summary) == "oscillating"
+    calm = summarize(SPEC, _log(8001, ripple=0.2), diverged=False, wall_time=2.0)
+    assert calm["stable"] is True and verdict(calm) == "stable"
+
+
+def test_a_run_that_misses_the_table_is_not_stable():
+    summary = summarize(SPEC, _log(8001, force=0.0), diverged=False, wall_time=1.0)
+    assert summary["in_contact"] is False and summary["stable"] is False
+    assert summary["contact_force_oscillation_N"] == pytest.approx(0.0)
+    assert verdict(summary) == "no contact"
+
+
+@pytest.mark.parametrize("samples", [1, 2, 30, 49, 50, 51])
+def test_short_logs_of_diverged_runs_are_summarized(samples):
+    summary = summarize(SPEC, _log(samples), diverged=True, wall_time=0.01)
+    assert summary["diverged"] is True and summary["stable"] is False
+    assert verdict(summary) == "diverged"
+    assert summary["free_steady_state_error_m"] is None  # the windows were never reached
+    assert summary["contact_force_mean_N"] is None
+    assert summary["diverged_at_s"] == pytest.approx((samples - 1) * SPEC.dt)
