@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
@@ -79,6 +81,13 @@ def run_scenario(
     world.reset()
     controller.reset()
     count, diverged = steps, False
+    # local views: one array write per field and sample, no dictionary lookups
+    q_log, dq_log, tau_log, raw_log = log["q"], log["dq"], log["tau"], log["tau_raw"]
+    x_log, x0_log, wrench_log = log["x_ee"], log["x0"], log["wrench_measured"]
+    true_log, depth_log, k_log = log["f_contact_true"], log["penetration"], log["k_estimate"]
+    n_log, mode_log, switched_log = log["n"], log["mode"], log["switched"]
+    saturated_log = log["saturated"]
+    rotations = np.zeros((steps, 3, 3))
     bar = tqdm(total=steps, disable=not progress, unit="step", mininterval=0.5, leave=False)
     start = time.perf_counter()
     with threadpool_limits(limits=1, user_api="blas"):  # tiny matrices: threads only cost
@@ -90,21 +99,21 @@ def run_scenario(
             torque = controller.step(t, q, v, reference, measurement)
             dynamics = controller.last_dynamics
             assert dynamics is not None and dynamics.rotation is not None
-            target = reference.position
-            log["q"][k], log["dq"][k] = q, v
-            log["tau"][k], log["tau_raw"][k] = torque, controller.last_raw_torque
-            log["x_ee"][k], log["x0"][k] = dynamics.position, target[:, 3]
-            log["wrench_measured"][k] = measurement.wrench
-            log["f_contact"][k] = measurement.wrench[:3]
-            log["f_contact_true"][k], log["penetration"][k] = world.probe_contact()
-            log["n"][k], log["mode"][k] = interaction.duty_cycle, interaction.mode
-            log["switched"][k], log["saturated"][k] = interaction.switched, controller.saturated
-            log["k_estimate"][k] = estimator.estimate(t) if estimator is not None else np.nan
+            target = reference.position[:, 3]
+            q_log[k], dq_log[k] = q, v
+            tau_log[k], raw_log[k] = torque, controller.last_raw_torque
+            x_log[k], x0_log[k], rotations[k] = dynamics.position, target, dynamics.rotation
+            wrench_log[k] = measurement.wrench
+            true_log[k], depth_log[k] = world.probe_contact()
+            n_log[k], mode_log[k] = interaction.duty_cycle, interaction.mode
+            switched_log[k], saturated_log[k] = interaction.switched, controller.saturated
+            if estimator is not None:
+                k_log[k] = estimator.estimate(t)
             if observer is not None:
-                observer(q, target[:, 3], measurement.wrench[:3], int(interaction.mode))
-            error = float(np.linalg.norm(dynamics.position - target[:, 3]))
+                observer(q, target, measurement.wrench[:3], int(interaction.mode))
+            error = math.dist(dynamics.position, target)
             if (
-                not np.all(np.isfinite(torque))
+                not math.isfinite(torque.sum())
                 or error > DIVERGENCE_ERROR_M
                 or np.any(np.abs(v) > velocity_limit)
             ):
@@ -116,17 +125,13 @@ def run_scenario(
                 bar.update(min(200, steps - bar.n))
     wall = time.perf_counter() - start
     bar.close()
+    log["f_contact"] = log["wrench_measured"][:, :3].copy()
+    if estimator is None:
+        log["k_estimate"][:] = np.nan
     log = {name: array[:count] for name, array in log.items()}
-    for k in range(count):
-        rotation_error = _rotation_error(setup, log, k)
-        log["orientation_error"][k] = rotation_error
+    # log(R R0^T) as a rotation vector, all samples at once
+    relative = rotations[:count] @ setup.motion.rotation.T
+    log["orientation_error"] = Rotation.from_matrix(relative).as_rotvec()
     result = ScenarioResult(spec, log, diverged=diverged, wall_time=wall)
     result.summary = summarize(spec, log, diverged=diverged, wall_time=wall)
     return result
-
-
-def _rotation_error(setup: ScenarioSetup, log: dict[str, np.ndarray], k: int) -> np.ndarray:
-    import pinocchio as pin
-
-    rotation = setup.model.frame_pose(log["q"][k]).rotation
-    return np.asarray(pin.log3(rotation @ setup.motion.rotation.T))
