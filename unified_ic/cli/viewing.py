@@ -7,28 +7,44 @@ import contextlib
 import json
 import sys
 import time
+import zipfile
+import zlib
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, NoReturn
 
 import numpy as np
 
 from unified_ic.cli.arguments import fail
 from unified_ic.cli.output import output_target
+from unified_ic.exceptions import UnifiedICError
 
-__all__ = ["add_viewer_options", "register", "start_viewer"]
+if TYPE_CHECKING:
+    from unified_ic.scenarios.spec import ScenarioSpec
+
+__all__ = ["add_viewer_options", "check_html", "html_target", "register", "start_viewer"]
 
 
 def add_viewer_options(p: argparse.ArgumentParser) -> None:
-    """--meshcat, --meshcat-fallback and --html."""
+    """--meshcat, --meshcat-fallback, --realtime and --html."""
     p.add_argument(
         "--meshcat",
         action="store_true",
-        help="show the run live in Meshcat (prints the URL; never opens a browser)",
+        help="show the run live in Meshcat (prints the URL; never opens a browser). The "
+        "live view does not slow the run down: it draws at most 30 frames per second of wall "
+        "time, so it plays as fast as the simulation runs (often several times real time); "
+        "see --realtime",
     )
     p.add_argument(
         "--meshcat-fallback",
         action="store_true",
         help="with --meshcat: if Meshcat cannot start, warn and run headless",
+    )
+    p.add_argument(
+        "--realtime",
+        action="store_true",
+        help="with --meshcat: pace the run to the wall clock, so that the live view plays at "
+        "real time (the run then takes at least its duration, and realtime_factor is at most "
+        "about 1)",
     )
     p.add_argument(
         "--html", metavar="FILE", help="also save a self-contained HTML replay (plays from file://)"
@@ -41,7 +57,7 @@ def start_viewer(args: argparse.Namespace, spec: Any, model: Any, *, live: bool)
     from unified_ic.viewer import ScenarioViewer, ViewerError
 
     try:
-        viewer = ScenarioViewer(spec, model)
+        viewer = ScenarioViewer(spec, model, realtime=live and getattr(args, "realtime", False))
     except ViewerError as error:
         if live and getattr(args, "meshcat_fallback", False):
             sys.stderr.write(f"{args.prog}: warning: {error}; running headless\n")
@@ -54,9 +70,12 @@ def start_viewer(args: argparse.Namespace, spec: Any, model: Any, *, live: bool)
 
 
 def check_html(args: argparse.Namespace) -> None:
-    """--html must name a .html file."""
+    """The viewer options: --html must name a .html file, and --realtime needs --meshcat."""
     if args.html is not None and Path(args.html).suffix.lower() not in (".html", ".htm"):
         fail(args.prog, f"argument --html: {args.html} is not allowed: expected a .html file")
+    if getattr(args, "realtime", False) and not getattr(args, "meshcat", False):
+        fail(args.prog, "argument --realtime: not allowed without --meshcat (it paces the "
+             "live view)")  # fmt: skip
 
 
 def html_target(args: argparse.Namespace) -> contextlib.AbstractContextManager[Path | None]:
@@ -64,33 +83,74 @@ def html_target(args: argparse.Namespace) -> contextlib.AbstractContextManager[P
     return output_target(args.prog, args.html, directory=False)
 
 
+def _not_a_run(args: argparse.Namespace, folder: Path, reason: str) -> NoReturn:
+    fail(args.prog, f"argument DIR: {folder} is not allowed: expected a folder written by "
+         f"'unified-ic run' ({reason})")  # fmt: skip
+
+
+def _read_scenario(args: argparse.Namespace, folder: Path) -> ScenarioSpec:
+    """The scenario of a run folder (its scenario.json); exits 2 if it is not one."""
+    from unified_ic.scenarios.spec import parse_scenario
+
+    try:
+        table = json.loads((folder / "scenario.json").read_text(encoding="utf-8"))
+    except OSError as error:
+        _not_a_run(args, folder, f"cannot read scenario.json: {error.strerror or error}")
+    except UnicodeDecodeError:
+        _not_a_run(args, folder, "scenario.json is not UTF-8 text")
+    except json.JSONDecodeError as error:
+        _not_a_run(args, folder, f"scenario.json is not valid JSON: {error.msg} at line "
+                   f"{error.lineno} column {error.colno}")  # fmt: skip
+    if not isinstance(table, dict):
+        _not_a_run(args, folder, "scenario.json is not a JSON object")
+    try:
+        return parse_scenario(table, str(folder))
+    except UnifiedICError as error:
+        _not_a_run(args, folder, f"scenario.json: {error}")
+
+
+def _read_log(args: argparse.Namespace, folder: Path) -> dict[str, np.ndarray]:
+    """The arrays of a run folder's log.npz; exits 2 if it is not a NumPy archive."""
+    try:
+        data = np.load(folder / "log.npz", allow_pickle=False)
+        if not isinstance(data, np.lib.npyio.NpzFile):
+            _not_a_run(args, folder, "log.npz is a single array, not an archive of arrays")
+        with data:
+            return {name: data[name] for name in data.files}
+    except OSError as error:
+        _not_a_run(args, folder, f"cannot read log.npz: {error.strerror or error}")
+    except (ValueError, EOFError, zipfile.BadZipFile, zlib.error):
+        _not_a_run(args, folder, "log.npz is not a NumPy archive")
+
+
 def _replay(args: argparse.Namespace) -> int:
     from unified_ic.robots import load_robot
-    from unified_ic.scenarios.spec import parse_scenario
+    from unified_ic.viewer import check_replay_log
 
     folder = Path(args.folder)
     check_html(args)
     for name in ("scenario.json", "log.npz"):
         if not (folder / name).is_file():
-            fail(args.prog, f"argument DIR: {folder} is not allowed: expected a folder written "
-                 f"by 'unified-ic run' (no {name} there)")  # fmt: skip
-    spec = parse_scenario(json.loads((folder / "scenario.json").read_text()), str(folder))
-    with np.load(folder / "log.npz") as data:
-        log = {name: data[name] for name in data.files}
-    with html_target(args) as html:
-        viewer = start_viewer(args, spec, load_robot(spec.robot), live=html is None)
-        frames = viewer.animate(log)
-        if html is not None:
-            viewer.save_html(html)
-            viewer.close()
-            print(f"wrote {args.html} ({frames} frames)")
-            return 0
-    print(f"replaying {frames} frames at {viewer.url()}; Ctrl-C to stop", flush=True)
+            _not_a_run(args, folder, f"no {name} there")
+    spec = _read_scenario(args, folder)
+    log = _read_log(args, folder)
+    robot = load_robot(spec.robot)
     try:
-        while True:
-            time.sleep(1.0)
-    except KeyboardInterrupt:
-        viewer.close()
+        check_replay_log(log, robot.nq, source="log.npz")
+    except UnifiedICError as error:
+        _not_a_run(args, folder, str(error))
+    with html_target(args) as html:
+        viewer = start_viewer(args, spec, robot, live=html is None)
+        with viewer:
+            frames = viewer.animate(log)
+            if html is not None:
+                viewer.save_html(html)
+                print(f"wrote {args.html} ({frames} frames)")
+                return 0
+            print(f"replaying {frames} frames at {viewer.url()}; Ctrl-C to stop", flush=True)
+            with contextlib.suppress(KeyboardInterrupt):
+                while True:
+                    time.sleep(1.0)
     return 0
 
 
