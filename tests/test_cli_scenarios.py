@@ -88,6 +88,7 @@ def test_empty_or_enclosing_output_folders_are_refused(tmp_path):
         (["run", "--set", "duration=1e9"], "duration"),
         (["run", "--set", "world.dt=0.003"], "world.dt = 0.003"),  # the 2 ms sensor delay
         (["run", "--set", "controller.reset_map=sideways"], "sideways"),
+        (["run", "--html", "broken.toml/x.html"], "argument --html"),
         (["compare", "--n", "0.2", "7"], "--n: 7"),
         (["compare", "--set", "controller.reset_map=sideways"], "sideways"),
         (["compare", "--delta", "0.0105"], "--delta"),

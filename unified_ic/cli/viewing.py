@@ -80,7 +80,7 @@ def check_html(args: argparse.Namespace) -> None:
 
 def html_target(args: argparse.Namespace) -> contextlib.AbstractContextManager[Path | None]:
     """The staged --html file (nothing without --html)."""
-    return output_target(args.prog, args.html, directory=False)
+    return output_target(args.prog, args.html, directory=False, option="--html")
 
 
 def _not_a_run(args: argparse.Namespace, folder: Path, reason: str) -> NoReturn:
