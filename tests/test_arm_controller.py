@@ -1,12 +1,25 @@
-"""The controllers on the simulated Panda: contact force, switch continuity, saturation."""
+"""The arm controller: torque mapping against forward dynamics, saturation, singularities;
+and the controllers on the simulated Panda: contact force, switch continuity, saturation."""
 
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
+from unified_ic.controllers import (
+    IMPEDANCE,
+    AdmittanceController,
+    ImpedanceController,
+    InteractionController,
+)
+from unified_ic.controllers.arm import ArmController, NullspacePosture, TorqueLimits
+from unified_ic.gains import InertiaShapedGains, TargetImpedance
+from unified_ic.robots import load_robot
 from unified_ic.scenarios.library import load_scenario
 from unified_ic.scenarios.runner import run_scenario
+from unified_ic.spaces import PoseSpace
+from unified_ic.task import TaskReference, TaskState, WrenchMeasurement
 
 IDEAL = ["robot.friction_scale=0", "sensor.noise_power=0", "sensor.delay=0"]
 
@@ -66,3 +79,304 @@ def test_a_diverging_run_is_stopped_and_its_log_kept():
     assert len(result.log["t"]) < 8001 and np.all(np.isfinite(result.log["q"]))
     # admittance was accurate in free motion before the contact
     assert result.summary["free_steady_state_error_m"] < 5e-4
+
+
+# --- torque saturation: exact values --------------------------------------------------------
+
+
+def test_torque_limits_clip_the_magnitude():
+    limits = TorqueLimits([87.0, 87.0, 12.0, 12.0])
+    raw = np.array([100.0, -87.5, 11.5, -12.0])
+    np.testing.assert_array_equal(limits.apply(raw, None, 1e-3), [87.0, -87.0, 11.5, -12.0])
+    # without a rate limit the previous torque does not matter
+    np.testing.assert_array_equal(limits.apply(raw, np.zeros(4), 1e-3), [87.0, -87.0, 11.5, -12.0])
+    unlimited = TorqueLimits(np.full(2, np.inf))
+    np.testing.assert_array_equal(unlimited.apply(np.array([1e9, -1e9]), None, 1e-3), [1e9, -1e9])
+
+
+def test_torque_limits_clip_the_rate():
+    dt = 2.0**-10  # 1024 N m/s over dt: steps of exactly 1 N m
+    limits = TorqueLimits(np.full(4, np.inf), rate=np.full(4, 1024.0))
+    previous = np.array([10.0, 10.0, -3.0, 0.0])
+    raw = np.array([12.5, 9.25, -7.0, 0.0])
+    np.testing.assert_array_equal(limits.apply(raw, previous, dt), [11.0, 9.25, -4.0, 0.0])
+    # a new sample period is used as given (the step is cached per period)
+    np.testing.assert_array_equal(limits.apply(raw, previous, 2 * dt), [12.0, 9.25, -5.0, 0.0])
+    np.testing.assert_array_equal(limits.apply(raw, previous, dt), [11.0, 9.25, -4.0, 0.0])
+    # no previous torque (the first sample): only the magnitude (here none)
+    np.testing.assert_array_equal(limits.apply(raw, None, dt), raw)
+
+
+def test_torque_limits_clip_the_rate_then_the_magnitude():
+    dt = 2.0**-10
+    limits = TorqueLimits([87.0, 87.0, 12.0, 12.0, 12.0], rate=np.full(5, 1024.0))
+    previous = np.array([86.5, 80.0, -11.5, 0.0, 20.0])
+    raw = np.array([100.0, 100.0, -20.0, 0.5, 30.0])
+    expected = [
+        87.0,  # rate allows 87.5, the magnitude 87
+        81.0,  # the rate binds first
+        -12.0,  # rate allows -12.5, the magnitude -12
+        0.5,  # neither
+        12.0,  # a previous torque beyond the limit (not one apply made): rate 21, magnitude 12
+    ]
+    limited = limits.apply(raw, previous, dt)
+    np.testing.assert_array_equal(limited, expected)
+    assert limited is not raw and raw[0] == 100.0  # the input is left alone
+
+
+# --- the torque mapping, end to end through Pinocchio's forward dynamics ---------------------
+
+
+class _FixedForce(InteractionController):
+    """A stand-in interaction controller that commands a given task force."""
+
+    def __init__(self, force, dt: float = 1e-3) -> None:
+        super().__init__(dt, 6)
+        self.force = np.asarray(force, dtype=float)
+        self.mode, self.duty_cycle = IMPEDANCE, 0.0
+
+    def reset(self) -> None:
+        pass
+
+    def step(self, t, state, reference, measurement):
+        return self.force.copy()
+
+
+_NO_WRENCH = WrenchMeasurement(np.zeros(6))
+_SPACE = PoseSpace()
+
+
+@pytest.fixture(scope="module")
+def panda():
+    return load_robot("panda")
+
+
+def _regular_state(panda, rng):
+    low, high = panda.lower_limits, panda.upper_limits
+    for _ in range(100):
+        q = low + (high - low) * rng.uniform(0.1, 0.9, panda.nq)
+        if not panda.compute(q, np.zeros(7)).inertia_bounded:
+            return q, 0.5 * rng.normal(size=panda.nv)
+    raise AssertionError("no regular posture in 100 draws")
+
+
+def _reference_at(panda, q, offset=None, velocity=None, acceleration=None):
+    """The reference pose ``offset`` (translation, rotation vector) from the task frame at q."""
+    pose = panda.compute(q, np.zeros(7)).pose
+    zero = np.zeros(6)
+    return TaskReference(
+        _SPACE.retract(pose, zero if offset is None else offset),
+        zero if velocity is None else velocity,
+        zero if acceleration is None else acceleration,
+    )
+
+
+def _forward(panda, arm, q, v, reference, wrench_ext):
+    """One controller step, then the arm's forward dynamics (ABA) under that torque and the
+    external wrench at the task frame: returns (torque, dynamics, task acceleration)."""
+    torque = arm.step(0.0, q, v, reference, WrenchMeasurement(wrench_ext))
+    d = arm.last_dynamics
+    qdd = pin.aba(panda.model, panda.model.createData(), q, v, torque + d.jacobian.T @ wrench_ext)
+    return torque, d, d.jacobian @ qdd + d.jacobian_dot_v
+
+
+def test_arm_controller_saturates_and_reports_it(panda):
+    """The first sample clips the magnitude only; the next its rate from the first."""
+    arm = ArmController(
+        panda,
+        _FixedForce(np.r_[0.0, 0.0, 0.0, 0.0, 0.0, 400.0]),  # a large torque about z
+        limits=TorqueLimits(panda.settings.torque_limit, panda.settings.torque_rate_limit),
+    )
+    q, v = panda.home, np.zeros(7)
+    first = arm.step(0.0, q, v, _reference_at(panda, q), _NO_WRENCH)
+    raw = arm.last_raw_torque
+    limit = np.array(panda.settings.torque_limit)
+    assert arm.saturated and np.abs(raw).max() > 87.0
+    np.testing.assert_array_equal(first, np.clip(raw, -limit, limit))
+    arm.controller.force = -arm.controller.force
+    second = arm.step(1e-3, q, v, _reference_at(panda, q), _NO_WRENCH)
+    step = np.array(panda.settings.torque_rate_limit) * 1e-3
+    np.testing.assert_array_equal(second, np.clip(arm.last_raw_torque, first - step, first + step))
+    assert arm.saturated
+
+
+def test_torque_mapping_gives_the_task_dynamics_the_laws_assume(panda, rng):
+    """tau = J^T (F - Lambda dJ v) + C v + g + N tau_0 makes the arm's task obey
+    Lambda xdd = F + F_ext (xdd = J qdd + dJ v from ABA), with a velocity and a posture torque;
+    N tau_0 leaves xdd alone and exerts no task force (Lambda J M^-1 N tau_0 = 0)."""
+    posture = NullspacePosture(panda.home, stiffness=20.0, damping=2.0)
+    for _ in range(5):
+        q, v = _regular_state(panda, rng)
+        force, wrench = 10.0 * rng.normal(size=6), 5.0 * rng.normal(size=6)
+        with_posture = ArmController(panda, _FixedForce(force), nullspace=posture)
+        without = ArmController(panda, _FixedForce(force))
+        reference = _reference_at(panda, q)
+        torque, d, xdd = _forward(panda, with_posture, q, v, reference, wrench)
+        plain_torque, _, plain_xdd = _forward(panda, without, q, v, reference, wrench)
+        scale = np.abs(force + wrench).max()
+        np.testing.assert_allclose(d.task_inertia @ xdd, force + wrench, atol=1e-9 * scale)
+        np.testing.assert_allclose(xdd, plain_xdd, atol=1e-9 * np.abs(xdd).max())
+        nullspace_torque = torque - plain_torque
+        tau0 = posture.torque(q, v)
+        assert np.linalg.norm(tau0) > 1.0  # a posture torque that matters
+        np.testing.assert_allclose(nullspace_torque, d.nullspace_projector @ tau0, atol=1e-9)
+        task_force = d.task_inertia @ d.jacobian @ d.mass_matrix_inverse @ nullspace_torque
+        np.testing.assert_allclose(task_force, 0.0, atol=1e-9 * np.linalg.norm(tau0))
+
+
+def test_impedance_with_the_model_inertia_closes_the_desired_impedance(panda, rng):
+    """M_d = Lambda: Lambda (xdd - xdd_0) + D_d de + K_d e = F_ext on the arm, for an error,
+    a moving reference and an external wrench (which this law needs no measurement of)."""
+    stiffness = np.diag([800.0, 600.0, 900.0, 30.0, 20.0, 40.0])
+    damping = np.diag([60.0, 50.0, 70.0, 2.0, 1.5, 3.0])
+    law = ImpedanceController(TargetImpedance(None, damping, stiffness), 1e-3, _SPACE)
+    arm = ArmController(panda, law, nullspace=NullspacePosture(panda.home, 20.0, 2.0))
+    for _ in range(5):
+        q, v = _regular_state(panda, rng)
+        offset = np.r_[0.01 * rng.normal(size=3), 0.05 * rng.normal(size=3)]
+        reference = _reference_at(panda, q, offset, rng.normal(size=6), rng.normal(size=6))
+        wrench = 5.0 * rng.normal(size=6)
+        _, d, xdd = _forward(panda, arm, q, v, reference, wrench)
+        error = _SPACE.difference(d.pose, reference.position)
+        error_rate = d.jacobian @ v - reference.velocity
+        residual = (
+            d.task_inertia @ (xdd - reference.acceleration)
+            + damping @ error_rate
+            + stiffness @ error
+            - wrench
+        )
+        np.testing.assert_allclose(residual, 0.0, atol=1e-8)
+
+
+def test_impedance_with_a_fixed_inertia_closes_the_desired_impedance(panda, rng):
+    """Fixed M_d (force feedback, ideal sensor): M_d (xdd - xdd_0) + D_d de + K_d e = F_ext."""
+    inertia = np.diag([2.0, 3.0, 2.5, 0.1, 0.2, 0.15])
+    stiffness = np.diag([800.0, 600.0, 900.0, 30.0, 20.0, 40.0])
+    damping = np.diag([60.0, 50.0, 70.0, 2.0, 1.5, 3.0])
+    law = ImpedanceController(TargetImpedance(inertia, damping, stiffness), 1e-3, _SPACE)
+    arm = ArmController(panda, law, nullspace=NullspacePosture(panda.home, 20.0, 2.0))
+    for _ in range(5):
+        q, v = _regular_state(panda, rng)
+        offset = np.r_[0.01 * rng.normal(size=3), 0.05 * rng.normal(size=3)]
+        reference = _reference_at(panda, q, offset, rng.normal(size=6), rng.normal(size=6))
+        wrench = 5.0 * rng.normal(size=6)
+        _, d, xdd = _forward(panda, arm, q, v, reference, wrench)
+        error = _SPACE.difference(d.pose, reference.position)
+        error_rate = d.jacobian @ v - reference.velocity
+        residual = (
+            inertia @ (xdd - reference.acceleration)
+            + damping @ error_rate
+            + stiffness @ error
+            - wrench
+        )
+        np.testing.assert_allclose(residual, 0.0, atol=1e-8)
+        assert not np.allclose(d.task_inertia, inertia)  # M_d really differs from Lambda
+
+
+def test_admittance_with_a_fixed_inertia_applies_its_position_loop(panda, rng):
+    """Fixed M_d: the task force is the loop (4), K_p (e_d - e) - K_v de with
+    K_p = w^2 Lambda and K_v = 2 zeta w Lambda, and the arm obeys Lambda xdd = F + F_ext."""
+    inertia = np.diag([2.0, 3.0, 2.5, 0.1, 0.2, 0.15])
+    target = TargetImpedance.with_damping_ratio(inertia, np.r_[[800.0] * 3, [30.0] * 3])
+    gains = InertiaShapedGains(100.0, 0.7)
+    law = AdmittanceController(target, gains, 1e-3, _SPACE)
+    arm = ArmController(panda, law, nullspace=NullspacePosture(panda.home, 20.0, 2.0))
+    for _ in range(5):
+        q, v = _regular_state(panda, rng)
+        reference = _reference_at(panda, q, np.r_[0.01 * rng.normal(size=3), np.zeros(3)])
+        d0 = panda.compute(q, v)
+        desired = _SPACE.retract(
+            d0.pose, np.r_[1e-3 * rng.normal(size=3), 1e-2 * rng.normal(size=3)]
+        )
+        law.start_at_motion(TaskState(desired, 0.1 * rng.normal(size=6), d0.task_inertia))
+        desired_error = law.filter.error(reference)[0]
+        wrench = 5.0 * rng.normal(size=6)
+        _, d, xdd = _forward(panda, arm, q, v, reference, wrench)
+        error = _SPACE.difference(d.pose, reference.position)
+        error_rate = d.jacobian @ v - reference.velocity
+        expected = d.task_inertia @ (1e4 * (desired_error - error) - 140.0 * error_rate)
+        np.testing.assert_allclose(arm.last_task_force, expected, rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(d.task_inertia @ xdd, expected + wrench, atol=1e-8)
+
+
+def test_task_state_carries_the_inverse_inertia(panda, rng):
+    arm = ArmController(panda, _FixedForce(np.zeros(6)))
+    for q in (_regular_state(panda, rng)[0], np.r_[0.0, 0.0, 0.0, -1e-4, 0.0, 0.0, 0.0]):
+        state, d = arm.task_state(q, np.zeros(7))
+        assert state.inverse_inertia is d.task_inertia_inverse
+        np.testing.assert_allclose(state.inertia @ state.inverse_inertia, np.eye(6), atol=1e-8)
+        np.testing.assert_array_equal(state.position, d.pose)
+
+
+# --- near singularities: the torque of a millimetre ------------------------------------------
+
+_ELBOW_Q4 = -0.4670024236570734  # see tests/test_robot_model.py
+
+
+def _singular_sweeps(panda):
+    """Postures on the way into the elbow (q4) and shoulder (q2 = 0, q3 -> pi/2)
+    singularities, from 1 rad away down to 1 urad, inside the joint limits; and into the
+    straight-up posture q = 0 (q4 -> 0, beyond the q4 limit, where the reviewer measured
+    664 N m for a 1 mrad error)."""
+    postures = []
+    for offset in np.r_[np.logspace(-6, 0, 25), -np.logspace(-6, 0, 25)]:
+        elbow = panda.home.copy()
+        elbow[3] = _ELBOW_Q4 + offset
+        shoulder = panda.home.copy()
+        shoulder[1], shoulder[2] = 0.0, np.pi / 2 + offset
+        postures += [q for q in (elbow, shoulder) if np.all(q <= panda.upper_limits)]
+        if offset > 0:
+            postures.append(np.r_[0.0, 0.0, 0.0, -offset, 0.0, 0.0, 0.0])
+    return postures
+
+
+def test_a_millimetre_of_error_stays_within_the_torque_limits_near_singularities(panda):
+    """The admittance loop's K_p = w^2 Lambda (w = 100 rad/s, the scenarios') turns an error
+    delta into the torque J^T w^2 Lambda delta. With the former relative floor (1e-8) a 1 mm
+    error needed 75 times the joint-2 limit 3 mrad from the elbow singularity, and a 1 mrad
+    error 667 N m on joints 1 and 3 at q = 0 (q4 = -1e-4).
+
+    Now, wherever the bound acts (near the singularities), 1 mm or 1 mrad in any direction
+    stays below the joint limits (at most 86 % of one). Everywhere it stays below the derived
+    bound w^2 sqrt(M_jj (m_max |delta_p|^2 + I_max |delta_r|^2)) of models.TaskInertiaBound;
+    at postures where the bound does not act the exact Lambda may ask more than the limits (up
+    to 113 % of the joint-2 limit at q = 0, q4 = -0.25): that is the gain w^2 Lambda, which
+    only a lower bandwidth would change."""
+    omega, small = 100.0, 1e-3  # [rad/s], 1 mm or 1 mrad
+    target = TargetImpedance(None, np.eye(6), np.eye(6))
+    law = AdmittanceController(target, InertiaShapedGains(omega, 0.7), 1e-3, _SPACE)
+    arm = ArmController(panda, law)
+    limits = np.array(panda.settings.torque_limit)
+    bound = panda.task_inertia_bound.bound
+
+    def torque_per_unit(q):
+        """The controller's torque for 1 mm or 1 mrad along each task axis, minus none."""
+        v = np.zeros(7)
+        pose = panda.compute(q, v).pose
+        reference = TaskReference(pose, np.zeros(6), np.zeros(6))
+        torques = []
+        for axis in (None, 0, 1, 2, 3, 4, 5):
+            delta = np.zeros(6)
+            if axis is not None:
+                delta[axis] = small
+            law.start_at_motion(TaskState(_SPACE.retract(pose, delta), np.zeros(6), np.eye(6)))
+            torques.append(arm.step(0.0, q, v, reference, _NO_WRENCH))
+        return np.column_stack(torques[1:]) - torques[0][:, None], arm.last_dynamics
+
+    worst_fraction = {True: 0.0, False: 0.0}  # by whether the bound acted
+    for q in _singular_sweeps(panda):
+        per_unit, d = torque_per_unit(q)
+        np.testing.assert_allclose(  # it is J^T w^2 Lambda delta (exp3 is linear to 1e-9 here)
+            per_unit, omega**2 * small * d.jacobian.T @ d.task_inertia, rtol=1e-6, atol=1e-6
+        )
+        for block, limit in ((slice(0, 3), bound[0]), (slice(3, 6), bound[3])):
+            worst = np.linalg.norm(per_unit[:, block], axis=1)  # worst direction, each joint
+            derived = omega**2 * small * np.sqrt(limit * np.diag(d.mass_matrix))
+            assert np.all(worst <= derived * (1 + 1e-6))
+            fraction = float(np.max(worst / limits))
+            worst_fraction[d.inertia_bounded] = max(worst_fraction[d.inertia_bounded], fraction)
+    assert worst_fraction[True] == pytest.approx(0.86, abs=0.02)  # within the limits
+    # a regular posture where the gain itself exceeds a limit (joint 2, 1 mm)
+    per_unit, d = torque_per_unit(np.r_[0.0, 0.0, 0.0, -0.25, 0.0, 0.0, 0.0])
+    assert not d.inertia_bounded
+    assert np.linalg.norm(per_unit[1, :3]) / limits[1] == pytest.approx(1.13, abs=0.01)

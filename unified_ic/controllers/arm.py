@@ -13,11 +13,19 @@ the dynamics every law of :mod:`unified_ic.controllers.laws` is written for, and
 torque :math:`\tau_0` acts in the dynamically consistent null space only. The torque is then
 saturated to the robot's limits, first its rate (:math:`|\Delta\tau| \le \dot\tau_{max}
 \Delta t`), then its magnitude.
+
+Near a singularity the model caps :math:`\Lambda` (:class:`~unified_ic.models.TaskInertiaBound`),
+which bounds every torque of the form :math:`J^T \Lambda y` (the inertia-shaped gains,
+:math:`\Lambda \dot J \dot q`, the null-space correction). Along the capped directions the arm
+is then heavier than the model says: it responds more slowly to :math:`F` there, and
+:math:`N \tau_0` is no longer exactly dynamically consistent along them. Elsewhere, and at every
+posture away from singularities, the relations above are exact.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -65,35 +73,52 @@ class NullspacePosture:
 
 @dataclass(frozen=True, eq=False, init=False)
 class TorqueLimits:
-    """Per-joint torque and torque-rate limits.
+    r"""Per-joint torque and torque-rate limits.
+
+    .. math::
+        \tau = \mathrm{clip}\big(\mathrm{clip}(\tau_{raw},\; \tau_{prev} \pm
+        \dot\tau_{max} \Delta t),\; \pm\tau_{max}\big)
 
     Attributes:
-        torque: :math:`|\\tau_i| \\le \\tau_{max,i}` [N m].
-        rate: :math:`|\\dot\\tau_i| \\le \\dot\\tau_{max,i}` [N m/s] (``None``: no rate limit).
+        torque: :math:`|\tau_i| \le \tau_{max,i}` [N m].
+        rate: :math:`|\dot\tau_i| \le \dot\tau_{max,i}` [N m/s] (``None``: no rate limit).
     """
 
     torque: FloatArray
     rate: FloatArray | None
+    _lower: FloatArray = field(repr=False)
+    _step: list[Any] = field(repr=False)
 
     def __init__(self, torque: npt.ArrayLike, rate: npt.ArrayLike | None = None) -> None:
-        limit = np.asarray(torque, dtype=float).reshape(-1)
+        limit = np.array(torque, dtype=float).reshape(-1)
         if limit.size == 0 or np.any(np.isnan(limit)) or np.any(limit <= 0.0):
             raise InvalidParameterError("torque_limit", torque, "values > 0 (inf: no limit)")
+        limit.setflags(write=False)
         object.__setattr__(self, "torque", limit)
+        lower = -limit
+        lower.setflags(write=False)
+        object.__setattr__(self, "_lower", lower)
+        object.__setattr__(self, "_step", [float("nan"), None])  # (dt, rate * dt) of last call
         if rate is None:
             object.__setattr__(self, "rate", None)
         else:
-            rates = as_vector("torque_rate_limit", rate, limit.size)
+            rates = np.array(as_vector("torque_rate_limit", rate, limit.size), dtype=float)
             if np.any(rates <= 0.0):
                 raise InvalidParameterError("torque_rate_limit", rate, "values > 0")
+            rates.setflags(write=False)
             object.__setattr__(self, "rate", rates)
 
     def apply(self, torque: FloatArray, previous: FloatArray | None, dt: float) -> FloatArray:
-        """Saturate ``torque``: rate against ``previous`` (if any), then magnitude."""
+        """Saturate ``torque`` [N m]: its rate against ``previous`` (if given), then its
+        magnitude; ``dt`` is the sample period [s]. Returns a new array."""
+        torque = np.asarray(torque, dtype=float)
         if previous is not None and self.rate is not None:
-            step = self.rate * dt
-            torque = np.minimum(np.maximum(torque, previous - step), previous + step)
-        return np.minimum(np.maximum(torque, -self.torque), self.torque)
+            cache = self._step
+            if cache[0] != dt:
+                cache[0], cache[1] = dt, self.rate * dt
+            step = cache[1]
+            torque = torque.clip(previous - step, previous + step)
+        return torque.clip(self._lower, self.torque)
 
 
 class ArmController:
@@ -146,10 +171,16 @@ class ArmController:
         self.saturated = False
 
     def task_state(self, q: FloatArray, v: FloatArray) -> tuple[TaskState, TaskSpaceDynamics]:
-        """The task state (pose ``[R | p]``, twist, Lambda) and the model quantities."""
+        """The task state (pose ``[R | p]``, twist, Lambda and its inverse) and the model
+        quantities."""
         dynamics = self.model.compute(q, v)
-        pose = pose_array(np.asarray(dynamics.rotation), dynamics.position)
-        return TaskState(pose, dynamics.jacobian @ v, dynamics.task_inertia), dynamics
+        pose = dynamics.pose
+        if pose is None:  # a model that gives no 3 x 4 pose
+            pose = pose_array(np.asarray(dynamics.rotation), dynamics.position)
+        state = TaskState(
+            pose, dynamics.jacobian @ v, dynamics.task_inertia, dynamics.task_inertia_inverse
+        )
+        return state, dynamics
 
     def step(
         self,

@@ -1,19 +1,20 @@
 """Task-space models: a robot arm through Pinocchio, and the paper's point mass."""
 
 from unified_ic.models.base import (
+    TaskInertiaBound,
     TaskModel,
     TaskSpaceDynamics,
-    regularized_task_inertia,
     symmetrize_upper,
 )
 from unified_ic.models.point_mass import PointMassModel
-from unified_ic.models.robot import RobotModel
+from unified_ic.models.robot import HOME_INERTIA_FACTOR, RobotModel
 
 __all__ = [
+    "HOME_INERTIA_FACTOR",
     "PointMassModel",
     "RobotModel",
+    "TaskInertiaBound",
     "TaskModel",
     "TaskSpaceDynamics",
-    "regularized_task_inertia",
     "symmetrize_upper",
 ]

@@ -13,116 +13,215 @@ so that with :math:`\tau = J^T F + N \tau_0` the task obeys
 \dot J \dot q)` and :math:`p = \Lambda J M^{-1} g`, and :math:`\tau_0` acts in the null space
 only (:math:`J M^{-1} N = 0`: the projector is dynamically consistent).
 
-Near singularities :math:`J M^{-1} J^T` loses rank. Its eigenvalues are then floored at
-``singularity_tolerance`` times the largest before inversion, so :math:`\Lambda` stays finite
-and symmetric positive definite (it grows to at most 1 / tolerance times the smallest
-regular value); away from singularities it is the exact inverse.
+Near a singularity :math:`J M^{-1} J^T` loses rank and :math:`\Lambda` grows without bound:
+the apparent mass along the direction the arm can no longer move. A controller whose gains
+scale with :math:`\Lambda` (inertia-shaped gains, :math:`\Lambda \dot J \dot q`, the null-space
+projector) then asks for torques far beyond the motors' for millimetre errors.
+:class:`TaskInertiaBound` caps :math:`\Lambda` at a physical bound instead, a largest apparent
+mass and rotational inertia:
+
+.. math::
+    \Lambda \preceq B = \mathrm{diag}(m_{max} I_3,\; I_{max} I_3)
+
+so that the kinetic energy :math:`\tfrac12 \dot x^T \Lambda \dot x` of a task twist never
+exceeds that of a body of mass :math:`m_{max}` and inertia :math:`I_{max}`. Away from
+singularities (when :math:`\Lambda \prec B`) :math:`\Lambda` is the exact inverse. Near them
+the eigenvalues of :math:`B^{1/2} \Lambda^{-1} B^{1/2}` (dimensionless, so that translations and
+rotations compare in the units of the bound) are floored at 1; :math:`\Lambda` stays symmetric
+positive definite and continuous in :math:`q`, and only the directions that reach the bound
+change. (Zeroing them instead, as a pseudo-inverse does, makes :math:`\Lambda` jump at the
+threshold and singular, which the admittance filter and the reset map cannot use.)
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Callable
-from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+import numpy.typing as npt
 import scipy.linalg.lapack
 
+from unified_ic.exceptions import InvalidParameterError
 from unified_ic.validation import FloatArray
 
 __all__ = [
+    "TaskInertiaBound",
     "TaskModel",
     "TaskSpaceDynamics",
-    "regularized_task_inertia",
     "symmetrize_upper",
 ]
 
-_potrf = scipy.linalg.lapack.dpotrf
-_potri = scipy.linalg.lapack.dpotri
+# LAPACK through SciPy, called with positional arguments (keywords cost f2py 0.2 us a call).
+_potrf = scipy.linalg.lapack.dpotrf  # (a) -> (upper factor U, A = U^T U, info)
+_potrs = scipy.linalg.lapack.dpotrs  # (U, b) -> (A^-1 b, info)
+_syevd = scipy.linalg.lapack.dsyevd  # (a) -> (eigenvalues ascending, eigenvectors, info)
 
 
-def regularized_task_inertia(
-    inverse_inertia: FloatArray, tolerance: float
-) -> tuple[FloatArray, FloatArray]:
-    r""":math:`\Lambda` from :math:`J M^{-1} J^T`, with its eigenvalues floored at
-    ``tolerance`` times the largest (see the module docstring).
+class TaskInertiaBound:
+    r"""An upper bound :math:`B = \mathrm{diag}(b)` on the task inertia, :math:`\Lambda \preceq B`.
 
-    The regular case costs one Cholesky factorization and inversion (LAPACK): with
-    :math:`A = J M^{-1} J^T` and :math:`\Lambda = A^{-1}`, both positive definite,
-    :math:`\lambda_{min}(A) = 1/\lambda_{max}(\Lambda) \ge 1 / \mathrm{tr}\,\Lambda` and
-    :math:`\lambda_{max}(A) \le \mathrm{tr}\,A`, so
-    :math:`\mathrm{tr}\,\Lambda\; \mathrm{tr}\,A < 1/\text{tolerance}` proves that no
-    eigenvalue needs the floor; otherwise the eigenvalues are computed and floored.
+    :meth:`task_inertia` returns the exact :math:`\Lambda = (J M^{-1} J^T)^{-1}` when it lies
+    strictly below :math:`B`, and otherwise the inertia whose eigenvalues in the metric of
+    :math:`B` are capped at 1:
 
-    Returns:
-        :math:`(\Lambda, \Lambda^{-1})`, the second being :math:`J M^{-1} J^T` itself when no
-        floor was needed and its floored version otherwise.
+    .. math::
+        \tilde A = B^{1/2} (J M^{-1} J^T) B^{1/2} = V \mathrm{diag}(a) V^T, \qquad
+        \Lambda = B^{1/2} V \mathrm{diag}\big(1 / \max(a_i, 1)\big) V^T B^{1/2}
+
+    Consequences used by the controllers and checked by the tests:
+
+    - :math:`\Lambda \preceq B` always: no direction weighs more than the bound;
+    - :math:`\Lambda^{-1} \succeq J M^{-1} J^T`, equal outside the capped directions;
+    - for any task vector :math:`y`, the joint torque :math:`\tau = J^T \Lambda y` obeys
+      :math:`\tau^T M^{-1} \tau \le y^T B y`, since
+      :math:`B^{-1/2} \Lambda J M^{-1} J^T \Lambda B^{-1/2}` has eigenvalues
+      :math:`\min(a_i, 1/a_i) \le 1`. Hence :math:`|\tau_j| \le \sqrt{M_{jj}\, y^T B y}`:
+      an inertia-shaped PD :math:`K_p = \omega^2 \Lambda` turns a translation error
+      :math:`\delta` into at most :math:`\omega^2 |\delta| \sqrt{m_{max} M_{jj}}` on joint j,
+      however close the arm is to a singularity.
+
+    Cost in the regular case: two Cholesky factorizations (one of :math:`J M^{-1} J^T - B^{-1}`,
+    which succeeds exactly when :math:`\Lambda \prec B`) and one triangular solve; a symmetric
+    eigendecomposition only where the bound is active.
+
+    Args:
+        bound: The diagonal :math:`b` of :math:`B`, one positive finite value per task
+            coordinate [kg for translations, kg m^2 for rotations].
+
+    Attributes:
+        bound: :math:`b` (read-only).
     """
-    factor, info = _potrf(inverse_inertia, lower=False, clean=False)
-    if info == 0:
-        inverse, info = _potri(factor, lower=False)
-        if info == 0 and inverse.trace() * inverse_inertia.trace() * tolerance < 1.0:
-            return symmetrize_upper(inverse), inverse_inertia
-    eigenvalues, vectors = np.linalg.eigh(inverse_inertia)
-    floor = tolerance * max(float(eigenvalues[-1]), 0.0)
-    floored = np.maximum(eigenvalues, floor if floor > 0 else 1.0)
-    return (vectors / floored) @ vectors.T, (vectors * floored) @ vectors.T
+
+    def __init__(self, bound: npt.ArrayLike) -> None:
+        values = np.array(bound, dtype=float).reshape(-1)
+        if values.size == 0 or not np.all(np.isfinite(values)) or np.any(values <= 0.0):
+            raise InvalidParameterError("task inertia bound", bound, "finite values > 0")
+        values.setflags(write=False)
+        self.bound: FloatArray = values
+        root = np.sqrt(values)
+        self._inverse_bound = np.diag(1.0 / values)  # B^-1
+        self._scale = np.outer(root, root)  # B^1/2 X B^1/2 = X * scale (elementwise)
+        self._unscale = 1.0 / self._scale
+        self._identity = np.eye(values.size)
+
+    @classmethod
+    def for_pose(cls, mass: float, inertia: float) -> TaskInertiaBound:
+        r"""The bound :math:`\mathrm{diag}(m_{max} I_3, I_{max} I_3)` of a pose task (linear,
+        then angular coordinates) with ``mass`` [kg] and ``inertia`` [kg m^2]."""
+        return cls([mass] * 3 + [inertia] * 3)
+
+    @property
+    def dimension(self) -> int:
+        """Size of the task space."""
+        return int(self.bound.size)
+
+    def task_inertia(self, inverse_inertia: FloatArray) -> tuple[FloatArray, FloatArray, bool]:
+        r""":math:`\Lambda` from :math:`J M^{-1} J^T`, bounded by :math:`B`.
+
+        Args:
+            inverse_inertia: :math:`J M^{-1} J^T`, symmetric positive semi-definite
+                (only its upper triangle is read on the regular path).
+
+        Returns:
+            ``(Lambda, Lambda^-1, bounded)``: the task inertia, its inverse (``inverse_inertia``
+            itself when the bound is not active, else the floored matrix) and whether the bound
+            was active.
+        """
+        if _potrf(inverse_inertia - self._inverse_bound)[1] == 0:  # A - B^-1 > 0: Lambda < B
+            factor, info = _potrf(inverse_inertia)
+            if info == 0:
+                inertia, info = _potrs(factor, self._identity)
+                if info == 0:
+                    return inertia, inverse_inertia, False
+        scaled = inverse_inertia * self._scale
+        eigenvalues, vectors, info = _syevd(scaled)
+        if info != 0:  # LAPACK did not converge (not seen on finite input): the slow path
+            eigenvalues, vectors = np.linalg.eigh(scaled)
+        floored = np.maximum(eigenvalues, 1.0)
+        inertia = ((vectors / floored) @ vectors.T) * self._scale
+        floored_inverse = ((vectors * floored) @ vectors.T) * self._unscale
+        return inertia, floored_inverse, True
+
+    def __repr__(self) -> str:
+        return f"TaskInertiaBound({self.bound.tolist()})"
 
 
-class _LowerIndices(dict[int, tuple[np.ndarray, np.ndarray]]):
-    def __missing__(self, size: int) -> tuple[np.ndarray, np.ndarray]:
-        self[size] = np.tril_indices(size, -1)
-        return self[size]
-
-
-#: Strictly lower-triangular indices by matrix size (to symmetrize LAPACK's upper results).
-_LOWER = _LowerIndices()
+_LOWER: dict[int, npt.NDArray[np.bool_]] = {}
 
 
 def symmetrize_upper(matrix: FloatArray) -> FloatArray:
     """Copy the upper triangle onto the lower one, in place; returns ``matrix``."""
-    lower = _LOWER[matrix.shape[0]]
+    size = matrix.shape[0]
+    lower = _LOWER.get(size)
+    if lower is None:
+        lower = _LOWER[size] = np.tril(np.ones((size, size), dtype=bool), -1)
     matrix[lower] = matrix.T[lower]
     return matrix
 
 
-@dataclass(eq=False)
 class TaskSpaceDynamics:
-    """Kinematics and dynamics of the task frame at one state; all in the world frame.
+    r"""Kinematics and dynamics of the task frame at one state; all in the world frame.
 
-    A record computed once per sample: treat it as read-only (it is not frozen because a
-    frozen dataclass costs microseconds to build, and one is built every sample).
+    A record computed once per sample: treat it as read-only (a plain class, built from
+    positional arguments, because one is built every sample and a frozen dataclass costs
+    microseconds).
 
-    Attributes:
+    Args:
         position: Task frame origin in the world [m], shape (3,) (or (d,) for a point mass).
         rotation: Task frame orientation in the world, shape (3, 3); ``None`` for a point mass.
-        jacobian: :math:`J`, shape (m, nv): maps :math:`\\dot q` to the task twist
+        jacobian: :math:`J`, shape (m, nv): maps :math:`\dot q` to the task twist
             (linear velocity of the origin, then angular velocity; both in world axes).
-        jacobian_dot_v: :math:`\\dot J \\dot q`, shape (m,): the task acceleration at
-            :math:`\\ddot q = 0` (classical, not spatial).
+        jacobian_dot_v: :math:`\dot J \dot q`, shape (m,): the task acceleration at
+            :math:`\ddot q = 0` (classical, not spatial).
         mass_matrix_inverse: :math:`M^{-1}`, shape (nv, nv), symmetric.
-        nonlinear_effects: :math:`C \\dot q + g`, shape (nv,) [N m].
-        task_inertia: :math:`\\Lambda`, shape (m, m).
-        task_inertia_inverse: :math:`\\Lambda^{-1}`, shape (m, m): :math:`J M^{-1} J^T` away
-            from singularities, floored like :math:`\\Lambda` near them.
-        joint_terms: Computes :math:`(M, g)` on first use of :attr:`mass_matrix` or
-            :attr:`gravity` (they are not needed on the control path).
+        nonlinear_effects: :math:`C \dot q + g`, shape (nv,) [N m].
+        task_inertia: :math:`\Lambda`, shape (m, m).
+        task_inertia_inverse: :math:`\Lambda^{-1}`, shape (m, m): :math:`J M^{-1} J^T` unless
+            the inertia bound was active (then the floored matrix, the exact inverse of
+            :attr:`task_inertia`).
+        joint_terms: Computes :math:`(M, g)` at a configuration; called with
+            ``configuration`` on first use of :attr:`mass_matrix` or :attr:`gravity` (they are
+            not needed on the control path).
+        configuration: :math:`q` [rad] (a copy).
+        pose: ``[R | p]``, shape (3, 4), for a pose task (``position`` and ``rotation`` are
+            views of it); ``None`` otherwise.
+        inertia_bounded: Whether :math:`\Lambda` was capped by the model's
+            :class:`TaskInertiaBound` (a posture near a singularity).
     """
 
-    position: FloatArray
-    rotation: FloatArray | None
-    jacobian: FloatArray
-    jacobian_dot_v: FloatArray
-    mass_matrix_inverse: FloatArray
-    nonlinear_effects: FloatArray
-    task_inertia: FloatArray
-    task_inertia_inverse: FloatArray
-    joint_terms: Callable[[], tuple[FloatArray, FloatArray]]
+    def __init__(
+        self,
+        position: FloatArray,
+        rotation: FloatArray | None,
+        jacobian: FloatArray,
+        jacobian_dot_v: FloatArray,
+        mass_matrix_inverse: FloatArray,
+        nonlinear_effects: FloatArray,
+        task_inertia: FloatArray,
+        task_inertia_inverse: FloatArray,
+        joint_terms: Callable[[FloatArray], tuple[FloatArray, FloatArray]],
+        configuration: FloatArray,
+        pose: FloatArray | None = None,
+        inertia_bounded: bool = False,
+    ) -> None:
+        self.position = position
+        self.rotation = rotation
+        self.jacobian = jacobian
+        self.jacobian_dot_v = jacobian_dot_v
+        self.mass_matrix_inverse = mass_matrix_inverse
+        self.nonlinear_effects = nonlinear_effects
+        self.task_inertia = task_inertia
+        self.task_inertia_inverse = task_inertia_inverse
+        self.joint_terms = joint_terms
+        self.configuration = configuration
+        self.pose = pose
+        self.inertia_bounded = inertia_bounded
 
     @cached_property
     def _joint_terms(self) -> tuple[FloatArray, FloatArray]:
-        return self.joint_terms()
+        return self.joint_terms(self.configuration)
 
     @property
     def mass_matrix(self) -> FloatArray:

@@ -29,15 +29,21 @@ class PointMassModel(TaskModel):
         self._inverse = eye / self.mass
         self._zeros = np.zeros(self.dimension)
 
+    def joint_terms(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """:math:`(M, g) = (m I, 0)` at any ``q``."""
+        return self._inertia, self._zeros
+
     def compute(self, q: FloatArray, v: FloatArray) -> TaskSpaceDynamics:
+        position = np.array(q, dtype=float).reshape(self.dimension)
         return TaskSpaceDynamics(
-            position=np.array(q, dtype=float).reshape(self.dimension),
-            rotation=None,
-            jacobian=self._jacobian,
-            jacobian_dot_v=self._zeros,
-            mass_matrix_inverse=self._inverse,
-            nonlinear_effects=self._zeros,
-            task_inertia=self._inertia,
-            task_inertia_inverse=self._inverse,
-            joint_terms=lambda: (self._inertia, self._zeros),
+            position,
+            None,
+            self._jacobian,
+            self._zeros,
+            self._inverse,
+            self._zeros,
+            self._inertia,
+            self._inverse,
+            self.joint_terms,
+            position,
         )

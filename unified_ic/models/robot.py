@@ -10,9 +10,9 @@ import pinocchio as pin
 
 from unified_ic.exceptions import DimensionError, InvalidParameterError, UnknownNameError
 from unified_ic.models.base import (
+    TaskInertiaBound,
     TaskModel,
     TaskSpaceDynamics,
-    regularized_task_inertia,
     symmetrize_upper,
 )
 from unified_ic.validation import FloatArray, check_positive
@@ -20,17 +20,32 @@ from unified_ic.validation import FloatArray, check_positive
 if TYPE_CHECKING:  # the robots package imports this module
     from unified_ic.robots.settings import RobotSettings
 
-__all__ = ["RobotModel"]
+__all__ = ["HOME_INERTIA_FACTOR", "RobotModel"]
 
 _WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
+#: Default bound on the task inertia, as a multiple of the home posture's largest apparent mass
+#: and rotational inertia (see :class:`~unified_ic.models.TaskInertiaBound`). On the Panda:
+#: 113 kg and 10.4 kg m^2. With the admittance loop's K_p = omega^2 Lambda at omega = 100 rad/s,
+#: a 1 mm error then stays within the joint torque limits on the way into the elbow and
+#: shoulder singularities (at most 86 % of a limit), where 30 or 100 would exceed them.
+HOME_INERTIA_FACTOR = 10.0
+
+#: The default of the former relative eigenvalue floor, still accepted (see ``RobotModel``).
+_LEGACY_TOLERANCE = 1e-8
+
 
 class RobotModel(TaskModel):
-    """A fixed-base arm whose task is the pose of one frame (the probe).
+    r"""A fixed-base arm whose task is the pose of one frame (the probe).
 
     The task Jacobian is expressed in ``LOCAL_WORLD_ALIGNED``: the linear velocity of the
     task frame's origin and the angular velocity, both in world axes, so that task errors
     and wrenches are world-frame vectors at the task frame's origin.
+
+    The task inertia is bounded near singularities by
+    :math:`\Lambda \preceq \mathrm{diag}(m_{max} I_3, I_{max} I_3)`
+    (:class:`~unified_ic.models.TaskInertiaBound`); away from them it is the exact
+    :math:`(J M^{-1} J^T)^{-1}`.
 
     Args:
         settings: The robot's settings.
@@ -38,12 +53,20 @@ class RobotModel(TaskModel):
         urdf_path: That URDF (also what PyBullet loads).
         inertia_scale: Factor applied to every link's mass and inertia (model uncertainty:
             the controller's model of an arm whose true inertias are the URDF's).
-        singularity_tolerance: Relative eigenvalue floor for :math:`\\Lambda`.
+        max_task_mass: :math:`m_{max}` [kg], the largest apparent mass of the task frame;
+            default :data:`HOME_INERTIA_FACTOR` times the largest eigenvalue of the
+            translational block of :math:`\Lambda` at the home posture.
+        max_task_inertia: :math:`I_{max}` [kg m^2], the largest apparent rotational inertia;
+            default :data:`HOME_INERTIA_FACTOR` times that of the rotational block at home.
+        singularity_tolerance: The former relative eigenvalue floor, replaced by the bound
+            above. Accepted at its old default (1e-8, what ``load_robot`` passes) so that
+            existing callers keep working; any other value raises, since it would do nothing.
 
     Attributes:
         model: The ``pinocchio.Model``.
         data: Its ``pinocchio.Data``.
         task_frame: Name of the task frame.
+        task_inertia_bound: The :class:`~unified_ic.models.TaskInertiaBound` in use.
     """
 
     def __init__(
@@ -53,12 +76,18 @@ class RobotModel(TaskModel):
         urdf_path: Path,
         *,
         inertia_scale: float = 1.0,
-        singularity_tolerance: float = 1e-8,
+        max_task_mass: float | None = None,
+        max_task_inertia: float | None = None,
+        singularity_tolerance: float | None = None,
     ) -> None:
+        if singularity_tolerance is not None and singularity_tolerance != _LEGACY_TOLERANCE:
+            raise InvalidParameterError(
+                "singularity_tolerance", singularity_tolerance,
+                "None: the task inertia is now bounded by max_task_mass and max_task_inertia",
+            )  # fmt: skip
         self.settings = settings
         self.urdf_path = urdf_path
         self.inertia_scale = check_positive("inertia_scale", inertia_scale)
-        self.singularity_tolerance = check_positive("singularity_tolerance", singularity_tolerance)
         if self.inertia_scale != 1.0:
             model = model.copy()
             for index in range(1, model.njoints):
@@ -80,6 +109,26 @@ class RobotModel(TaskModel):
         self.task_frame = settings.task_frame
         self.task_frame_id = self.frame_id(settings.task_frame)
         self._zero = np.zeros(self.nv)
+        # Pinocchio 3+ returns M^-1 (and M) with both triangles filled; older bindings filled
+        # only the upper one. Check once here instead of symmetrizing every sample.
+        probe = pin.computeMinverse(model, self.data, self.home + 0.1)
+        self._minverse_upper_only = not np.array_equal(probe, probe.T)
+        home_inertia = np.linalg.inv(self._unbounded_inverse_inertia(self.home))
+        self.home_task_mass = float(np.linalg.eigvalsh(home_inertia[:3, :3])[-1])
+        self.home_task_inertia = float(np.linalg.eigvalsh(home_inertia[3:, 3:])[-1])
+        mass = (
+            HOME_INERTIA_FACTOR * self.home_task_mass
+            if max_task_mass is None
+            else check_positive("max_task_mass", max_task_mass)
+        )
+        rotational = (
+            HOME_INERTIA_FACTOR * self.home_task_inertia
+            if max_task_inertia is None
+            else check_positive("max_task_inertia", max_task_inertia)
+        )
+        self.task_inertia_bound = TaskInertiaBound.for_pose(mass, rotational)
+        self._bounded_task_inertia = self.task_inertia_bound.task_inertia
+        self._joint_terms = self.joint_terms
 
     @property
     def name(self) -> str:
@@ -121,37 +170,54 @@ class RobotModel(TaskModel):
         pin.forwardKinematics(self.model, self.data, self._check("q", q, self.nq))
         return pin.updateFramePlacement(self.model, self.data, frame_index).copy()
 
+    def _unbounded_inverse_inertia(self, q: FloatArray) -> FloatArray:
+        """:math:`J M^{-1} J^T` at ``q`` (own data: not for the hot path)."""
+        data = self.model.createData()
+        jacobian = pin.computeFrameJacobian(
+            self.model, data, self._check("q", q, self.nq), self.task_frame_id, _WORLD_ALIGNED
+        )
+        mass = symmetrize_upper(pin.crba(self.model, data, q))
+        return jacobian @ np.linalg.solve(mass, jacobian.T)
+
+    def joint_terms(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """:math:`(M, g)` at posture ``q`` [kg m^2, N m] (computed apart from the hot path)."""
+        model, lazy = self.model, self._lazy_data
+        mass = symmetrize_upper(pin.crba(model, lazy, q))  # a no-op where both triangles are set
+        return mass, pin.computeGeneralizedGravity(model, lazy, q)
+
     def compute(self, q: FloatArray, v: FloatArray) -> TaskSpaceDynamics:
-        """Task pose, Jacobian, :math:`\\dot J v`, :math:`M^{-1}`, C v + g and Lambda
-        (M and g on demand)."""
+        r"""Task pose, Jacobian, :math:`\dot J v`, :math:`M^{-1}`, C v + g and Lambda
+        (M and g on demand).
+
+        The arrays returned are fresh (Pinocchio's bindings copy out of ``data``): a later
+        call does not change them.
+        """
         q = self._check("q", q, self.nq)
         v = self._check("v", v, self.nv)
         model, data, frame = self.model, self.data, self.task_frame_id
         pin.forwardKinematics(model, data, q, v, self._zero)
         pin.computeJointJacobians(model, data)
-        placement = pin.updateFramePlacement(model, data, frame)
+        pose = pin.updateFramePlacement(model, data, frame).homogeneous[:3]
         jacobian = pin.getFrameJacobian(model, data, frame, _WORLD_ALIGNED)
         bias = pin.getFrameClassicalAcceleration(model, data, frame, _WORLD_ALIGNED).vector
-        nonlinear = pin.nonLinearEffects(model, data, q, v).copy()
-        inverse = symmetrize_upper(pin.computeMinverse(model, data, q).copy())
-        task_inertia, inverse_inertia = regularized_task_inertia(
-            jacobian @ inverse @ jacobian.T, self.singularity_tolerance
+        nonlinear = pin.nonLinearEffects(model, data, q, v)
+        inverse = pin.computeMinverse(model, data, q)
+        if self._minverse_upper_only:
+            symmetrize_upper(inverse)
+        task_inertia, inverse_inertia, bounded = self._bounded_task_inertia(
+            jacobian @ inverse @ jacobian.T
         )
-        posture = q.copy()
-
-        def joint_terms() -> tuple[FloatArray, FloatArray]:
-            lazy = self._lazy_data
-            mass = symmetrize_upper(pin.crba(model, lazy, posture).copy())
-            return mass, pin.computeGeneralizedGravity(model, lazy, posture).copy()
-
         return TaskSpaceDynamics(
-            position=placement.translation.copy(),
-            rotation=placement.rotation.copy(),
-            jacobian=jacobian,
-            jacobian_dot_v=bias,
-            mass_matrix_inverse=inverse,
-            nonlinear_effects=nonlinear,
-            task_inertia=task_inertia,
-            task_inertia_inverse=inverse_inertia,
-            joint_terms=joint_terms,
+            pose[:, 3],
+            pose[:, :3],
+            jacobian,
+            bias,
+            inverse,
+            nonlinear,
+            task_inertia,
+            inverse_inertia,
+            self._joint_terms,
+            q.copy(),
+            pose,
+            bounded,
         )
