@@ -56,7 +56,13 @@ def test_torque_is_continuous_at_switches_against_a_naive_reset():
         in_contact = log["f_contact_true"][switches, 2] > 1.0
         jumps[reset_map] = steps[switches - 1][in_contact]
         jumps[reset_map + " median"] = np.median(steps)
+        # tau(k+1) - tau(k): the reset matches the force at the switch by construction; the
+        # step one sample later shows that its rate continues too
+        later = switches[switches < len(steps)]
+        jumps[reset_map + " after"] = steps[later][log["f_contact_true"][later, 2] > 1.0]
     assert jumps["continuous"].max() < 0.25
+    assert jumps["continuous after"].max() < 0.5
+    assert np.median(jumps["continuous after"]) < 0.01
     assert jumps["continuous"].max() < 0.05 * np.median(jumps["position"])
     assert np.median(jumps["continuous"]) < 1e-3 * np.median(jumps["position"])
     assert np.median(jumps["position"]) > 3.0

@@ -297,10 +297,8 @@ def test_bound_settings(panda):
     for key, value in (("max_task_mass", 0.0), ("max_task_inertia", -1.0)):
         with pytest.raises(InvalidParameterError, match=key):
             RobotModel(panda.settings, panda.model, panda.urdf_path, **{key: value})
-    # the former relative floor: accepted at its old default, refused otherwise
-    RobotModel(panda.settings, panda.model, panda.urdf_path, singularity_tolerance=1e-8)
-    with pytest.raises(InvalidParameterError, match="singularity_tolerance"):
-        RobotModel(panda.settings, panda.model, panda.urdf_path, singularity_tolerance=1e-3)
+    loaded = load_robot("panda", max_task_mass=50.0, max_task_inertia=2.0)
+    np.testing.assert_array_equal(loaded.task_inertia_bound.bound, [50.0] * 3 + [2.0] * 3)
     for bad in ([], [1.0, 0.0], [1.0, np.inf], [np.nan]):
         with pytest.raises(InvalidParameterError):
             TaskInertiaBound(bad)

@@ -73,7 +73,9 @@ def test_run_html_saves_a_self_contained_replay_of_the_run(saved_run):
     out, html, summary = saved_run
     page = html.read_text()
     assert page.lstrip().startswith("<!DOCTYPE html>") and "new MeshCat.Viewer(" in page
-    assert summary["stable"] is True and summary["simulated_time_s"] == pytest.approx(0.3)
+    # 0.3 s end before the contact: a complete run, not diverged, and not in contact
+    assert summary["diverged"] is False and summary["in_contact"] is False
+    assert summary["simulated_time_s"] == pytest.approx(0.3)
     # nothing is fetched from elsewhere: the viewer's code and the meshes are inside
     assert not re.search(r"""(src|href)\s*=\s*["']?(https?:|//)""", page)
     objects = {c["path"] for c in page_commands(page) if c["type"] == "set_object"}
@@ -94,7 +96,7 @@ def test_run_meshcat_json_keeps_stdout_pure_json(tmp_path):
     result = run_cli("run", *SHORT, "--meshcat", "--json", "--out", str(tmp_path / "run"))
     assert result.returncode == 0, result.stderr
     summary = json.loads(result.stdout)  # all of stdout is one JSON document
-    assert summary["scenario"] == "soft_pad" and summary["stable"] is True
+    assert summary["scenario"] == "soft_pad" and summary["diverged"] is False
     assert re.search(r"^Meshcat: http://127\.0\.0\.1:\d+/static/$", result.stderr, re.MULTILINE)
     assert (tmp_path / "run" / "log.npz").is_file()
 

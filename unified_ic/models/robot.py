@@ -31,9 +31,6 @@ _WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 #: shoulder singularities (at most 86 % of a limit), where 30 or 100 would exceed them.
 HOME_INERTIA_FACTOR = 10.0
 
-#: The default of the former relative eigenvalue floor, still accepted (see ``RobotModel``).
-_LEGACY_TOLERANCE = 1e-8
-
 
 class RobotModel(TaskModel):
     r"""A fixed-base arm whose task is the pose of one frame (the probe).
@@ -58,9 +55,6 @@ class RobotModel(TaskModel):
             translational block of :math:`\Lambda` at the home posture.
         max_task_inertia: :math:`I_{max}` [kg m^2], the largest apparent rotational inertia;
             default :data:`HOME_INERTIA_FACTOR` times that of the rotational block at home.
-        singularity_tolerance: The former relative eigenvalue floor, replaced by the bound
-            above. Accepted at its old default (1e-8, what ``load_robot`` passes) so that
-            existing callers keep working; any other value raises, since it would do nothing.
 
     Attributes:
         model: The ``pinocchio.Model``.
@@ -78,13 +72,7 @@ class RobotModel(TaskModel):
         inertia_scale: float = 1.0,
         max_task_mass: float | None = None,
         max_task_inertia: float | None = None,
-        singularity_tolerance: float | None = None,
     ) -> None:
-        if singularity_tolerance is not None and singularity_tolerance != _LEGACY_TOLERANCE:
-            raise InvalidParameterError(
-                "singularity_tolerance", singularity_tolerance,
-                "None: the task inertia is now bounded by max_task_mass and max_task_inertia",
-            )  # fmt: skip
         self.settings = settings
         self.urdf_path = urdf_path
         self.inertia_scale = check_positive("inertia_scale", inertia_scale)

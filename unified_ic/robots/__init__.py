@@ -42,7 +42,11 @@ def robot_settings(name: str) -> RobotSettings:
 
 
 def load_robot(
-    name: str, *, inertia_scale: float = 1.0, singularity_tolerance: float = 1e-8
+    name: str,
+    *,
+    inertia_scale: float = 1.0,
+    max_task_mass: float | None = None,
+    max_task_inertia: float | None = None,
 ) -> RobotModel:
     """Load robot ``name`` as a :class:`RobotModel` (its ``.model`` is the pinocchio.Model).
 
@@ -50,12 +54,15 @@ def load_robot(
         name: One of :func:`available_robots`.
         inertia_scale: Scale every link's mass and inertia (a controller model with
             uncertainty, like the paper's m_hat = 0.8 m).
-        singularity_tolerance: Relative eigenvalue floor of the task inertia.
+        max_task_mass: Largest apparent mass [kg] of the task frame: the bound on the task
+            inertia near singularities (default 10x the home posture's, see
+            :class:`RobotModel`).
+        max_task_inertia: Largest apparent rotational inertia [kg m^2] (default likewise).
     """
     settings = robot_settings(name)
     path = derived_urdf(settings)
     model = pin.buildModelFromUrdf(str(path))
     return RobotModel(
-        settings, model, path, inertia_scale=inertia_scale,
-        singularity_tolerance=singularity_tolerance,
+        settings, model, path, inertia_scale=inertia_scale, max_task_mass=max_task_mass,
+        max_task_inertia=max_task_inertia,
     )  # fmt: skip
