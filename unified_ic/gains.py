@@ -7,7 +7,7 @@ task coordinates: [kg], [N s/m], [N/m] for a translational task.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import numpy.typing as npt
@@ -21,6 +21,8 @@ __all__ = [
     "TargetImpedance",
     "damping_for_ratio",
 ]
+
+_dot = np.dot  # the same BLAS products as ``@``, with less overhead per call
 
 
 def _sqrt_spd(matrix: FloatArray) -> FloatArray:
@@ -157,7 +159,7 @@ class PositionLoopGains:
         self, task_inertia: FloatArray, offset: FloatArray, error_rate: FloatArray
     ) -> FloatArray:
         r""":math:`K_p\, \mathrm{offset} - K_v \dot e` [N] (eq. (4) with offset :math:`e_d - e`)."""
-        return self.stiffness @ offset - self.damping @ error_rate
+        return _dot(self.stiffness, offset) - _dot(self.damping, error_rate)
 
     @classmethod
     def with_damping_ratio(
@@ -196,12 +198,21 @@ class InertiaShapedGains:
     bandwidth: float
     damping_ratio: float = 0.7
     dimension: int = 6
+    _offset_gain: FloatArray = field(init=False, repr=False, compare=False)
+    _rate_gain: FloatArray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         check_positive("bandwidth", self.bandwidth)
         check_positive("damping_ratio", self.damping_ratio)
         if int(self.dimension) != self.dimension or self.dimension < 1:
             raise InvalidParameterError("dimension", self.dimension, "an integer >= 1")
+        # omega^2 and 2 zeta omega as 0-d arrays: the same products, without converting a
+        # Python float every sample
+        omega = self.bandwidth
+        object.__setattr__(self, "_offset_gain", np.array(omega * omega, dtype=float))
+        object.__setattr__(
+            self, "_rate_gain", np.array(2.0 * self.damping_ratio * omega, dtype=float)
+        )
 
     def matrices(self, task_inertia: FloatArray) -> tuple[FloatArray, FloatArray]:
         r""":math:`(K_p, K_v)` for the task inertia :math:`\Lambda` (d x d)."""
@@ -212,7 +223,4 @@ class InertiaShapedGains:
         self, task_inertia: FloatArray, offset: FloatArray, error_rate: FloatArray
     ) -> FloatArray:
         r""":math:`\Lambda (\omega^2\, \mathrm{offset} - 2\zeta\omega \dot e)` [N], one product."""
-        omega = self.bandwidth
-        return task_inertia @ (
-            (omega * omega) * offset - (2.0 * self.damping_ratio * omega) * error_rate
-        )
+        return _dot(task_inertia, self._offset_gain * offset - self._rate_gain * error_rate)

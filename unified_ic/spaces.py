@@ -11,6 +11,9 @@ coordinates :math:`e = x \ominus x_0` and, for the admittance filter, for the po
   world axes. Velocities are twists :math:`(v, \omega)` in world axes (the
   ``LOCAL_WORLD_ALIGNED`` Jacobian's); the error rate is taken as :math:`\dot e = V - V_0`,
   exact for the translation and to first order in the rotation error.
+
+These two hold no state: spaces of the same kind and dimension are equal, so that a controller
+may form an error once per sample and hand it to another controller on an equal space.
 """
 
 from __future__ import annotations
@@ -24,6 +27,12 @@ from unified_ic.exceptions import DimensionError
 from unified_ic.validation import FloatArray
 
 __all__ = ["EuclideanSpace", "PoseSpace", "TaskSpace", "pose_array"]
+
+# Pinocchio's SO(3) maps, looked up once (the pose space calls them every sample).
+_log3 = pin.log3
+_exp3 = pin.exp3
+_dot = np.dot
+_POSE_SHAPE = (3, 4)
 
 
 class TaskSpace(ABC):
@@ -59,6 +68,17 @@ class EuclideanSpace(TaskSpace):
     def translation(self, position: FloatArray) -> FloatArray:
         return position
 
+    def __eq__(self, other: object) -> bool:
+        """No state: equal to any Euclidean space of the same dimension."""
+        return (
+            isinstance(other, EuclideanSpace)
+            and type(other) is type(self)
+            and other.dimension == self.dimension
+        )
+
+    def __hash__(self) -> int:
+        return hash((type(self), self.dimension))
+
     def __repr__(self) -> str:
         return f"EuclideanSpace({self.dimension})"
 
@@ -77,21 +97,28 @@ class PoseSpace(TaskSpace):
     dimension = 6
 
     def difference(self, position: FloatArray, reference: FloatArray) -> FloatArray:
-        if position.shape != (3, 4) or reference.shape != (3, 4):
+        if position.shape != _POSE_SHAPE or reference.shape != _POSE_SHAPE:
             raise DimensionError("pose", position.shape, "(3, 4) arrays [R | p]")
         error = np.empty(6)
-        error[:3] = position[:, 3] - reference[:, 3]
-        error[3:] = pin.log3(position[:, :3] @ reference[:, :3].T)
+        error[:3] = (position - reference)[:, 3]  # one operation on the whole (3, 4) arrays
+        error[3:] = _log3(position[:, :3] @ reference[:, :3].T)
         return error
 
     def retract(self, reference: FloatArray, error: FloatArray) -> FloatArray:
-        pose = np.empty((3, 4))
-        pose[:, :3] = pin.exp3(error[3:]) @ reference[:, :3]
+        # exp(e_r) [R_0 | p_0] gives exp(e_r) R_0 in one product (its last column is replaced)
+        pose: FloatArray = _dot(_exp3(error[3:]), reference)
         pose[:, 3] = reference[:, 3] + error[:3]
         return pose
 
     def translation(self, position: FloatArray) -> FloatArray:
         return position[:, 3]
+
+    def __eq__(self, other: object) -> bool:
+        """No state: all pose spaces are equal."""
+        return type(other) is type(self)
+
+    def __hash__(self) -> int:
+        return hash(type(self))
 
     def __repr__(self) -> str:
         return "PoseSpace()"

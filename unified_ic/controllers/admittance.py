@@ -72,10 +72,17 @@ class AdmittanceController(InteractionController):
         measurement: WrenchMeasurement,
         force: FloatArray,
         force_rate: FloatArray,
+        error: FloatArray | None = None,
+        error_rate: FloatArray | None = None,
     ) -> None:
-        r"""Apply the reset map :math:`S_{ai}` (11): continue ``force`` and ``force_rate``."""
-        error = self.space.difference(state.position, reference.position)
-        error_rate = state.velocity - reference.velocity
+        r"""Apply the reset map :math:`S_{ai}` (11): continue ``force`` and ``force_rate``.
+
+        ``error`` :math:`= x \ominus x_0` and ``error_rate`` :math:`= \dot x - \dot x_0`, if
+        given, are the errors the caller has formed already on this controller's space."""
+        if error is None:
+            error = self.space.difference(state.position, reference.position)
+        if error_rate is None:
+            error_rate = state.velocity - reference.velocity
         error_accel = error_acceleration(
             force, measurement.wrench, state.inertia, reference.acceleration, state.inverse_inertia
         )
@@ -100,17 +107,6 @@ class AdmittanceController(InteractionController):
             damping,
         )
 
-    def _step_force(
-        self, state: TaskState, reference: TaskReference
-    ) -> tuple[FloatArray, tuple[FloatArray, FloatArray]]:
-        filter_error = self.filter.error(reference)
-        error = self.space.difference(state.position, reference.position)
-        # eq. (4): K_p (e_d - e) - K_v de, in one product for inertia-shaped gains
-        force = self.position_gains.force(
-            state.inertia, filter_error[0] - error, state.velocity - reference.velocity
-        )
-        return force, filter_error
-
     def step(
         self,
         t: float,
@@ -119,8 +115,29 @@ class AdmittanceController(InteractionController):
         measurement: WrenchMeasurement,
     ) -> FloatArray:
         """Commanded task force [N]; then the filter advances one sample."""
+        return self.step_from_errors(
+            state,
+            reference,
+            measurement,
+            self.space.difference(state.position, reference.position),
+            state.velocity - reference.velocity,
+        )
+
+    def step_from_errors(
+        self,
+        state: TaskState,
+        reference: TaskReference,
+        measurement: WrenchMeasurement,
+        error: FloatArray,
+        error_rate: FloatArray,
+    ) -> FloatArray:
+        r""":meth:`step` for errors the caller has formed already: ``error``
+        :math:`= x \ominus x_0` and ``error_rate`` :math:`= \dot x - \dot x_0` on this
+        controller's space (the hybrid controller forms them once per sample)."""
         if not self._started:
             self.start_at_motion(state)
-        force, filter_error = self._step_force(state, reference)
+        filter_error = self.filter.error(reference)
+        # eq. (4): K_p (e_d - e) - K_v de, in one product for inertia-shaped gains
+        force = self.position_gains.force(state.inertia, filter_error[0] - error, error_rate)
         self.filter.advance(measurement.wrench, reference, state.inertia, filter_error)
         return force

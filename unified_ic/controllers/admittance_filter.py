@@ -14,7 +14,10 @@ from unified_ic.validation import FloatArray, check_positive
 
 __all__ = ["AdmittanceFilter"]
 
+# LAPACK's SPD solve through SciPy, called with positional arguments (lower, overwrite_a,
+# overwrite_b): f2py's keyword handling costs more than the 6 x 6 solve itself.
 _posv = scipy.linalg.lapack.dposv
+_dot = np.dot  # the same BLAS products as ``@``, with less overhead per call
 
 
 class AdmittanceFilter:
@@ -66,6 +69,14 @@ class AdmittanceFilter:
             self._transition = self._input = None
         quarter = 0.25 * self.dt * self.dt
         self._trapezoid = 0.5 * self.dt * target.damping + quarter * target.stiffness
+        # the same matrix in Fortran order: M +/- it is then Fortran-ordered when M is (as
+        # Lambda from LAPACK), and the solve factors M + it in place instead of copying it
+        self._trapezoid_fortran = np.asfortranarray(self._trapezoid)
+        # sample-period factors as 0-d arrays: the same products as with Python floats,
+        # without converting one every sample
+        self._dt = np.array(self.dt)
+        self._half_dt = np.array(0.5 * self.dt)
+        self._half_dt_squared = np.array(0.5 * self.dt * self.dt)
         self._position: FloatArray = np.zeros(d)
         self._velocity: FloatArray = np.zeros(d)
 
@@ -102,7 +113,6 @@ class AdmittanceFilter:
         task inertia, needed when the target's inertia is the model's; ``known_error`` is
         :meth:`error` for this reference if the caller has it already."""
         error, error_rate = self.error(reference) if known_error is None else known_error
-        dt = self.dt
         if self._transition is not None and self._input is not None:
             state = self._transition @ np.concatenate([error, error_rate])
             state += self._input @ wrench_ext
@@ -110,20 +120,25 @@ class AdmittanceFilter:
         else:
             if model_inertia is None:
                 raise DimensionError("model_inertia", (0,), "the model's task inertia")
-            stiffness = self.target.stiffness
             # (M + dt/2 D + dt^2/4 K) de+ = (M - dt/2 D - dt^2/4 K) de + dt (F - K e)
-            left = model_inertia + self._trapezoid
-            rhs = (model_inertia - self._trapezoid) @ error_rate
-            rhs += dt * (wrench_ext - stiffness @ error)
-            new_rate, info = _posv(left, rhs)[1:]
+            left = model_inertia + self._trapezoid_fortran
+            # M - (...) in C order, as M - self._trapezoid gives it (the order of the matrix
+            # picks the BLAS kernel, hence the rounding); formed in Fortran order and copied,
+            # which is faster than numpy's loop over mixed orders
+            rhs = _dot((model_inertia - self._trapezoid_fortran).copy(), error_rate)
+            rhs += self._dt * (wrench_ext - _dot(self.target.stiffness, error))
+            new_rate, info = _posv(left, rhs, 0, 1, 0)[1:]  # left is scratch: overwrite it
             if info != 0:  # not positive definite: fall back to a general solve
-                new_rate = np.linalg.solve(left, rhs)
-            error = error + 0.5 * dt * (error_rate + new_rate)
+                new_rate = np.linalg.solve(model_inertia + self._trapezoid, rhs)
+            error = error + self._half_dt * (error_rate + new_rate)
             error_rate = new_rate
-        if reference.velocity.any() or reference.acceleration.any():
-            drift = reference.velocity * dt + 0.5 * dt * dt * reference.acceleration
+        velocity, acceleration = reference.velocity, reference.acceleration
+        # any() of the lists: a tenth of the cost of ndarray.any() on 6 values
+        if any(velocity.tolist()) or any(acceleration.tolist()):
+            drift = velocity * self._dt + self._half_dt_squared * acceleration
             anchor = self.space.retract(reference.position, drift)
-        else:
-            anchor = reference.position
-        self._position = self.space.retract(anchor, error)
-        self._velocity = reference.velocity + reference.acceleration * dt + error_rate
+            self._position = self.space.retract(anchor, error)
+            self._velocity = velocity + acceleration * self._dt + error_rate
+        else:  # x_0 at rest: no drift, and dx_d = dx_0 + ddx_0 dt + de_d = de_d
+            self._position = self.space.retract(reference.position, error)
+            self._velocity = error_rate

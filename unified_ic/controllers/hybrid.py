@@ -97,6 +97,8 @@ class HybridController(InteractionController):
             schedule if isinstance(schedule, DutyCycleSchedule) else ConstantDutyCycle(schedule)
         )
         self.reset_map = reset_map
+        # one error per sample serves both laws when they form errors alike
+        self._shared_space = impedance.space == admittance.space
         self.reset()
 
     def reset(self) -> None:
@@ -136,30 +138,44 @@ class HybridController(InteractionController):
             self._impedance_samples = impedance_samples(requested, self.samples_per_period)
             self.duty_cycle = 1.0 - self._impedance_samples / self.samples_per_period
 
-        wrench_rate = measurement.rate
-        if wrench_rate is None:
-            previous = (
-                measurement.wrench if self._previous_wrench is None else self._previous_wrench
-            )
-            wrench_rate = (measurement.wrench - previous) / self.dt
-        self._previous_wrench = np.array(measurement.wrench, dtype=float)
+        wrench = measurement.wrench
+        previous = self._previous_wrench
+        self._previous_wrench = np.array(wrench, dtype=float)
+        impedance, admittance = self.impedance, self.admittance
+        # the errors of this sample, formed once (e = x - x_0 on the space, de = V - V_0)
+        error = impedance.space.difference(state.position, reference.position)
+        error_rate = state.velocity - reference.velocity
 
         self.switched = False
         if phase < self._impedance_samples:
             self.mode = IMPEDANCE
-            return self.impedance.force(state, reference, measurement)
+            return impedance.force_from_errors(state, reference, measurement, error, error_rate)
+        admittance_error = (
+            error
+            if self._shared_space
+            else admittance.space.difference(state.position, reference.position)
+        )
         if phase == self._impedance_samples:
             self.switched = True
             if self.reset_map == "continuous":
-                force = self.impedance.force(state, reference, measurement)
-                force_rate = self.impedance.force_rate(
-                    state, reference, measurement, force, wrench_rate
+                wrench_rate = measurement.rate
+                if wrench_rate is None:  # backward difference (0 at the first sample)
+                    wrench_rate = (wrench - (wrench if previous is None else previous)) / self.dt
+                force = impedance.force_from_errors(
+                    state, reference, measurement, error, error_rate
                 )
-                self.admittance.start_at_force(state, reference, measurement, force, force_rate)
+                force_rate = impedance.force_rate(
+                    state, reference, measurement, force, wrench_rate, error_rate
+                )
+                admittance.start_at_force(
+                    state, reference, measurement, force, force_rate, admittance_error, error_rate
+                )
             else:
-                self.admittance.start_at_motion(state)
+                admittance.start_at_motion(state)
         self.mode = ADMITTANCE
-        return self.admittance.step(t, state, reference, measurement)
+        return admittance.step_from_errors(
+            state, reference, measurement, admittance_error, error_rate
+        )
 
 
 def _same_target(first: TargetImpedance, second: TargetImpedance) -> bool:

@@ -18,6 +18,8 @@ from unified_ic.validation import FloatArray
 
 __all__ = ["ImpedanceController"]
 
+_dot = np.dot  # the same BLAS products as ``@``, with less overhead per call
+
 
 class ImpedanceController(InteractionController):
     r"""Impedance causality: a static law from the measured motion (and force) to the force.
@@ -27,7 +29,9 @@ class ImpedanceController(InteractionController):
             - \Lambda M_d^{-1} (D_d \dot e + K_d e)
 
     With :math:`M_d = \Lambda` (``target.inertia is None``, or equal to the model's inertia as
-    in the paper's case study, :math:`M_d = \hat m`) the measured force drops out.
+    in the paper's case study, :math:`M_d = \hat m`) the measured force drops out, and the
+    law is evaluated as :math:`\Lambda \ddot x_0 - D_d \dot e - K_d e` (the test of the
+    controllers checks it against :func:`~unified_ic.controllers.laws.impedance_force`).
 
     Args:
         target: Desired impedance (2).
@@ -42,6 +46,7 @@ class ImpedanceController(InteractionController):
         if self.space.dimension != target.dimension:
             raise DimensionError("space", (self.space.dimension,), f"({target.dimension},)")
         self._inverse_inertia = None if target.inertia is None else np.linalg.inv(target.inertia)
+        self._identity = np.eye(self.dimension)
         self.mode = IMPEDANCE
         self.duty_cycle = 0.0
 
@@ -51,20 +56,37 @@ class ImpedanceController(InteractionController):
     def inertia_ratio(self, task_inertia: FloatArray) -> FloatArray:
         r""":math:`\Lambda M_d^{-1}` for the model inertia ``task_inertia``."""
         if self._inverse_inertia is None:
-            return np.eye(self.dimension)
+            return self._identity.copy()
         return task_inertia @ self._inverse_inertia
 
     def force(
         self, state: TaskState, reference: TaskReference, measurement: WrenchMeasurement
     ) -> FloatArray:
         """The impedance force (3) [N] for this sample."""
-        error = self.space.difference(state.position, reference.position)
-        error_rate = state.velocity - reference.velocity
+        return self.force_from_errors(
+            state,
+            reference,
+            measurement,
+            self.space.difference(state.position, reference.position),
+            state.velocity - reference.velocity,
+        )
+
+    def force_from_errors(
+        self,
+        state: TaskState,
+        reference: TaskReference,
+        measurement: WrenchMeasurement,
+        error: FloatArray,
+        error_rate: FloatArray,
+    ) -> FloatArray:
+        r"""The impedance force (3) [N] for errors the caller has formed already:
+        ``error`` :math:`= x \ominus x_0` and ``error_rate`` :math:`= \dot x - \dot x_0` on
+        this controller's space (the hybrid controller forms them once per sample)."""
         if self._inverse_inertia is None:  # M_d = Lambda: (3) needs no measured force
             target = self.target
-            force = state.inertia @ reference.acceleration
-            force -= target.damping @ error_rate
-            force -= target.stiffness @ error
+            force = _dot(state.inertia, reference.acceleration)
+            force -= _dot(target.damping, error_rate)
+            force -= _dot(target.stiffness, error)
             return force
         return impedance_force(
             error,
@@ -84,13 +106,15 @@ class ImpedanceController(InteractionController):
         measurement: WrenchMeasurement,
         force: FloatArray,
         wrench_rate: FloatArray,
+        error_rate: FloatArray | None = None,
     ) -> FloatArray:
-        """Derivative [N/s] of the impedance force along the motion (model-predicted)."""
+        r"""Derivative [N/s] of the impedance force along the motion (model-predicted);
+        ``error_rate`` is :math:`\dot x - \dot x_0` if the caller has it already."""
         error_accel = error_acceleration(
             force, measurement.wrench, state.inertia, reference.acceleration, state.inverse_inertia
         )
         return impedance_force_rate(
-            state.velocity - reference.velocity,
+            state.velocity - reference.velocity if error_rate is None else error_rate,
             error_accel,
             wrench_rate,
             self.inertia_ratio(state.inertia),
@@ -106,4 +130,10 @@ class ImpedanceController(InteractionController):
         measurement: WrenchMeasurement,
     ) -> FloatArray:
         """Commanded task force [N]."""
-        return self.force(state, reference, measurement)
+        return self.force_from_errors(
+            state,
+            reference,
+            measurement,
+            self.space.difference(state.position, reference.position),
+            state.velocity - reference.velocity,
+        )
