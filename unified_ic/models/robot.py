@@ -23,6 +23,7 @@ if TYPE_CHECKING:  # the robots package imports this module
 __all__ = ["HOME_INERTIA_FACTOR", "RobotModel"]
 
 _WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+_dot = np.dot  # the same BLAS products as ``@``, with less overhead per call
 
 #: Default bound on the task inertia, as a multiple of the home posture's largest apparent mass
 #: and rotational inertia (see :class:`~unified_ic.models.TaskInertiaBound`). On the Panda:
@@ -192,8 +193,9 @@ class RobotModel(TaskModel):
         inverse = pin.computeMinverse(model, data, q)
         if self._minverse_upper_only:
             symmetrize_upper(inverse)
+        # (J M^-1) J^T, as ``jacobian @ inverse @ jacobian.T`` associates
         task_inertia, inverse_inertia, bounded = self._bounded_task_inertia(
-            jacobian @ inverse @ jacobian.T
+            _dot(_dot(jacobian, inverse), jacobian.T)
         )
         return TaskSpaceDynamics(
             pose[:, 3],

@@ -172,7 +172,7 @@ class ArmTableWorld(Plant):
             )  # fmt: skip
         self._surface: tuple[float, float, float] | None = None
         self._tool_center: tuple[float, float, float] = (0.0, 0.0, 0.0)
-        self._tool_weight = np.array([0.0, 0.0, self.settings.tool.mass * GRAVITY])
+        self._tool_weight = self.settings.tool.mass * GRAVITY  # its z component [N], a float
 
     # -- Plant interface ---------------------------------------------------------------
     @property
@@ -257,16 +257,22 @@ class ArmTableWorld(Plant):
     def probe_contact(self) -> tuple[FloatArray, float]:
         """True contact force of the table on the probe (world frame) [N] and the probe's
         penetration [m], both from the last step (cheaper than :meth:`contact_wrench`)."""
-        force = np.zeros(3)
         if self.table is None:
-            return force, 0.0
+            return np.zeros(3), 0.0
+        # normal force, then both friction forces, per contact point: the operations of the
+        # element-wise array form, in plain floats (three values: a fraction of the cost)
+        fx = fy = fz = 0.0
         for contact in pybullet.getContactPoints(
             self.body, self.table_body, self.tool_link, -1, physicsClientId=self._client
         ):
-            force += contact[9] * np.array(contact[7])
-            force += contact[10] * np.array(contact[11]) + contact[12] * np.array(contact[13])
+            normal, (nx, ny, nz) = contact[9], contact[7]
+            first, (ax, ay, az) = contact[10], contact[11]
+            second, (bx, by, bz) = contact[12], contact[13]
+            fx = (fx + normal * nx) + (first * ax + second * bx)
+            fy = (fy + normal * ny) + (first * ay + second * by)
+            fz = (fz + normal * nz) + (first * az + second * bz)
         depth = self.table.height + self.settings.tool.radius - self._tool_center[2]
-        return force, max(0.0, depth)
+        return np.array([fx, fy, fz]), max(0.0, depth)
 
     def other_contacts(self) -> int:
         """Contact points between the table and robot links other than the probe."""
@@ -285,6 +291,8 @@ class ArmTableWorld(Plant):
     # -- internals ---------------------------------------------------------------------
     def _update_surface(self) -> None:
         assert self.table is not None  # only called with a table
+        if self._surface is not None and not self.table.patches:
+            return  # a uniform table (frozen): its properties are set already
         surface = self.table.properties_at(self._tool_center[0], self._tool_center[1])
         if surface != self._surface:
             stiffness, damping, friction = surface
@@ -311,7 +319,7 @@ class ArmTableWorld(Plant):
             # centre); the environment's wrench balances it and the probe's weight at rest
             r = pybullet.getMatrixFromQuaternion(state[5])  # row-major, world from probe
             fx, fy, fz, mx, my, mz = reactions[-1]
-            weight = self._tool_weight[2]
+            weight = self._tool_weight
             wrench = np.array(  # -R f - m g and -R m, in plain floats (faster than numpy here)
                 [
                     -(r[0] * fx + r[1] * fy + r[2] * fz),

@@ -62,23 +62,39 @@ class WaypointMotion:
         # between equal waypoints (the same objects are returned: treat them as read-only)
         self._rest = [TaskReference(pose_array(self.rotation, p), zero, zero) for p in self.points]
         self._time_list = [float(t) for t in times]
+        self._point_list = self.points.tolist()
         self._holds = [bool(np.array_equal(a, b)) for a, b in itertools.pairwise(self.points)]
+        # the pose of a moving reference, whose last column is overwritten at each sample
+        self._pose_template = pose_array(self.rotation, self.points[0])
+
+    def _segment(self, t: float, index: int) -> tuple[list[float], list[float], list[float]]:
+        """Position, velocity and acceleration at ``t`` on segment ``index``, in plain
+        floats: the same operations in the same order as on arrays, at a fraction of the
+        cost for three values."""
+        times, points = self._time_list, self._point_list
+        start, end = points[index], points[index + 1]  # (x, y, z) lists
+        span = times[index + 1] - times[index]
+        tau = (t - times[index]) / span
+        shape = tau * tau * tau * (10.0 - 15.0 * tau + 6.0 * tau * tau)
+        rate = 30.0 * tau * tau * (1.0 - tau) ** 2 / span
+        curvature = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau) / (span * span)
+        (x, y, z), (x_end, y_end, z_end) = start, end
+        dx, dy, dz = x_end - x, y_end - y, z_end - z
+        return (
+            [x + shape * dx, y + shape * dy, z + shape * dz],
+            [rate * dx, rate * dy, rate * dz],
+            [curvature * dx, curvature * dy, curvature * dz],
+        )
 
     def position(self, t: float) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Position [m], velocity [m/s] and acceleration [m/s^2] at ``t`` [s]."""
-        times, points = self.times, self.points
+        times, points = self._time_list, self.points
         if t <= times[0]:
             return points[0], np.zeros(3), np.zeros(3)
         if t >= times[-1]:
             return points[-1], np.zeros(3), np.zeros(3)
-        index = int(np.searchsorted(times, t, side="right")) - 1
-        span = times[index + 1] - times[index]
-        tau = (t - times[index]) / span
-        delta = points[index + 1] - points[index]
-        shape = tau * tau * tau * (10.0 - 15.0 * tau + 6.0 * tau * tau)
-        rate = 30.0 * tau * tau * (1.0 - tau) ** 2 / span
-        curvature = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau) / (span * span)
-        return points[index] + shape * delta, rate * delta, curvature * delta
+        position, velocity, acceleration = self._segment(t, bisect.bisect_right(times, t) - 1)
+        return np.array(position), np.array(velocity), np.array(acceleration)
 
     def __call__(self, t: float) -> TaskReference:
         times = self._time_list
@@ -89,9 +105,9 @@ class WaypointMotion:
         index = bisect.bisect_right(times, t) - 1
         if self._holds[index]:
             return self._rest[index]
-        position, velocity, acceleration = self.position(t)
-        twist = np.zeros(6)
-        twist[:3] = velocity
-        accel = np.zeros(6)
-        accel[:3] = acceleration
-        return TaskReference(pose_array(self.rotation, position), twist, accel)
+        position, velocity, acceleration = self._segment(t, index)
+        pose = self._pose_template.copy()
+        pose[:, 3] = position
+        return TaskReference(
+            pose, np.array([*velocity, 0.0, 0.0, 0.0]), np.array([*acceleration, 0.0, 0.0, 0.0])
+        )

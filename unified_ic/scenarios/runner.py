@@ -75,7 +75,9 @@ def run_scenario(
         name: np.zeros((steps, size) if size else steps) for name, size in _LOG_SHAPES.items()
     }
     log["t"] = np.arange(steps) * spec.dt
-    velocity_limit = DIVERGENCE_VELOCITY_FACTOR * np.array(setup.model.settings.velocity_limit)
+    velocity_limit = (
+        DIVERGENCE_VELOCITY_FACTOR * np.array(setup.model.settings.velocity_limit)
+    ).tolist()
     interaction = controller.controller
     estimator = setup.estimator
     world.reset()
@@ -111,11 +113,13 @@ def run_scenario(
                 k_log[k] = estimator.estimate(t)
             if observer is not None:
                 observer(q, target, measurement.wrench[:3], int(interaction.mode))
-            error = math.dist(dynamics.position, target)
+            # on lists: a fraction of the cost of numpy on arrays this small
+            error = math.dist(dynamics.position.tolist(), target.tolist())
+            speeds = zip(v.tolist(), velocity_limit, strict=True)
             if (
-                not math.isfinite(torque.sum())
+                not math.isfinite(sum(torque.tolist()))  # a nan or inf anywhere: not finite
                 or error > DIVERGENCE_ERROR_M
-                or np.any(np.abs(v) > velocity_limit)
+                or any([abs(speed) > limit for speed, limit in speeds])
             ):
                 count, diverged = k + 1, True
                 break
