@@ -19,12 +19,16 @@ may form an error once per sample and hand it to another controller on an equal 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
 
 from unified_ic.exceptions import DimensionError
 from unified_ic.validation import FloatArray
+
+if TYPE_CHECKING:
+    from unified_ic.task import TaskReference, TaskState
 
 __all__ = ["EuclideanSpace", "PoseSpace", "TaskSpace", "pose_array"]
 
@@ -51,6 +55,13 @@ class TaskSpace(ABC):
     @abstractmethod
     def translation(self, position: FloatArray) -> FloatArray:
         """The Cartesian point of ``position`` (used along a contact normal) [m]."""
+
+    def errors(self, state: TaskState, reference: TaskReference) -> tuple[FloatArray, FloatArray]:
+        r"""The error coordinates of a sample: :math:`(e, \dot e) = (x \ominus x_0,\;
+        \dot x - \dot x_0)`."""
+        return self.difference(state.position, reference.position), (
+            state.velocity - reference.velocity
+        )
 
 
 class EuclideanSpace(TaskSpace):

@@ -99,9 +99,10 @@ class AdmittanceController(InteractionController):
     def force(self, state: TaskState, reference: TaskReference) -> FloatArray:
         """The position-loop force (4) [N] for the current filter state."""
         stiffness, damping = self.position_gains.matrices(state.inertia)
+        error, error_rate = self.space.errors(state, reference)
         return position_loop_force(
-            self.space.difference(state.position, reference.position),
-            state.velocity - reference.velocity,
+            error,
+            error_rate,
             self.filter.error(reference)[0],
             stiffness,
             damping,
@@ -116,11 +117,7 @@ class AdmittanceController(InteractionController):
     ) -> FloatArray:
         """Commanded task force [N]; then the filter advances one sample."""
         return self.step_from_errors(
-            state,
-            reference,
-            measurement,
-            self.space.difference(state.position, reference.position),
-            state.velocity - reference.velocity,
+            state, reference, measurement, *self.space.errors(state, reference)
         )
 
     def step_from_errors(

@@ -143,8 +143,7 @@ class HybridController(InteractionController):
         self._previous_wrench = np.array(wrench, dtype=float)
         impedance, admittance = self.impedance, self.admittance
         # the errors of this sample, formed once (e = x - x_0 on the space, de = V - V_0)
-        error = impedance.space.difference(state.position, reference.position)
-        error_rate = state.velocity - reference.velocity
+        error, error_rate = impedance.space.errors(state, reference)
 
         self.switched = False
         if phase < self._impedance_samples:

@@ -64,11 +64,7 @@ class ImpedanceController(InteractionController):
     ) -> FloatArray:
         """The impedance force (3) [N] for this sample."""
         return self.force_from_errors(
-            state,
-            reference,
-            measurement,
-            self.space.difference(state.position, reference.position),
-            state.velocity - reference.velocity,
+            state, reference, measurement, *self.space.errors(state, reference)
         )
 
     def force_from_errors(
@@ -131,9 +127,5 @@ class ImpedanceController(InteractionController):
     ) -> FloatArray:
         """Commanded task force [N]."""
         return self.force_from_errors(
-            state,
-            reference,
-            measurement,
-            self.space.difference(state.position, reference.position),
-            state.velocity - reference.velocity,
+            state, reference, measurement, *self.space.errors(state, reference)
         )
