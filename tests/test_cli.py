@@ -8,8 +8,10 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -260,6 +262,29 @@ def test_diverged_run_is_strict_json_with_null_metrics(tmp_path, capsys):
     assert summary["steady_state_error"] is None and summary["peak_to_peak_last"] is None
     assert summary["diverged_at_s"] > 0 and summary["max_abs_deviation"] > 1.0
     assert strict_json((out / "summary.json").read_text()) == summary
+
+
+def test_diverged_text_summary_says_n_a_not_nan(capsys):
+    args = ["sim1d", "--controller", "admittance", "--ke", "5e4", "--kp", "1e7"]
+    assert main([*args, "--noise-power", "0"]) == 0
+    line = capsys.readouterr().out
+    assert "diverged; steady-state error n/a" in line and "nan" not in line
+
+
+def test_sigterm_removes_the_staged_output_and_exits_143(tmp_path):
+    # a long sim1d (200 s simulated, several seconds of work) killed while it runs
+    command = [sys.executable, "-m", "unified_ic", *_SIM, "--duration", "200", "--quiet",
+               "--out", "run"]  # fmt: skip
+    process = subprocess.Popen(command, cwd=tmp_path, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not any(p.name.startswith(".run.partial-") for p in tmp_path.iterdir()):
+        assert process.poll() is None and time.monotonic() < deadline, "no staging folder"
+        time.sleep(0.05)
+    process.send_signal(signal.SIGTERM)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 143, err
+    assert err.strip().endswith("terminated") and "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_stability_map_json_and_figure(tmp_path, capsys):

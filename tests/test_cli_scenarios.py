@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from unified_ic.cli import main
+from unified_ic.cli.scenario_commands import summary_line
 
 
 def test_list_shows_every_scenario_with_a_description(capsys):
@@ -93,10 +94,17 @@ def test_empty_or_enclosing_output_folders_are_refused(tmp_path):
         (["compare", "--set", "controller.reset_map=sideways"], "sideways"),
         (["compare", "--delta", "0.0105"], "--delta"),
         (["compare", "--jobs", "0"], "--jobs: 0"),
+        (["compare", "--controllers", "impedance", "--n", "0.3"], "--n: not allowed"),
+        (["compare", "--controllers", "admittance", "--delta", "0.01"], "--delta: not allowed"),
+        (["run", "--set", 'name="../up"'], "name = '../up'"),
+        (["run", "--set", 'name=".."'], "name = '..'"),
+        (["run", "--set", "metrics.free_window=[0.1001, 0.1009]"], "at least world.dt"),
+        (["run", "folder.toml"], "a folder, not a scenario file"),
     ],
 )
 def test_bad_input_exits_2_with_one_line_and_no_output(tmp_path, args, fragment):
     (tmp_path / "broken.toml").write_text("duration = [")
+    (tmp_path / "folder.toml").mkdir()
     before = sorted(p.name for p in tmp_path.iterdir())
     result = subprocess.run(
         [sys.executable, "-m", "unified_ic", *args, "--out", str(tmp_path / "out")],
@@ -107,6 +115,26 @@ def test_bad_input_exits_2_with_one_line_and_no_output(tmp_path, args, fragment)
     assert len(lines) == 1 and fragment in lines[0] and "Traceback" not in result.stderr
     assert result.stdout == ""
     assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+def test_summary_line_says_n_a_for_missing_and_non_finite_metrics():
+    line = summary_line({"free_steady_state_error_m": float("nan"), "realtime_factor": 2.0,
+                         "max_contact_force_N": float("inf"), "diverged": True})  # fmt: skip
+    assert "free-motion error n/a" in line and "max n/a" in line and "2x real time" in line
+    assert "nan" not in line and "inf" not in line
+
+
+def test_an_output_path_through_a_new_folder_and_back_is_written_where_it_points(tmp_path):
+    # new/../run is run: the parents are resolved before the run, not found out after it
+    result = subprocess.run(
+        [sys.executable, "-m", "unified_ic", "run", "soft_pad", "--quiet", "--set",
+         "duration=0.3", "--set", "metrics.free_window=[0.1, 0.2]", "--set",
+         "metrics.contact_window=[0.2, 0.3]", "--out", "new/../run"],
+        capture_output=True, text=True, cwd=tmp_path, timeout=120,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+    assert (tmp_path / "run" / "summary.json").is_file()
 
 
 def test_compare_tabulates_the_controllers(tmp_path, capsys):

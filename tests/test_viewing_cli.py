@@ -135,11 +135,14 @@ def test_run_meshcat_draws_the_run_live_and_closes_the_viewer(
         assert len(shown) >= 2
 
 
-@pytest.mark.parametrize("args", [["--realtime"], ["--realtime", "--html", "x.html"]])
-def test_realtime_without_meshcat_is_refused(tmp_path, capsys, args):
+@pytest.mark.parametrize(
+    "args",
+    [["--realtime"], ["--realtime", "--html", "x.html"], ["--meshcat-fallback"]],
+)
+def test_live_view_options_without_meshcat_are_refused(tmp_path, capsys, args):
     assert main(["run", *SHORT, *args, "--out", str(tmp_path / "run")]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "--realtime" in err and "--meshcat" in err
+    assert err.count("\n") == 1 and f"argument {args[0]}" in err and "--meshcat" in err
     assert not (tmp_path / "run").exists()
 
 

@@ -38,6 +38,7 @@ def output_problem(target: Path, *, directory: bool) -> str | None:
     target = Path(target)
     if not str(target) or target.name in ("", ".", ".."):
         return "expected a path ending in a file or folder name"
+    target = _normalized(target)
     if directory and target.exists() and Path.cwd().resolve().is_relative_to(target.resolve()):
         return "it contains the current folder, which the output would replace"
     if directory and target.exists() and not target.is_dir():
@@ -50,6 +51,13 @@ def output_problem(target: Path, *, directory: bool) -> str | None:
         if ancestor.is_symlink():
             return f"{ancestor} is a broken symbolic link"
     return None
+
+
+def _normalized(target: Path) -> Path:
+    """``target`` absolute, with its parent resolved (``new/../x`` is ``x``; a symbolic link
+    as the target itself is kept)."""
+    target = Path(target)
+    return Path(os.path.realpath(target.parent)) / target.name
 
 
 def _nearest_existing_folder(path: Path) -> Path:
@@ -109,7 +117,7 @@ def atomic_directory(target: Path) -> Iterator[Path]:
     are kept, same names are replaced. If the body raises, the staging folder is deleted
     and nothing else has changed.
     """
-    target = Path(target).absolute()
+    target = _normalized(target)
     home = target if target.is_dir() else _nearest_existing_folder(target.parent)
     staging = _unique(home, f".{target.name}.partial-", "", lambda p: p.mkdir(0o777))
     try:
@@ -141,7 +149,7 @@ def atomic_file(target: Path) -> Iterator[Path]:
     parent folders are made only on success. If the body raises, the temporary file is
     deleted and nothing else has changed.
     """
-    target = Path(target).absolute()
+    target = _normalized(target)
     home = _nearest_existing_folder(target.parent)
     temporary = _unique(home, f".{target.stem}.partial-", target.suffix, _create_file)
     try:

@@ -25,8 +25,8 @@ from __future__ import annotations
 
 import contextlib
 import html
+import io
 import math
-import sys
 import time
 from collections.abc import Mapping
 from pathlib import Path
@@ -183,8 +183,9 @@ class ScenarioViewer:
         self.reset()
         self._geometry = geometry
         try:
-            # meshcat announces its URL on stdout: keep stdout for the program's output
-            with contextlib.redirect_stdout(sys.stderr):
+            # meshcat announces its URL on stdout; :meth:`url` gives it to those who show it
+            # (the command line prints it once, for a live view only)
+            with contextlib.redirect_stdout(io.StringIO()):
                 self.viewer = meshcat.Visualizer(zmq_url=zmq_url)
         except Exception as error:  # meshcat raises bare exceptions (zmq, subprocess)
             raise ViewerError(f"could not start or reach the Meshcat server: {error}") from None

@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import signal
 import sys
-from collections.abc import Sequence
+import threading
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from types import FrameType
 
 from unified_ic import __version__
 from unified_ic.cli import casestudy_commands, compare, scenario_commands, viewing
@@ -38,8 +42,36 @@ def _one_line(text: str) -> str:
     return " ".join(text.split())
 
 
+class _Terminated(BaseException):
+    """SIGTERM (``kill``, ``timeout``, a cancelled CI job), raised like Ctrl-C so that the
+    staged outputs are removed on the way out."""
+
+
+def _raise_terminated(signum: int, frame: FrameType | None) -> None:
+    raise _Terminated
+
+
+@contextmanager
+def _terminate_cleanly() -> Iterator[None]:
+    """SIGTERM unwinds the command (and runs its clean-ups) while the block runs."""
+    if threading.current_thread() is not threading.main_thread():
+        yield  # signal handlers can only be set from the main thread
+        return
+    previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point; returns the exit status (2 for bad input, also from argparse)."""
+    """Entry point; returns the exit status (2 for bad input, also from argparse; 130 when
+    interrupted, 143 when terminated; no half-written output is left behind either way)."""
+    with _terminate_cleanly():
+        return _main(argv)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     prog = parser.prog
     try:
@@ -65,3 +97,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         sys.stderr.write(f"{prog}: interrupted\n")
         return 130
+    except _Terminated:
+        sys.stderr.write(f"{prog}: terminated\n")
+        return 143

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from unified_ic.cli.arguments import MAX_JOBS, bounded, jobs
+from unified_ic.cli.arguments import MAX_JOBS, bounded, fail, jobs
 from unified_ic.cli.output import output_target, print_json
 from unified_ic.cli.scenario_commands import (
     add_scenario_options,
@@ -40,7 +40,7 @@ def _runs(args: argparse.Namespace) -> list[tuple[str, list[str]]]:
     for kind in args.controllers:
         if kind == "hybrid":
             runs += [(f"hybrid n = {n:g}", ["controller.kind=hybrid", f"controller.n={n!r}"])
-                     for n in dict.fromkeys(args.n)]  # fmt: skip
+                     for n in dict.fromkeys(args.n or _DEFAULT_NS)]  # fmt: skip
         else:
             runs.append((kind, [f"controller.kind={kind}"]))
     return runs
@@ -77,6 +77,12 @@ def _compare(args: argparse.Namespace) -> int:
     from unified_ic.scenarios.build import build_scenario
     from unified_ic.scenarios.plots import plot_comparison
 
+    if args.n is not None and "hybrid" not in args.controllers:
+        fail(args.prog, "argument --n: not allowed without hybrid in --controllers (only the "
+             "hybrid runs take a duty cycle)")  # fmt: skip
+    if args.delta is not None and not {"hybrid", "adaptive"} & set(args.controllers):
+        fail(args.prog, "argument --delta: not allowed without hybrid or adaptive in "
+             "--controllers (only they switch)")  # fmt: skip
     base = scenario_overrides(args)
     runs = [(label, base + extra) for label, extra in _runs(args)]
     for _, overrides in runs:  # validate (and build) every run before any work starts
@@ -116,10 +122,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "controller on a scenario, in parallel, and writes comparison.json, comparison.md and "
         "comparison.png.",
     )
-    add_scenario_options(p)
+    add_scenario_options(p, json_help="print the comparison as JSON")
     p.add_argument("--controllers", nargs="+", choices=_CONTROLLERS, default=list(_CONTROLLERS),
                    help="controllers to run (default all)")  # fmt: skip
-    p.add_argument("--n", nargs="+", type=bounded("n"), default=list(_DEFAULT_NS),
+    p.add_argument("--n", nargs="+", type=bounded("n"), default=None,
                    help="duty cycles of the hybrid runs (default 0.2 0.5 0.65 0.9)")  # fmt: skip
     p.add_argument("--out", default=None, help="output folder (default results/compare-<scenario>)")
     p.add_argument(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from typing import Any
 
@@ -78,7 +79,9 @@ def summary_line(summary: dict[str, Any]) -> str:
 
     def number(key: str, scale: float = 1.0, unit: str = "") -> str:
         value = summary.get(key)
-        return "n/a" if value is None else f"{value * scale:.3g}{unit}"
+        if value is None or not math.isfinite(value):
+            return "n/a"
+        return f"{value * scale:.3g}{unit}"
 
     return (
         f"{state}; free-motion error {number('free_steady_state_error_m', 1e3, ' mm')}, contact "
@@ -153,8 +156,10 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_scenario_options(p: argparse.ArgumentParser) -> None:
-    """SCENARIO, --set, --delta, --out, --json and --quiet."""
+def add_scenario_options(
+    p: argparse.ArgumentParser, json_help: str = "print the summary as JSON"
+) -> None:
+    """SCENARIO, --set, --delta, --json and --quiet."""
     p.add_argument(
         "scenario", nargs="?", default="table_press",
         help="a scenario name (see 'unified-ic list') or a .toml file (default table_press)",
@@ -165,7 +170,7 @@ def add_scenario_options(p: argparse.ArgumentParser) -> None:
     )  # fmt: skip
     p.add_argument("--delta", type=bounded("delta"), default=None,
                    help=flag_help("delta", "switching period", "the scenario's"))  # fmt: skip
-    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--json", action="store_true", help=json_help)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 

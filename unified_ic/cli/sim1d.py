@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 from typing import Any
 
 import numpy as np
@@ -102,10 +103,16 @@ def _sim1d(args: argparse.Namespace) -> int:
     state = (
         "diverged" if summary["diverged"] else ("stable" if summary["stable"] else "did not settle")
     )
+
+    def number(key: str, form: str) -> str:
+        value = summary[key]
+        finite = isinstance(value, float | int) and math.isfinite(value)
+        return format(value, form) if finite else "n/a"
+
     print(
         f"{args.controller} at k_e = {args.ke:g} N/m: {state}; steady-state error "
-        f"{summary['steady_state_error']:+.5f}, "
-        f"max |deviation| {summary['max_abs_deviation']:.4f} "
+        f"{number('steady_state_error', '+.5f')}, "
+        f"max |deviation| {number('max_abs_deviation', '.4f')} "
         f"(normalized by x_ref,final = {run.x_ref_final:.4g} m)"
     )
     if args.out is not None:

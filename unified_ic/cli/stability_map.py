@@ -85,6 +85,7 @@ def _stability_map(args: argparse.Namespace) -> int:
     from unified_ic.casestudy.plots import plot_stability_map
 
     params = case_parameters(args, ANALYSIS_PARAMETERS, nominal=True)
+    args.delta = list(dict.fromkeys(args.delta))  # a repeated delta is computed once
     for delta in args.delta:
         check_whole_samples(args, "delta", delta, params.dt)
     _check_grid(args)

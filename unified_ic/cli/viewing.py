@@ -70,12 +70,16 @@ def start_viewer(args: argparse.Namespace, spec: Any, model: Any, *, live: bool)
 
 
 def check_html(args: argparse.Namespace) -> None:
-    """The viewer options: --html must name a .html file, and --realtime needs --meshcat."""
+    """The viewer options: --html must name a .html file; --realtime and --meshcat-fallback
+    need --meshcat."""
     if args.html is not None and Path(args.html).suffix.lower() not in (".html", ".htm"):
         fail(args.prog, f"argument --html: {args.html} is not allowed: expected a .html file")
     if getattr(args, "realtime", False) and not getattr(args, "meshcat", False):
         fail(args.prog, "argument --realtime: not allowed without --meshcat (it paces the "
              "live view)")  # fmt: skip
+    if getattr(args, "meshcat_fallback", False) and not getattr(args, "meshcat", False):
+        fail(args.prog, "argument --meshcat-fallback: not allowed without --meshcat (it is "
+             "what to do when the live view cannot start)")  # fmt: skip
 
 
 def html_target(args: argparse.Namespace) -> contextlib.AbstractContextManager[Path | None]:

@@ -32,6 +32,10 @@ def scenario_path(name_or_path: str) -> Path:
     """The file of a scenario given by name (in scenarios/) or by path."""
     candidate = Path(name_or_path)
     if candidate.suffix == ".toml" or candidate.parent != Path("."):
+        if candidate.is_dir():
+            raise SettingsFileError(
+                candidate, "a folder, not a scenario file (expected a .toml file)"
+            )
         if not candidate.is_file():
             raise SettingsFileError(candidate, "no such scenario file")
         return candidate

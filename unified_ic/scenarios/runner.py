@@ -92,7 +92,9 @@ def run_scenario(
     rotations = np.zeros((steps, 3, 3))
     bar = tqdm(total=steps, disable=not progress, unit="step", mininterval=0.5, leave=False)
     start = time.perf_counter()
-    with threadpool_limits(limits=1, user_api="blas"):  # tiny matrices: threads only cost
+    # tiny matrices: BLAS threads only cost. A diverging run overflows on its way out; it is
+    # detected below and reported, so NumPy's floating-point warnings would only be noise.
+    with threadpool_limits(limits=1, user_api="blas"), np.errstate(all="ignore"):
         for k in range(steps):
             t = k * spec.dt
             q, v = world.read_state()

@@ -443,10 +443,19 @@ def parse_scenario(table: Mapping[str, Any], source: str = "") -> ScenarioSpec:
             raise InvalidParameterError(
                 f"metrics.{key}", list(metrics[key]), f"within the duration {duration:g} s"
             )
+        if metrics[key][1] - metrics[key][0] < world["dt"] * (1.0 - 1e-9):
+            raise InvalidParameterError(
+                f"metrics.{key}", list(metrics[key]), f"at least world.dt = {world['dt']:g} s long"
+            )
     impedance, loop = controller["impedance"], controller["position_loop"]
     nullspace, limits = controller["nullspace"], controller["limits"]
+    name = v["name"] or Path(source).stem
+    if "/" in name or "\\" in name or name in (".", ".."):
+        raise InvalidParameterError(
+            "name", name, "a folder name without '/' or '\\', not '.' or '..' (it names the output)"
+        )
     return ScenarioSpec(
-        name=v["name"] or Path(source).stem,
+        name=name,
         description=v["description"],
         duration=duration,
         robot=robot["name"],
