@@ -42,6 +42,17 @@ def test_metrics_of_a_known_log():
     # the torque steps by 0.25 N m at the reset and back one sample later
     assert summary["max_torque_jump_at_switch_Nm"] == pytest.approx(0.25)
     assert summary["max_torque_step_after_switch_Nm"] == pytest.approx(0.25)
+    assert summary["median_torque_jump_at_switch_Nm"] == pytest.approx(0.25)
+    assert summary["median_torque_step_after_switch_Nm"] == pytest.approx(0.25)
+    # in contact (from 4 s) only the reset and the sample after it step (by 0.25 N m):
+    # away from the switches the torque does not change
+    assert summary["median_torque_step_in_contact_Nm"] == 0.0
+    assert summary["p99_torque_step_in_contact_Nm"] == 0.0
+    ramp = _log(8001)
+    ramp["tau_raw"][:, 1] = 0.01 * np.arange(8001)  # 0.01 N m per sample on top
+    steps = summarize(SPEC, ramp, diverged=False, wall_time=2.0)
+    assert steps["median_torque_step_in_contact_Nm"] == pytest.approx(0.01)
+    assert steps["p99_torque_step_in_contact_Nm"] == pytest.approx(0.01)
     assert summary["realtime_factor"] == pytest.approx(8.0 / 2.0)
     assert summary["in_contact"] is True and summary["stable"] is False  # 1.4 N > 0.5 N, 10 %
     assert verdict(summary) == "oscillating"

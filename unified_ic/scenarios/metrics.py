@@ -60,8 +60,14 @@ def summarize(
       over to the impedance law: the paper's :math:`S_{ia}` does not make those continuous;
       ``max_torque_step_after_switch_Nm`` is the largest step one sample later
       (``tau(k+1) - tau(k)`` at the impedance -> admittance switches): the reset makes the
-      torque continuous at the switch by construction, this shows that its rate is too;
-      ``median_torque_step_Nm`` is the median step of the applied torque, for scale;
+      torque continuous at the switch by construction, this shows how far its rate is;
+      ``median_torque_jump_at_switch_Nm`` and ``median_torque_step_after_switch_Nm`` are
+      the medians of those two; ``median_torque_step_Nm`` is the median step of the applied
+      torque over the run, and ``median_torque_step_in_contact_Nm`` /
+      ``p99_torque_step_in_contact_Nm`` the median and 99th percentile of the step before
+      saturation over the samples in contact (normal force of at least
+      ``CONTACT_FORCE_MIN_N``) away from any switch: the ordinary sample-to-sample change,
+      for scale;
     - ``in_contact``: the mean normal contact force over the contact window is at least
       ``CONTACT_FORCE_MIN_N``;
     - ``stable``: the run did not diverge, is in contact, and its contact force does not
@@ -86,6 +92,11 @@ def summarize(
     else:
         switches = backs = np.zeros(0, int)
     after = switches[switches < len(raw_steps)]  # tau(k+1) - tau(k) for a switch at k
+    # the ordinary steps: into a sample in contact, away from the switches and the sample
+    # after an impedance -> admittance reset
+    ordinary = normal[1:] >= CONTACT_FORCE_MIN_N
+    ordinary[np.concatenate([switches - 1, after, backs - 1])] = False
+    touching = raw_steps[ordinary]
     free_error = float(error[free].mean()) if free.any() else math.nan
     force_mean = float(normal[contact].mean()) if contact.any() else math.nan
     force_std = float(normal[contact].std()) if contact.any() else math.nan
@@ -126,7 +137,17 @@ def summarize(
         else None,
         "max_torque_step_after_switch_Nm": float(raw_steps[after].max()) if after.size else None,
         "max_torque_jump_back_Nm": float(raw_steps[backs - 1].max()) if backs.size else None,
+        "median_torque_jump_at_switch_Nm": float(np.median(raw_steps[switches - 1]))
+        if switches.size
+        else None,
+        "median_torque_step_after_switch_Nm": float(np.median(raw_steps[after]))
+        if after.size
+        else None,
         "median_torque_step_Nm": float(np.median(steps)) if steps.size else None,
+        "median_torque_step_in_contact_Nm": float(np.median(touching)) if touching.size else None,
+        "p99_torque_step_in_contact_Nm": float(np.percentile(touching, 99))
+        if touching.size
+        else None,
         "saturated_fraction": float(np.mean(log["saturated"])) if len(t) else None,
         "mean_duty_cycle": float(np.nanmean(log["n"])) if len(t) else None,
         "simulated_time_s": simulated,
