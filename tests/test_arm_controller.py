@@ -230,33 +230,12 @@ def test_torque_mapping_gives_the_task_dynamics_the_laws_assume(panda, rng):
         np.testing.assert_allclose(task_force, 0.0, atol=1e-9 * np.linalg.norm(tau0))
 
 
-def test_impedance_with_the_model_inertia_closes_the_desired_impedance(panda, rng):
-    """M_d = Lambda: Lambda (xdd - xdd_0) + D_d de + K_d e = F_ext on the arm, for an error,
-    a moving reference and an external wrench (which this law needs no measurement of)."""
-    stiffness = np.diag([800.0, 600.0, 900.0, 30.0, 20.0, 40.0])
-    damping = np.diag([60.0, 50.0, 70.0, 2.0, 1.5, 3.0])
-    law = ImpedanceController(TargetImpedance(None, damping, stiffness), 1e-3, _SPACE)
-    arm = ArmController(panda, law, nullspace=NullspacePosture(panda.home, 20.0, 2.0))
-    for _ in range(5):
-        q, v = _regular_state(panda, rng)
-        offset = np.r_[0.01 * rng.normal(size=3), 0.05 * rng.normal(size=3)]
-        reference = _reference_at(panda, q, offset, rng.normal(size=6), rng.normal(size=6))
-        wrench = 5.0 * rng.normal(size=6)
-        _, d, xdd = _forward(panda, arm, q, v, reference, wrench)
-        error = _SPACE.difference(d.pose, reference.position)
-        error_rate = d.jacobian @ v - reference.velocity
-        residual = (
-            d.task_inertia @ (xdd - reference.acceleration)
-            + damping @ error_rate
-            + stiffness @ error
-            - wrench
-        )
-        np.testing.assert_allclose(residual, 0.0, atol=1e-8)
-
-
-def test_impedance_with_a_fixed_inertia_closes_the_desired_impedance(panda, rng):
-    """Fixed M_d (force feedback, ideal sensor): M_d (xdd - xdd_0) + D_d de + K_d e = F_ext."""
-    inertia = np.diag([2.0, 3.0, 2.5, 0.1, 0.2, 0.15])
+@pytest.mark.parametrize("fixed", [False, True], ids=["model inertia", "fixed inertia"])
+def test_impedance_closes_the_desired_impedance(panda, rng, fixed):
+    """M_d (xdd - xdd_0) + D_d de + K_d e = F_ext on the arm, for an error, a moving reference
+    and an external wrench: with M_d = Lambda (no force measurement needed) and with a fixed
+    M_d (force feedback, ideal sensor)."""
+    inertia = np.diag([2.0, 3.0, 2.5, 0.1, 0.2, 0.15]) if fixed else None
     stiffness = np.diag([800.0, 600.0, 900.0, 30.0, 20.0, 40.0])
     damping = np.diag([60.0, 50.0, 70.0, 2.0, 1.5, 3.0])
     law = ImpedanceController(TargetImpedance(inertia, damping, stiffness), 1e-3, _SPACE)
@@ -269,14 +248,16 @@ def test_impedance_with_a_fixed_inertia_closes_the_desired_impedance(panda, rng)
         _, d, xdd = _forward(panda, arm, q, v, reference, wrench)
         error = _SPACE.difference(d.pose, reference.position)
         error_rate = d.jacobian @ v - reference.velocity
+        desired_inertia = d.task_inertia if inertia is None else inertia
         residual = (
-            inertia @ (xdd - reference.acceleration)
+            desired_inertia @ (xdd - reference.acceleration)
             + damping @ error_rate
             + stiffness @ error
             - wrench
         )
         np.testing.assert_allclose(residual, 0.0, atol=1e-8)
-        assert not np.allclose(d.task_inertia, inertia)  # M_d really differs from Lambda
+        if inertia is not None:
+            assert not np.allclose(d.task_inertia, inertia)  # M_d really differs from Lambda
 
 
 def test_admittance_with_a_fixed_inertia_applies_its_position_loop(panda, rng):
