@@ -4,9 +4,9 @@
   samples of a table_press run, for impedance, admittance and hybrid (n = 0.5), against the
   physics step of the same run (PyBullet's stepSimulation alone), in the same process;
 - the wrist sensor's cost (reaction read, tare, sensor model) per sample;
-- the Pinocchio calls of the controller's model alone (kinematics, Jacobian, J-dot v,
-  C v + g, M^-1) at the same states: the part of the controller step that a faster law
-  cannot remove;
+- the Pinocchio terms of the controller's model alone (``RobotModel.rigid_body_terms``:
+  kinematics, Jacobian, J-dot v, C v + g, M^-1) at the same states: the part of the
+  controller step that a faster law cannot remove;
 - whole table_press runs on one core: the real-time factor (simulated / wall time), best
   of 3.
 
@@ -20,7 +20,6 @@ import json
 import time
 
 import numpy as np
-import pinocchio as pin
 import pybullet
 from threadpoolctl import threadpool_limits
 
@@ -38,8 +37,6 @@ def step_latencies(kind: str, samples: int = 5000) -> dict[str, float]:
     controller.reset()
     control, physics, sensing, dynamics = [], [], [], []
     model = setup.model
-    pinocchio_model, data, frame = model.model, model.model.createData(), model.task_frame_id
-    frame_axes, zero = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED, np.zeros(model.nv)
     for k in range(samples):
         t = k * spec.dt
         q, v = world.read_state()
@@ -48,13 +45,7 @@ def step_latencies(kind: str, samples: int = 5000) -> dict[str, float]:
         torque = controller.step(t, q, v, reference, measurement)
         control.append(time.perf_counter() - start)
         start = time.perf_counter()
-        pin.forwardKinematics(pinocchio_model, data, q, v, zero)
-        pin.computeJointJacobians(pinocchio_model, data)
-        pin.updateFramePlacement(pinocchio_model, data, frame)
-        pin.getFrameJacobian(pinocchio_model, data, frame, frame_axes)
-        pin.getFrameClassicalAcceleration(pinocchio_model, data, frame, frame_axes)
-        pin.nonLinearEffects(pinocchio_model, data, q, v)
-        pin.computeMinverse(pinocchio_model, data, q)
+        model.rigid_body_terms(q, v)
         dynamics.append(time.perf_counter() - start)
         pybullet.setJointMotorControlArray(
             world.body, world.arm_indices, pybullet.TORQUE_CONTROL, forces=torque.tolist(),
@@ -102,7 +93,7 @@ def main() -> None:
         line = (
             f"{kind:>10}: controller step {row['controller_step_us']:.1f} us, physics step "
             f"{row['physics_step_us']:.1f} us, state+sensor read "
-            f"{row['state_and_sensor_read_us']:.1f} us (Pinocchio calls alone "
+            f"{row['state_and_sensor_read_us']:.1f} us (Pinocchio terms alone "
             f"{row['pinocchio_calls_us']:.1f} us)"
         )
         if "table_press_realtime_factor" in row:

@@ -7,7 +7,8 @@ included) and the torque limits fused into one Numba kernel, Pinocchio's calls u
 - it checks the kernel against :class:`~unified_ic.controllers.ArmController` on states
   along a ``table_press`` run with the impedance controller (largest torque difference);
 - it times both, median over those states, in the same process: the NumPy step, and
-  Pinocchio's calls (those of :meth:`RobotModel.compute`) followed by the kernel.
+  Pinocchio's terms (:meth:`RobotModel.rigid_body_terms`, as in ``compute``) followed by
+  the kernel.
 
 It covers the regular path only (the Λ bound not active, rotation errors below pi), which
 is all a table_press run visits; it is a measurement for a design decision, not a feature.
@@ -21,7 +22,6 @@ import sys
 import time
 
 import numpy as np
-import pinocchio as pin
 from threadpoolctl import threadpool_limits
 
 from unified_ic.scenarios.build import build_scenario
@@ -56,7 +56,6 @@ def _impedance_torque(  # pragma: no cover - compiled
     torque_limit, previous, rate_step,
 ):  # fmt: skip
     """The impedance law with M_d = Lambda, the null-space posture torque and the limits."""
-    inverse_mass = np.triu(inverse_mass) + np.triu(inverse_mass, 1).T  # Pinocchio: upper part
     inverse_inertia = jacobian @ inverse_mass @ jacobian.T
     inertia = np.linalg.inv(inverse_inertia)
     error = np.empty(6)
@@ -86,8 +85,6 @@ def main() -> None:
         np.ascontiguousarray(target.damping),
     )
     rate_step = limits.rate * spec.dt
-    pinocchio_model, data, frame = model.model, model.model.createData(), model.task_frame_id
-    axes, zero = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED, np.zeros(model.nv)
     world.reset()
     arm.reset()
     numpy_times, compiled_times, difference = [], [], 0.0
@@ -102,16 +99,11 @@ def main() -> None:
             numpy_times.append(time.perf_counter() - start)
             if previous is not None:
                 start = time.perf_counter()
-                pin.forwardKinematics(pinocchio_model, data, q, v, zero)
-                pin.computeJointJacobians(pinocchio_model, data)
-                pose = pin.updateFramePlacement(pinocchio_model, data, frame).homogeneous[:3]
-                jacobian = pin.getFrameJacobian(pinocchio_model, data, frame, axes)
-                bias = pin.getFrameClassicalAcceleration(pinocchio_model, data, frame, axes)
+                pose, jacobian, bias, nonlinear, inverse_mass = model.rigid_body_terms(q, v)
                 compiled = _impedance_torque(
-                    jacobian, pin.computeMinverse(pinocchio_model, data, q),
-                    pin.nonLinearEffects(pinocchio_model, data, q, v), bias.vector, pose,
-                    reference.position, jacobian @ v, reference.velocity,
-                    reference.acceleration, stiffness, damping, q, v, nullspace.posture,
+                    jacobian, inverse_mass, nonlinear, bias, pose, reference.position,
+                    jacobian @ v, reference.velocity, reference.acceleration, stiffness,
+                    damping, q, v, nullspace.posture,
                     nullspace.stiffness, nullspace.damping, limits.torque, previous, rate_step,
                 )  # fmt: skip
                 compiled_times.append(time.perf_counter() - start)

@@ -48,11 +48,20 @@ def test_metrics_of_a_known_log():
     # away from the switches the torque does not change
     assert summary["median_torque_step_in_contact_Nm"] == 0.0
     assert summary["p99_torque_step_in_contact_Nm"] == 0.0
-    ramp = _log(8001)
-    ramp["tau_raw"][:, 1] = 0.01 * np.arange(8001)  # 0.01 N m per sample on top
-    steps = summarize(SPEC, ramp, diverged=False, wall_time=2.0)
-    assert steps["median_torque_step_in_contact_Nm"] == pytest.approx(0.01)
-    assert steps["p99_torque_step_in_contact_Nm"] == pytest.approx(0.01)
+    # on top: 0.01 N m per sample everywhere, 0.5 N m per sample more before the contact,
+    # and a 2 N m step into every admittance -> impedance switch; only the first counts
+    steps = _log(8001)
+    t, tau = steps["t"], steps["tau_raw"]
+    tau[:, 1] = 0.01 * np.arange(8001)
+    tau[:, 2] = 0.5 * np.minimum(np.arange(8001), round(4.0 / SPEC.dt))
+    back = np.zeros(8001)
+    back[1:] = (steps["mode"][:-1] == 1) & (steps["mode"][1:] == 0)
+    assert back[t >= 4.0].sum() == 201  # one per 20 ms period in the contact, 4 s to 8 s
+    tau[:, 3] = 2.0 * np.cumsum(back)
+    ordinary = summarize(SPEC, steps, diverged=False, wall_time=2.0)
+    assert ordinary["max_torque_jump_back_Nm"] == pytest.approx(2.0)
+    assert ordinary["median_torque_step_in_contact_Nm"] == pytest.approx(0.01)
+    assert ordinary["p99_torque_step_in_contact_Nm"] == pytest.approx(0.01)
     assert summary["realtime_factor"] == pytest.approx(8.0 / 2.0)
     assert summary["in_contact"] is True and summary["stable"] is False  # 1.4 N > 0.5 N, 10 %
     assert verdict(summary) == "oscillating"

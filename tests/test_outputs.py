@@ -123,6 +123,14 @@ def test_output_problem_names_what_is_wrong(tmp_path):
     assert output_problem(tmp_path / "dir.png", directory=True) is None
     assert output_problem(tmp_path / "new" / "x.png", directory=False) is None
     assert output_problem(tmp_path / "file", directory=False) is None  # replaced
+    (tmp_path / "dangling").symlink_to(tmp_path / "nowhere" / "deeper")
+    assert "broken symbolic link" in output_problem(tmp_path / "dangling" / "x", directory=True)
+    # through a folder that does not exist yet and back: fine, and written where it points
+    assert output_problem(tmp_path / "new" / ".." / "run", directory=True) is None
+    with atomic_directory(tmp_path / "new" / ".." / "run") as staging:
+        (staging / "y.txt").write_text("y")
+    assert (tmp_path / "run" / "y.txt").read_text() == "y" and not (tmp_path / "new").exists()
+    assert not (tmp_path / "nowhere").exists()
 
 
 def test_unwritable_place_fails_before_any_work(tmp_path):

@@ -135,6 +135,18 @@ def test_task_inertia_matches_the_forward_dynamics_response(panda, rng):
         np.testing.assert_allclose(d.task_inertia @ response, np.eye(6), atol=1e-9)
 
 
+def test_rigid_body_terms_are_those_of_compute(panda, rng):
+    q, v = random_state(panda, rng)
+    pose, jacobian, bias, nonlinear, inverse = panda.rigid_body_terms(q, v)
+    d = panda.compute(q, v)
+    pairs = [(pose, d.pose), (jacobian, d.jacobian), (bias, d.jacobian_dot_v),
+             (nonlinear, d.nonlinear_effects), (inverse, d.mass_matrix_inverse)]  # fmt: skip
+    for mine, theirs in pairs:
+        np.testing.assert_array_equal(mine, theirs)
+    np.testing.assert_array_equal(inverse, inverse.T)
+    np.testing.assert_allclose(inverse @ d.mass_matrix, np.eye(panda.nv), atol=1e-9)
+
+
 def test_joint_space_terms_are_pinocchios(panda, rng):
     q, v = random_state(panda, rng)
     d = panda.compute(q, v)

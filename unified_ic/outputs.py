@@ -38,7 +38,6 @@ def output_problem(target: Path, *, directory: bool) -> str | None:
     target = Path(target)
     if not str(target) or target.name in ("", ".", ".."):
         return "expected a path ending in a file or folder name"
-    target = _normalized(target)
     if directory and target.exists() and Path.cwd().resolve().is_relative_to(target.resolve()):
         return "it contains the current folder, which the output would replace"
     if directory and target.exists() and not target.is_dir():
@@ -54,10 +53,13 @@ def output_problem(target: Path, *, directory: bool) -> str | None:
 
 
 def _normalized(target: Path) -> Path:
-    """``target`` absolute, with its parent resolved (``new/../x`` is ``x``; a symbolic link
-    as the target itself is kept)."""
-    target = Path(target)
-    return Path(os.path.realpath(target.parent)) / target.name
+    """``target`` absolute. A parent that is not an existing folder yet loses its ``..`` by
+    lexical normalization (``new/../x`` is ``x``, where making ``new/..`` would fail); an
+    existing parent is kept as the system resolves it (symbolic links included)."""
+    target = Path(target).absolute()
+    if target.parent.is_dir():
+        return target
+    return Path(os.path.normpath(target.parent)) / target.name
 
 
 def _nearest_existing_folder(path: Path) -> Path:

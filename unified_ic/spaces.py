@@ -82,7 +82,7 @@ class EuclideanSpace(TaskSpace):
     def __eq__(self, other: object) -> bool:
         """No state: equal to any Euclidean space of the same dimension."""
         return (
-            isinstance(other, EuclideanSpace)
+            isinstance(other, EuclideanSpace)  # for the type checker; the next test decides
             and type(other) is type(self)
             and other.dimension == self.dimension
         )

@@ -53,11 +53,18 @@ def _raise_terminated(signum: int, frame: FrameType | None) -> None:
 
 @contextmanager
 def _terminate_cleanly() -> Iterator[None]:
-    """SIGTERM unwinds the command (and runs its clean-ups) while the block runs."""
+    """SIGTERM unwinds the command (and runs its clean-ups) while the block runs.
+
+    Left as it is from another thread than the main one (only that one can set handlers), when
+    SIGTERM is ignored (the parent asked for that), or when its handler is not Python's."""
     if threading.current_thread() is not threading.main_thread():
-        yield  # signal handlers can only be set from the main thread
+        yield
         return
-    previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    previous = signal.getsignal(signal.SIGTERM)
+    if previous is signal.SIG_IGN or previous is None:
+        yield
+        return
+    signal.signal(signal.SIGTERM, _raise_terminated)
     try:
         yield
     finally:

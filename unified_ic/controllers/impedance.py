@@ -126,6 +126,4 @@ class ImpedanceController(InteractionController):
         measurement: WrenchMeasurement,
     ) -> FloatArray:
         """Commanded task force [N]."""
-        return self.force_from_errors(
-            state, reference, measurement, *self.space.errors(state, reference)
-        )
+        return self.force(state, reference, measurement)

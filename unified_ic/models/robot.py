@@ -174,15 +174,17 @@ class RobotModel(TaskModel):
         mass = symmetrize_upper(pin.crba(model, lazy, q))  # a no-op where both triangles are set
         return mass, pin.computeGeneralizedGravity(model, lazy, q)
 
-    def compute(self, q: FloatArray, v: FloatArray) -> TaskSpaceDynamics:
-        r"""Task pose, Jacobian, :math:`\dot J v`, :math:`M^{-1}`, C v + g and Lambda
-        (M and g on demand).
+    def rigid_body_terms(
+        self, q: FloatArray, v: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+        r"""Pinocchio's part of :meth:`compute`: the task frame's pose ``[R | p]`` (3 x 4), its
+        Jacobian :math:`J` (world-aligned), :math:`\dot J v` (classical), :math:`C v + g` and
+        :math:`M^{-1}` (symmetric), fresh arrays; without the task inertia."""
+        return self._rigid_body_terms(self._check("q", q, self.nq), self._check("v", v, self.nv))
 
-        The arrays returned are fresh (Pinocchio's bindings copy out of ``data``): a later
-        call does not change them.
-        """
-        q = self._check("q", q, self.nq)
-        v = self._check("v", v, self.nv)
+    def _rigid_body_terms(
+        self, q: FloatArray, v: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
         model, data, frame = self.model, self.data, self.task_frame_id
         pin.forwardKinematics(model, data, q, v, self._zero)
         pin.computeJointJacobians(model, data)
@@ -193,6 +195,18 @@ class RobotModel(TaskModel):
         inverse = pin.computeMinverse(model, data, q)
         if self._minverse_upper_only:
             symmetrize_upper(inverse)
+        return pose, jacobian, bias, nonlinear, inverse
+
+    def compute(self, q: FloatArray, v: FloatArray) -> TaskSpaceDynamics:
+        r"""Task pose, Jacobian, :math:`\dot J v`, :math:`M^{-1}`, C v + g and Lambda
+        (M and g on demand).
+
+        The arrays returned are fresh (Pinocchio's bindings copy out of ``data``): a later
+        call does not change them.
+        """
+        q = self._check("q", q, self.nq)
+        v = self._check("v", v, self.nv)
+        pose, jacobian, bias, nonlinear, inverse = self._rigid_body_terms(q, v)
         # (J M^-1) J^T, as ``jacobian @ inverse @ jacobian.T`` associates
         task_inertia, inverse_inertia, bounded = self._bounded_task_inertia(
             _dot(_dot(jacobian, inverse), jacobian.T)
