@@ -33,6 +33,7 @@ import numpy.typing as npt
 import scipy.linalg
 
 from unified_ic.analysis.hybrid_system import LinearHybridSystem
+from unified_ic.controllers.admittance_filter import discrete_filter
 from unified_ic.controllers.hybrid import impedance_samples
 from unified_ic.controllers.laws import (
     error_acceleration,
@@ -95,16 +96,10 @@ class SampledHybridSystem:
 
     @cached_property
     def _filter(self) -> tuple[FloatArray, FloatArray]:
-        d = self.dimension
         target = self.continuous.target
-        inverse_inertia = np.linalg.inv(self.continuous.desired_inertia)
-        generator = np.zeros((3 * d, 3 * d))
-        generator[:d, d : 2 * d] = np.eye(d)
-        generator[d : 2 * d, :d] = -inverse_inertia @ target.stiffness
-        generator[d : 2 * d, d : 2 * d] = -inverse_inertia @ target.damping
-        generator[d : 2 * d, 2 * d :] = inverse_inertia
-        discrete = scipy.linalg.expm(generator * self.dt)
-        return discrete[: 2 * d, : 2 * d], discrete[: 2 * d, 2 * d :]
+        return discrete_filter(
+            self.continuous.desired_inertia, target.damping, target.stiffness, self.dt
+        )
 
     def _measured(self, xi: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Measured force now and one sample ago, from the state."""

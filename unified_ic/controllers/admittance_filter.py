@@ -12,12 +12,30 @@ from unified_ic.spaces import EuclideanSpace, TaskSpace
 from unified_ic.task import TaskReference
 from unified_ic.validation import FloatArray, check_positive
 
-__all__ = ["AdmittanceFilter"]
+__all__ = ["AdmittanceFilter", "discrete_filter"]
 
 # LAPACK's SPD solve through SciPy, called with positional arguments (lower, overwrite_a,
 # overwrite_b): f2py's keyword handling costs more than the 6 x 6 solve itself.
 _posv = scipy.linalg.lapack.dposv
 _dot = np.dot  # the same BLAS products as ``@``, with less overhead per call
+
+
+def discrete_filter(
+    inertia: FloatArray, damping: FloatArray, stiffness: FloatArray, dt: float
+) -> tuple[FloatArray, FloatArray]:
+    r"""The admittance filter (6) sampled exactly with a zero-order hold of the force:
+    :math:`(e, \dot e)_{k+1} = \Phi\, (e, \dot e)_k + \Gamma F_k` for
+    :math:`M \ddot e + D \dot e + K e = F`. Returns :math:`(\Phi, \Gamma)`, shapes
+    (2d, 2d) and (2d, d), from one matrix exponential."""
+    d = inertia.shape[0]
+    inverse_inertia = np.linalg.inv(inertia)
+    generator = np.zeros((3 * d, 3 * d))
+    generator[:d, d : 2 * d] = np.eye(d)
+    generator[d : 2 * d, :d] = -inverse_inertia @ stiffness
+    generator[d : 2 * d, d : 2 * d] = -inverse_inertia @ damping
+    generator[d : 2 * d, 2 * d :] = inverse_inertia
+    discrete = scipy.linalg.expm(generator * dt)
+    return discrete[: 2 * d, : 2 * d].copy(), discrete[: 2 * d, 2 * d :].copy()
 
 
 class AdmittanceFilter:
@@ -55,16 +73,12 @@ class AdmittanceFilter:
         if self.space.dimension != d:
             raise DimensionError("space", (self.space.dimension,), f"({d},) as the target")
         self._dimension = d
+        self._transition: FloatArray | None
+        self._input: FloatArray | None
         if target.inertia is not None:
-            inverse_inertia = np.linalg.inv(target.inertia)
-            generator = np.zeros((3 * d, 3 * d))
-            generator[:d, d : 2 * d] = np.eye(d)
-            generator[d : 2 * d, :d] = -inverse_inertia @ target.stiffness
-            generator[d : 2 * d, d : 2 * d] = -inverse_inertia @ target.damping
-            generator[d : 2 * d, 2 * d :] = inverse_inertia
-            discrete = scipy.linalg.expm(generator * self.dt)
-            self._transition: FloatArray | None = discrete[: 2 * d, : 2 * d].copy()
-            self._input: FloatArray | None = discrete[: 2 * d, 2 * d :].copy()
+            self._transition, self._input = discrete_filter(
+                target.inertia, target.damping, target.stiffness, self.dt
+            )
         else:
             self._transition = self._input = None
         quarter = 0.25 * self.dt * self.dt
