@@ -3,7 +3,10 @@
 - the controller step (Pinocchio dynamics + the law + torque mapping + limits), median over
   samples of a table_press run, for impedance, admittance and hybrid (n = 0.5), against the
   physics step of the same run (PyBullet's stepSimulation alone), in the same process;
-- the wrist sensor's cost (reaction read, tare, sensor model) per sample;
+- the wrist sensor's cost per sample (tare and rotation of the mount's reaction to the world
+  frame, then the sensor model: delay, noise), apart from the simulator queries that read the
+  joint state, the reaction and the probe's pose (``getJointStates``, ``getLinkState``); the
+  issue's target is controller + sensor below the physics step;
 - the Pinocchio terms of the controller's model alone (``RobotModel.rigid_body_terms``:
   kinematics, Jacobian, J-dot v, C v + g, M^-1) at the same states: the part of the
   controller step that a faster law cannot remove;
@@ -35,7 +38,7 @@ def step_latencies(kind: str, samples: int = 5000) -> dict[str, float]:
     world, controller, motion = setup.world, setup.controller, setup.motion
     world.reset()
     controller.reset()
-    control, physics, sensing, dynamics = [], [], [], []
+    control, physics, querying, sensing, dynamics = [], [], [], [], []
     model = setup.model
     for k in range(samples):
         t = k * spec.dt
@@ -56,15 +59,23 @@ def step_latencies(kind: str, samples: int = 5000) -> dict[str, float]:
         physics.append(time.perf_counter() - start)
         world._samples += 1
         start = time.perf_counter()
-        world._read()
+        reaction, orientation = world._query()  # world._read() in two timed parts
+        querying.append(time.perf_counter() - start)
+        start = time.perf_counter()
+        world._sense(reaction, orientation)
         sensing.append(time.perf_counter() - start)
     world.close()
-    return {
+    row = {
         "controller_step_us": float(np.median(control)) * 1e6,
         "physics_step_us": float(np.median(physics)) * 1e6,
-        "state_and_sensor_read_us": float(np.median(sensing)) * 1e6,
+        "sensor_us": float(np.median(sensing)) * 1e6,
+        "simulator_queries_us": float(np.median(querying)) * 1e6,
         "pinocchio_calls_us": float(np.median(dynamics)) * 1e6,
     }
+    # the per-sample sum against the physics step, sample by sample (median of the ratios)
+    ratio = (np.array(control) + np.array(sensing)) / np.array(physics)
+    row["controller_plus_sensor_over_physics"] = float(np.median(ratio))
+    return row
 
 
 def realtime_factor(kind: str) -> float:
@@ -91,10 +102,11 @@ def main() -> None:
         return
     for kind, row in results.items():
         line = (
-            f"{kind:>10}: controller step {row['controller_step_us']:.1f} us, physics step "
-            f"{row['physics_step_us']:.1f} us, state+sensor read "
-            f"{row['state_and_sensor_read_us']:.1f} us (Pinocchio terms alone "
-            f"{row['pinocchio_calls_us']:.1f} us)"
+            f"{kind:>10}: controller step {row['controller_step_us']:.1f} us (Pinocchio terms "
+            f"alone {row['pinocchio_calls_us']:.1f} us), sensor {row['sensor_us']:.1f} us, "
+            f"physics step {row['physics_step_us']:.1f} us: (controller + sensor) / physics "
+            f"{row['controller_plus_sensor_over_physics']:.2f}; simulator queries "
+            f"{row['simulator_queries_us']:.1f} us"
         )
         if "table_press_realtime_factor" in row:
             line += f"; table_press {row['table_press_realtime_factor']:.1f}x real time"

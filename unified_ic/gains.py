@@ -13,6 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from unified_ic.exceptions import InvalidParameterError
+from unified_ic.kernels import shaped_position_force as _shaped_position_force
 from unified_ic.validation import FloatArray, as_gain_matrix, check_positive
 
 __all__ = [
@@ -198,21 +199,17 @@ class InertiaShapedGains:
     bandwidth: float
     damping_ratio: float = 0.7
     dimension: int = 6
-    _offset_gain: FloatArray = field(init=False, repr=False, compare=False)
-    _rate_gain: FloatArray = field(init=False, repr=False, compare=False)
+    _offset_gain: float = field(init=False, repr=False, compare=False)
+    _rate_gain: float = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         check_positive("bandwidth", self.bandwidth)
         check_positive("damping_ratio", self.damping_ratio)
         if int(self.dimension) != self.dimension or self.dimension < 1:
             raise InvalidParameterError("dimension", self.dimension, "an integer >= 1")
-        # omega^2 and 2 zeta omega as 0-d arrays: the same products, without converting a
-        # Python float every sample
         omega = self.bandwidth
-        object.__setattr__(self, "_offset_gain", np.array(omega * omega, dtype=float))
-        object.__setattr__(
-            self, "_rate_gain", np.array(2.0 * self.damping_ratio * omega, dtype=float)
-        )
+        object.__setattr__(self, "_offset_gain", float(omega * omega))
+        object.__setattr__(self, "_rate_gain", float(2.0 * self.damping_ratio * omega))
 
     def matrices(self, task_inertia: FloatArray) -> tuple[FloatArray, FloatArray]:
         r""":math:`(K_p, K_v)` for the task inertia :math:`\Lambda` (d x d)."""
@@ -222,5 +219,8 @@ class InertiaShapedGains:
     def force(
         self, task_inertia: FloatArray, offset: FloatArray, error_rate: FloatArray
     ) -> FloatArray:
-        r""":math:`\Lambda (\omega^2\, \mathrm{offset} - 2\zeta\omega \dot e)` [N], one product."""
-        return _dot(task_inertia, self._offset_gain * offset - self._rate_gain * error_rate)
+        r""":math:`\Lambda (\omega^2\, \mathrm{offset} - 2\zeta\omega \dot e)` [N], in one
+        compiled call (:func:`~unified_ic.kernels.shaped_position_force`)."""
+        return _shaped_position_force(
+            task_inertia, self._offset_gain, offset, self._rate_gain, error_rate
+        )

@@ -10,7 +10,10 @@ coordinates :math:`e = x \ominus x_0` and, for the admittance filter, for the po
   the 6-D error :math:`(p - p_0,\; \log(R R_0^T))`: translation and rotation vector, both in
   world axes. Velocities are twists :math:`(v, \omega)` in world axes (the
   ``LOCAL_WORLD_ALIGNED`` Jacobian's); the error rate is taken as :math:`\dot e = V - V_0`,
-  exact for the translation and to first order in the rotation error.
+  exact for the translation and to first order in the rotation error. The SO(3) maps are
+  compiled kernels (:func:`~unified_ic.kernels.pose_difference`,
+  :func:`~unified_ic.kernels.pose_retract`); the tests check them against Pinocchio's
+  ``log3`` and ``exp3``.
 
 These two hold no state: spaces of the same kind and dimension are equal, so that a controller
 may form an error once per sample and hand it to another controller on an equal space.
@@ -22,9 +25,10 @@ from abc import ABC, abstractmethod
 from typing import TYPE_CHECKING
 
 import numpy as np
-import pinocchio as pin
 
 from unified_ic.exceptions import DimensionError
+from unified_ic.kernels import pose_difference as _pose_difference
+from unified_ic.kernels import pose_retract as _pose_retract
 from unified_ic.validation import FloatArray
 
 if TYPE_CHECKING:
@@ -32,10 +36,6 @@ if TYPE_CHECKING:
 
 __all__ = ["EuclideanSpace", "PoseSpace", "TaskSpace", "pose_array"]
 
-# Pinocchio's SO(3) maps, looked up once (the pose space calls them every sample).
-_log3 = pin.log3
-_exp3 = pin.exp3
-_dot = np.dot
 _POSE_SHAPE = (3, 4)
 
 
@@ -110,16 +110,10 @@ class PoseSpace(TaskSpace):
     def difference(self, position: FloatArray, reference: FloatArray) -> FloatArray:
         if position.shape != _POSE_SHAPE or reference.shape != _POSE_SHAPE:
             raise DimensionError("pose", position.shape, "(3, 4) arrays [R | p]")
-        error = np.empty(6)
-        error[:3] = (position - reference)[:, 3]  # one operation on the whole (3, 4) arrays
-        error[3:] = _log3(position[:, :3] @ reference[:, :3].T)
-        return error
+        return _pose_difference(position, reference)
 
     def retract(self, reference: FloatArray, error: FloatArray) -> FloatArray:
-        # exp(e_r) [R_0 | p_0] gives exp(e_r) R_0 in one product (its last column is replaced)
-        pose: FloatArray = _dot(_exp3(error[3:]), reference)
-        pose[:, 3] = reference[:, 3] + error[:3]
-        return pose
+        return _pose_retract(reference, error)
 
     def translation(self, position: FloatArray) -> FloatArray:
         return position[:, 3]

@@ -4,20 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.linalg
-import scipy.linalg.lapack
 
 from unified_ic.exceptions import DimensionError
 from unified_ic.gains import TargetImpedance
+from unified_ic.kernels import trapezoid_step as _trapezoid_step
 from unified_ic.spaces import EuclideanSpace, TaskSpace
 from unified_ic.task import TaskReference
 from unified_ic.validation import FloatArray, check_positive
 
 __all__ = ["AdmittanceFilter", "discrete_filter"]
-
-# LAPACK's SPD solve through SciPy, called with positional arguments (lower, overwrite_a,
-# overwrite_b): f2py's keyword handling costs more than the 6 x 6 solve itself.
-_posv = scipy.linalg.lapack.dposv
-_dot = np.dot  # the same BLAS products as ``@``, with less overhead per call
 
 
 def discrete_filter(
@@ -83,13 +78,9 @@ class AdmittanceFilter:
             self._transition = self._input = None
         quarter = 0.25 * self.dt * self.dt
         self._trapezoid = 0.5 * self.dt * target.damping + quarter * target.stiffness
-        # the same matrix in Fortran order: M +/- it is then Fortran-ordered when M is (as
-        # Lambda from LAPACK), and the solve factors M + it in place instead of copying it
-        self._trapezoid_fortran = np.asfortranarray(self._trapezoid)
         # sample-period factors as 0-d arrays: the same products as with Python floats,
         # without converting one every sample
         self._dt = np.array(self.dt)
-        self._half_dt = np.array(0.5 * self.dt)
         self._half_dt_squared = np.array(0.5 * self.dt * self.dt)
         self._position: FloatArray = np.zeros(d)
         self._velocity: FloatArray = np.zeros(d)
@@ -134,18 +125,17 @@ class AdmittanceFilter:
         else:
             if model_inertia is None:
                 raise DimensionError("model_inertia", (0,), "the model's task inertia")
-            # (M + dt/2 D + dt^2/4 K) de+ = (M - dt/2 D - dt^2/4 K) de + dt (F - K e)
-            left = model_inertia + self._trapezoid_fortran
-            # M - (...) in C order, as M - self._trapezoid gives it (the order of the matrix
-            # picks the BLAS kernel, hence the rounding); formed in Fortran order and copied,
-            # which is faster than numpy's loop over mixed orders
-            rhs = _dot((model_inertia - self._trapezoid_fortran).copy(), error_rate)
-            rhs += self._dt * (wrench_ext - _dot(self.target.stiffness, error))
-            new_rate, info = _posv(left, rhs, 0, 1, 0)[1:]  # left is scratch: overwrite it
-            if info != 0:  # not positive definite: fall back to a general solve
-                new_rate = np.linalg.solve(model_inertia + self._trapezoid, rhs)
-            error = error + self._half_dt * (error_rate + new_rate)
-            error_rate = new_rate
+            # (M + dt/2 D + dt^2/4 K) de+ = (M - dt/2 D - dt^2/4 K) de + dt (F - K e), and
+            # e+ = e + dt/2 (de + de+): one compiled call
+            error, error_rate = _trapezoid_step(
+                model_inertia,
+                self._trapezoid,
+                self.target.stiffness,
+                error,
+                error_rate,
+                wrench_ext,
+                self.dt,
+            )
         velocity, acceleration = reference.velocity, reference.acceleration
         # any() of the lists: a tenth of the cost of ndarray.any() on 6 values
         if any(velocity.tolist()) or any(acceleration.tolist()):

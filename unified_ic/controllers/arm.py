@@ -32,6 +32,8 @@ import numpy.typing as npt
 
 from unified_ic.controllers.base import InteractionController
 from unified_ic.exceptions import DimensionError, InvalidParameterError
+from unified_ic.kernels import arm_torque as _arm_torque
+from unified_ic.kernels import saturate as _saturate
 from unified_ic.models.base import TaskSpaceDynamics
 from unified_ic.models.robot import RobotModel
 from unified_ic.spaces import pose_array
@@ -39,8 +41,6 @@ from unified_ic.task import TaskReference, TaskState, WrenchMeasurement
 from unified_ic.validation import FloatArray, as_vector
 
 __all__ = ["ArmController", "NullspacePosture", "TorqueLimits"]
-
-_dot = np.dot  # the same BLAS products as ``@``, with less overhead per call
 
 
 @dataclass(frozen=True, eq=False, init=False)
@@ -88,7 +88,6 @@ class TorqueLimits:
 
     torque: FloatArray
     rate: FloatArray | None
-    _lower: FloatArray = field(repr=False)
     _step: list[Any] = field(repr=False)
 
     def __init__(self, torque: npt.ArrayLike, rate: npt.ArrayLike | None = None) -> None:
@@ -97,10 +96,7 @@ class TorqueLimits:
             raise InvalidParameterError("torque_limit", torque, "values > 0 (inf: no limit)")
         limit.setflags(write=False)
         object.__setattr__(self, "torque", limit)
-        lower = -limit
-        lower.setflags(write=False)
-        object.__setattr__(self, "_lower", lower)
-        object.__setattr__(self, "_step", [float("nan"), None])  # (dt, rate * dt) of last call
+        object.__setattr__(self, "_step", [float("nan"), None])  # (dt, packed limits) of last call
         if rate is None:
             object.__setattr__(self, "rate", None)
         else:
@@ -113,14 +109,27 @@ class TorqueLimits:
     def apply(self, torque: FloatArray, previous: FloatArray | None, dt: float) -> FloatArray:
         """Saturate ``torque`` [N m]: its rate against ``previous`` (if given), then its
         magnitude; ``dt`` is the sample period [s]. Returns a new array."""
-        torque = np.asarray(torque, dtype=float)
-        if previous is not None and self.rate is not None:
-            cache = self._step
-            if cache[0] != dt:
-                cache[0], cache[1] = dt, self.rate * dt
-            step = cache[1]
-            torque = torque.clip(previous - step, previous + step)
-        return torque.clip(self._lower, self.torque)
+        torque = np.ascontiguousarray(torque, dtype=float)
+        limited, _ = _saturate(
+            torque,
+            torque if previous is None else np.ascontiguousarray(previous, dtype=float),
+            previous is not None,
+            self.packed(dt),
+        )
+        return limited
+
+    def packed(self, dt: float) -> FloatArray:
+        r"""The limits as the compiled kernels take them: a (2, n) array of
+        :math:`\tau_{max}` and the rate step :math:`\dot\tau_{max} \Delta t` (``inf``
+        without a rate limit) for the sample period ``dt`` [s]."""
+        cache = self._step
+        if cache[0] != dt:
+            step = np.full(self.torque.size, np.inf) if self.rate is None else self.rate * dt
+            packed = np.vstack([self.torque, step])
+            packed.setflags(write=False)
+            cache[0], cache[1] = dt, packed
+        packed_limits: FloatArray = cache[1]
+        return packed_limits
 
 
 class ArmController:
@@ -161,6 +170,12 @@ class ArmController:
         self.nullspace = nullspace
         self.limits = limits
         self.dt = controller.dt
+        # the posture PD and the limits packed for the compiled torque kernel: zero gains
+        # without posture control, infinite limits without saturation
+        self._posture = np.zeros((3, model.nv))
+        if nullspace is not None:
+            self._posture[:] = (nullspace.posture, nullspace.stiffness, nullspace.damping)
+        self._limits = np.full((2, model.nv), np.inf) if limits is None else limits.packed(self.dt)
         self.reset()
 
     def reset(self) -> None:
@@ -179,9 +194,10 @@ class ArmController:
         pose = dynamics.pose
         if pose is None:  # a model that gives no 3 x 4 pose
             pose = pose_array(np.asarray(dynamics.rotation), dynamics.position)
-        state = TaskState(
-            pose, _dot(dynamics.jacobian, v), dynamics.task_inertia, dynamics.task_inertia_inverse
-        )
+        twist = dynamics.task_velocity
+        if twist is None:
+            twist = np.dot(dynamics.jacobian, v)
+        state = TaskState(pose, twist, dynamics.task_inertia, dynamics.task_inertia_inverse)
         return state, dynamics
 
     def step(
@@ -195,27 +211,25 @@ class ArmController:
         """Joint torques [N m] for the sample at time ``t`` [s]."""
         state, dynamics = self.task_state(q, v)
         force = self.controller.step(t, state, reference, measurement)
-        jacobian, inertia = dynamics.jacobian, dynamics.task_inertia
-        if self.nullspace is None:
-            task = force - _dot(inertia, dynamics.jacobian_dot_v)
-            torque: FloatArray = _dot(jacobian.T, task) + dynamics.nonlinear_effects
-        else:
-            # J^T (F - Lambda dJ v) + N tau_0 with N tau_0 = tau_0 - J^T Lambda J M^-1 tau_0:
-            # one product with J^T for both
-            posture = self.nullspace.torque(q, v)
-            task = force - _dot(
-                inertia,
-                dynamics.jacobian_dot_v
-                + _dot(jacobian, _dot(dynamics.mass_matrix_inverse, posture)),
-            )
-            torque = _dot(jacobian.T, task) + dynamics.nonlinear_effects + posture
+        previous = self._previous
+        # the torque mapping with the null-space posture torque, then the limits: one call
+        raw, torque, saturated = _arm_torque(
+            force,
+            dynamics.jacobian,
+            dynamics.task_inertia,
+            dynamics.jacobian_dot_v,
+            dynamics.mass_matrix_inverse,
+            dynamics.nonlinear_effects,
+            q,
+            v,
+            self._posture,
+            q if previous is None else previous,
+            previous is not None,
+            self._limits,
+        )
         self.last_dynamics = dynamics
         self.last_task_force = force
-        self.last_raw_torque = torque
-        if self.limits is not None:
-            limited = self.limits.apply(torque, self._previous, self.dt)
-            # as lists: a tenth of the cost of (limited != torque).any() on 7 values
-            self.saturated = limited.tolist() != torque.tolist()
-            torque = limited
+        self.last_raw_torque = raw
+        self.saturated = saturated and self.limits is not None
         self._previous = torque
         return torque

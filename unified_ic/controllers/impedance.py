@@ -12,13 +12,12 @@ from unified_ic.controllers.laws import (
 )
 from unified_ic.exceptions import DimensionError
 from unified_ic.gains import TargetImpedance
+from unified_ic.kernels import inertial_impedance_force as _inertial_impedance_force
 from unified_ic.spaces import EuclideanSpace, TaskSpace
 from unified_ic.task import TaskReference, TaskState, WrenchMeasurement
 from unified_ic.validation import FloatArray
 
 __all__ = ["ImpedanceController"]
-
-_dot = np.dot  # the same BLAS products as ``@``, with less overhead per call
 
 
 class ImpedanceController(InteractionController):
@@ -30,8 +29,9 @@ class ImpedanceController(InteractionController):
 
     With :math:`M_d = \Lambda` (``target.inertia is None``, or equal to the model's inertia as
     in the paper's case study, :math:`M_d = \hat m`) the measured force drops out, and the
-    law is evaluated as :math:`\Lambda \ddot x_0 - D_d \dot e - K_d e` (the test of the
-    controllers checks it against :func:`~unified_ic.controllers.laws.impedance_force`).
+    law is evaluated as :math:`\Lambda \ddot x_0 - D_d \dot e - K_d e` in one compiled call
+    (:func:`~unified_ic.kernels.inertial_impedance_force`; the test of the controllers checks
+    it against :func:`~unified_ic.controllers.laws.impedance_force`).
 
     Args:
         target: Desired impedance (2).
@@ -80,10 +80,14 @@ class ImpedanceController(InteractionController):
         this controller's space (the hybrid controller forms them once per sample)."""
         if self._inverse_inertia is None:  # M_d = Lambda: (3) needs no measured force
             target = self.target
-            force = _dot(state.inertia, reference.acceleration)
-            force -= _dot(target.damping, error_rate)
-            force -= _dot(target.stiffness, error)
-            return force
+            return _inertial_impedance_force(
+                state.inertia,
+                reference.acceleration,
+                target.damping,
+                error_rate,
+                target.stiffness,
+                error,
+            )
         return impedance_force(
             error,
             error_rate,

@@ -44,6 +44,7 @@ import numpy.typing as npt
 import scipy.linalg.lapack
 
 from unified_ic.exceptions import InvalidParameterError
+from unified_ic.kernels import regular_task_inertia
 from unified_ic.validation import FloatArray
 
 __all__ = [
@@ -54,8 +55,6 @@ __all__ = [
 ]
 
 # LAPACK through SciPy, called with positional arguments (keywords cost f2py 0.2 us a call).
-_potrf = scipy.linalg.lapack.dpotrf  # (a) -> (upper factor U, A = U^T U, info)
-_potrs = scipy.linalg.lapack.dpotrs  # (U, b) -> (A^-1 b, info)
 _syevd = scipy.linalg.lapack.dsyevd  # (a) -> (eigenvalues ascending, eigenvectors, info)
 
 
@@ -83,7 +82,8 @@ class TaskInertiaBound:
       however close the arm is to a singularity.
 
     Cost in the regular case: two Cholesky factorizations (one of :math:`J M^{-1} J^T - B^{-1}`,
-    which succeeds exactly when :math:`\Lambda \prec B`) and one triangular solve; a symmetric
+    which succeeds exactly when :math:`\Lambda \prec B`) and the inverse from the second, in
+    one compiled call (:func:`~unified_ic.kernels.regular_task_inertia`); a symmetric
     eigendecomposition only where the bound is active.
 
     Args:
@@ -101,10 +101,10 @@ class TaskInertiaBound:
         values.setflags(write=False)
         self.bound: FloatArray = values
         root = np.sqrt(values)
-        self._inverse_bound = np.diag(1.0 / values)  # B^-1
+        self.inverse_diagonal: FloatArray = 1.0 / values  # B^-1 = diag(1 / b)
+        self.inverse_diagonal.setflags(write=False)
         self._scale = np.outer(root, root)  # B^1/2 X B^1/2 = X * scale (elementwise)
         self._unscale = 1.0 / self._scale
-        self._identity = np.eye(values.size)
 
     @classmethod
     def for_pose(cls, mass: float, inertia: float) -> TaskInertiaBound:
@@ -122,19 +122,16 @@ class TaskInertiaBound:
 
         Args:
             inverse_inertia: :math:`J M^{-1} J^T`, symmetric positive semi-definite
-                (only its upper triangle is read on the regular path).
+                (only its lower triangle is read on the regular path).
 
         Returns:
             ``(Lambda, Lambda^-1, bounded)``: the task inertia, its inverse (``inverse_inertia``
             itself when the bound is not active, else the floored matrix) and whether the bound
             was active.
         """
-        if _potrf(inverse_inertia - self._inverse_bound)[1] == 0:  # A - B^-1 > 0: Lambda < B
-            factor, info = _potrf(inverse_inertia)
-            if info == 0:
-                inertia, info = _potrs(factor, self._identity)
-                if info == 0:
-                    return inertia, inverse_inertia, False
+        inertia, regular = regular_task_inertia(inverse_inertia, self.inverse_diagonal)
+        if regular:  # A - B^-1 > 0: Lambda < B
+            return inertia, inverse_inertia, False
         scaled = inverse_inertia * self._scale
         eigenvalues, vectors, info = _syevd(scaled)
         if info != 0:  # LAPACK did not converge (not seen on finite input): the slow path
@@ -189,6 +186,8 @@ class TaskSpaceDynamics:
             views of it); ``None`` otherwise.
         inertia_bounded: Whether :math:`\Lambda` was capped by the model's
             :class:`TaskInertiaBound` (a posture near a singularity).
+        task_velocity: The task twist :math:`J \dot q`, shape (m,), if the model formed it
+            (``None``: form it from :attr:`jacobian`).
     """
 
     def __init__(
@@ -205,6 +204,7 @@ class TaskSpaceDynamics:
         configuration: FloatArray,
         pose: FloatArray | None = None,
         inertia_bounded: bool = False,
+        task_velocity: FloatArray | None = None,
     ) -> None:
         self.position = position
         self.rotation = rotation
@@ -218,6 +218,7 @@ class TaskSpaceDynamics:
         self.configuration = configuration
         self.pose = pose
         self.inertia_bounded = inertia_bounded
+        self.task_velocity = task_velocity
 
     @cached_property
     def _joint_terms(self) -> tuple[FloatArray, FloatArray]:

@@ -9,6 +9,7 @@ import numpy as np
 import pinocchio as pin
 
 from unified_ic.exceptions import DimensionError, InvalidParameterError, UnknownNameError
+from unified_ic.kernels import task_inertia_terms as _task_inertia_terms
 from unified_ic.models.base import (
     TaskInertiaBound,
     TaskModel,
@@ -23,7 +24,6 @@ if TYPE_CHECKING:  # the robots package imports this module
 __all__ = ["HOME_INERTIA_FACTOR", "RobotModel"]
 
 _WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-_dot = np.dot  # the same BLAS products as ``@``, with less overhead per call
 
 #: Default bound on the task inertia, as a multiple of the home posture's largest apparent mass
 #: and rotational inertia (see :class:`~unified_ic.models.TaskInertiaBound`). On the Panda:
@@ -117,6 +117,7 @@ class RobotModel(TaskModel):
         )
         self.task_inertia_bound = TaskInertiaBound.for_pose(mass, rotational)
         self._bounded_task_inertia = self.task_inertia_bound.task_inertia
+        self._inverse_bound = self.task_inertia_bound.inverse_diagonal
         self._joint_terms = self.joint_terms
 
     @property
@@ -198,8 +199,8 @@ class RobotModel(TaskModel):
         return pose, jacobian, bias, nonlinear, inverse
 
     def compute(self, q: FloatArray, v: FloatArray) -> TaskSpaceDynamics:
-        r"""Task pose, Jacobian, :math:`\dot J v`, :math:`M^{-1}`, C v + g and Lambda
-        (M and g on demand).
+        r"""Task pose, Jacobian, :math:`\dot J v`, :math:`M^{-1}`, C v + g, Lambda and the
+        task twist :math:`J v` (M and g on demand).
 
         The arrays returned are fresh (Pinocchio's bindings copy out of ``data``): a later
         call does not change them.
@@ -207,10 +208,13 @@ class RobotModel(TaskModel):
         q = self._check("q", q, self.nq)
         v = self._check("v", v, self.nv)
         pose, jacobian, bias, nonlinear, inverse = self._rigid_body_terms(q, v)
-        # (J M^-1) J^T, as ``jacobian @ inverse @ jacobian.T`` associates
-        task_inertia, inverse_inertia, bounded = self._bounded_task_inertia(
-            _dot(_dot(jacobian, inverse), jacobian.T)
+        # J M^-1 J^T, Lambda where it is below the bound, and J v, in one compiled call
+        inverse_inertia, task_inertia, twist, regular = _task_inertia_terms(
+            jacobian, inverse, v, self._inverse_bound
         )
+        bounded = not regular
+        if bounded:  # near a singularity (or a model that is not positive definite)
+            task_inertia, inverse_inertia, bounded = self._bounded_task_inertia(inverse_inertia)
         return TaskSpaceDynamics(
             pose[:, 3],
             pose[:, :3],
@@ -224,4 +228,5 @@ class RobotModel(TaskModel):
             q.copy(),
             pose,
             bounded,
+            twist,
         )

@@ -303,6 +303,12 @@ class ArmTableWorld(Plant):
             self._surface = surface
 
     def _read(self, *, stepped: bool = True) -> None:
+        reaction, orientation = self._query(stepped=stepped)
+        self._sense(reaction, orientation, stepped=stepped)
+
+    def _query(self, *, stepped: bool = True) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """Read the simulator after a step: the joint state, the probe mount's reaction and
+        the probe's pose (its centre kept; the reaction and orientation returned)."""
         client = self._client
         # one query for the arm joints and the probe mount (whose reaction is the sensor)
         states = pybullet.getJointStates(self.body, self._queried_joints, physicsClientId=client)
@@ -314,11 +320,18 @@ class ArmTableWorld(Plant):
             self.body, self.tool_link, computeForwardKinematics=not stepped, physicsClientId=client
         )
         self._tool_center = state[4]
+        return reactions[-1], state[5]
+
+    def _sense(
+        self, reaction: tuple[float, ...], orientation: tuple[float, ...], *, stepped: bool = True
+    ) -> None:
+        """The wrist sensor's sample from the mount's ``reaction`` (probe frame) and the probe's
+        ``orientation`` (quaternion): tared, in the world frame, through the sensor model."""
         if stepped:
             # the mount's reaction is the hand's wrench on the probe (probe frame, at its
             # centre); the environment's wrench balances it and the probe's weight at rest
-            r = pybullet.getMatrixFromQuaternion(state[5])  # row-major, world from probe
-            fx, fy, fz, mx, my, mz = reactions[-1]
+            r = pybullet.getMatrixFromQuaternion(orientation)  # row-major, world from probe
+            fx, fy, fz, mx, my, mz = reaction
             weight = self._tool_weight
             wrench = np.array(  # -R f - m g and -R m, in plain floats (faster than numpy here)
                 [

@@ -1,0 +1,155 @@
+"""The compiled kernels against the NumPy (and Pinocchio) forms of their formulas."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from unified_ic import kernels
+from unified_ic.controllers.laws import impedance_force, position_loop_force
+from unified_ic.spaces import pose_array
+
+
+def spd(rng, size, floor=1.0):
+    a = rng.normal(size=(size, size))
+    return a @ a.T + floor * np.eye(size)
+
+
+@pytest.mark.parametrize("size", [1, 3, 6])
+def test_task_inertia_terms_is_the_inverse_of_j_minv_jt(rng, size):
+    jacobian = rng.normal(size=(size, 7))
+    inverse_mass = spd(rng, 7)
+    velocity = rng.normal(size=7)
+    inverse_inertia, inertia, twist, regular = kernels.task_inertia_terms(
+        jacobian, inverse_mass, velocity, np.full(size, 1e-6)
+    )
+    expected = jacobian @ inverse_mass @ jacobian.T
+    assert regular
+    np.testing.assert_allclose(inverse_inertia, expected, rtol=1e-13, atol=1e-13)
+    np.testing.assert_array_equal(inverse_inertia, inverse_inertia.T)
+    np.testing.assert_allclose(inertia @ expected, np.eye(size), atol=1e-11)
+    np.testing.assert_array_equal(inertia, inertia.T)
+    np.testing.assert_allclose(twist, jacobian @ velocity, rtol=1e-14, atol=1e-14)
+
+
+def test_regular_task_inertia_is_regular_exactly_below_the_bound(rng):
+    """Regular iff A - B^-1 > 0, i.e. every eigenvalue of B^1/2 A B^1/2 above 1."""
+    bound = np.array([2.0, 2.0, 2.0, 0.5, 0.5, 0.5])
+    scale = np.sqrt(np.outer(bound, bound))
+    for _ in range(50):
+        vectors = np.linalg.qr(rng.normal(size=(6, 6)))[0]
+        eigenvalues = rng.uniform(0.3, 3.0, size=6)
+        inverse_inertia = (vectors * eigenvalues) @ vectors.T / scale  # B^-1/2 (.) B^-1/2
+        inverse_inertia = 0.5 * (inverse_inertia + inverse_inertia.T)
+        inertia, regular = kernels.regular_task_inertia(inverse_inertia, 1.0 / bound)
+        assert regular == bool(eigenvalues.min() > 1.0)
+        if regular:
+            np.testing.assert_allclose(inertia, np.linalg.inv(inverse_inertia), rtol=1e-10)
+    singular = np.zeros((6, 6))
+    assert not kernels.regular_task_inertia(singular, 1.0 / bound)[1]
+    assert not kernels.regular_task_inertia(np.full((6, 6), np.nan), 1.0 / bound)[1]
+
+
+def test_saturate_is_the_rate_clip_then_the_magnitude_clip(rng):
+    limit = np.array([87.0, 87.0, 12.0])
+    step = np.array([1.0, 1.0, 0.5])
+    packed = np.vstack([limit, step])
+    for _ in range(200):
+        torque, previous = rng.normal(scale=50.0, size=3), rng.normal(scale=50.0, size=3)
+        expected = np.clip(np.clip(torque, previous - step, previous + step), -limit, limit)
+        limited, changed = kernels.saturate(torque, previous, True, packed)
+        np.testing.assert_array_equal(limited, expected)
+        assert changed == bool(np.any(expected != torque))
+        limited, changed = kernels.saturate(torque, previous, False, packed)
+        np.testing.assert_array_equal(limited, np.clip(torque, -limit, limit))
+    nan = np.array([np.nan, 1.0, 1.0])
+    limited, changed = kernels.saturate(nan, np.zeros(3), True, packed)
+    assert np.isnan(limited[0]) and changed  # nan is not clipped away: divergence stays visible
+
+
+def test_arm_torque_is_the_mapping_with_the_nullspace_posture(rng):
+    jacobian = rng.normal(size=(6, 7))
+    inverse_mass = spd(rng, 7)
+    inertia = np.linalg.inv(jacobian @ inverse_mass @ jacobian.T)
+    force, bias, nonlinear = rng.normal(size=6), rng.normal(size=6), rng.normal(size=7)
+    q, v, previous = rng.normal(size=7), rng.normal(size=7), rng.normal(size=7)
+    posture = np.vstack([rng.normal(size=7), rng.uniform(1, 10, 7), rng.uniform(0, 2, 7)])
+    limits = np.vstack([np.full(7, 5.0), np.full(7, 0.8)])
+    raw, limited, changed = kernels.arm_torque(
+        force, jacobian, inertia, bias, inverse_mass, nonlinear, q, v, posture, previous, True,
+        limits,
+    )  # fmt: skip
+    tau0 = posture[1] * (posture[0] - q) - posture[2] * v
+    projector = np.eye(7) - jacobian.T @ inertia @ jacobian @ inverse_mass  # N = I - J^T Jbar^T
+    expected = jacobian.T @ (force - inertia @ bias) + nonlinear + projector @ tau0
+    np.testing.assert_allclose(raw, expected, rtol=1e-10, atol=1e-10)
+    clipped = np.clip(np.clip(expected, previous - 0.8, previous + 0.8), -5.0, 5.0)
+    np.testing.assert_allclose(limited, clipped, rtol=1e-10, atol=1e-10)
+    assert changed
+    # the posture torque acts in the null space: it adds no task acceleration J M^-1 tau
+    with_posture = raw - (jacobian.T @ (force - inertia @ bias) + nonlinear)
+    np.testing.assert_allclose(jacobian @ inverse_mass @ with_posture, 0.0, atol=1e-9)
+
+
+@pytest.mark.parametrize("size", [1, 6])
+def test_inertial_impedance_force_is_eq_3_with_the_model_inertia(rng, size):
+    inertia, damping, stiffness = spd(rng, size), spd(rng, size), spd(rng, size)
+    error, rate, accel, wrench = (rng.normal(size=size) for _ in range(4))
+    expected = impedance_force(
+        error, rate, wrench, np.eye(size), inertia, accel, damping, stiffness
+    )
+    got = kernels.inertial_impedance_force(inertia, accel, damping, rate, stiffness, error)
+    np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12)
+
+
+def test_shaped_position_force_is_eq_4_with_inertia_shaped_gains(rng):
+    inertia = spd(rng, 6)
+    error, rate, desired = (rng.normal(size=6) for _ in range(3))
+    omega, zeta = 100.0, 0.7
+    expected = position_loop_force(
+        error, rate, desired, omega**2 * inertia, 2 * zeta * omega * inertia
+    )
+    got = kernels.shaped_position_force(inertia, omega**2, desired - error, 2 * zeta * omega, rate)
+    np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-9)
+
+
+@pytest.mark.parametrize("positive_definite", [True, False])
+def test_trapezoid_step_solves_the_trapezoidal_rule(rng, positive_definite):
+    dt = 1e-3
+    inertia = spd(rng, 6) if positive_definite else rng.normal(size=(6, 6))
+    damping, stiffness = spd(rng, 6), spd(rng, 6)
+    trapezoid = 0.5 * dt * damping + 0.25 * dt * dt * stiffness
+    error, rate, wrench = (rng.normal(size=6) for _ in range(3))
+    new_error, new_rate = kernels.trapezoid_step(
+        inertia, trapezoid, stiffness, error, rate, wrench, dt
+    )
+    expected_rate = np.linalg.solve(
+        inertia + trapezoid, (inertia - trapezoid) @ rate + dt * (wrench - stiffness @ error)
+    )
+    np.testing.assert_allclose(new_rate, expected_rate, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(new_error, error + 0.5 * dt * (rate + expected_rate), rtol=1e-12)
+
+
+# rotation angles across the branches of the log map: series, regular, near pi
+ANGLES = [1e-12, 1e-6, 0.99e-4, 1.01e-4, 0.3, 2.0, 3.0, np.pi - 1.01e-3, np.pi - 0.99e-3]
+
+
+@pytest.mark.parametrize("angle", ANGLES)
+def test_pose_difference_and_retract_match_pinocchio_log3_and_exp3(rng, angle):
+    for _ in range(20):
+        axis = rng.normal(size=3)
+        rotation_vector = angle * axis / np.linalg.norm(axis)
+        reference = pose_array(pin.exp3(rng.normal(size=3)), rng.normal(size=3))
+        translation = rng.normal(size=3)
+        pose = pose_array(pin.exp3(rotation_vector) @ reference[:, :3], translation)
+        error = kernels.pose_difference(pose, reference)
+        np.testing.assert_allclose(error[:3], translation - reference[:, 3], atol=1e-15)
+        # near pi the rotation vector is ill-conditioned in R (an error of eps / sin)
+        tolerance = 1e-14 if angle < 3.0 else 1e-11
+        np.testing.assert_allclose(
+            error[3:], pin.log3(pose[:, :3] @ reference[:, :3].T), rtol=0, atol=tolerance
+        )
+        retracted = kernels.pose_retract(reference, np.concatenate([error[:3], rotation_vector]))
+        np.testing.assert_allclose(retracted[:, :3], pose[:, :3], atol=1e-14)
+        np.testing.assert_allclose(retracted[:, 3], translation, atol=1e-15)

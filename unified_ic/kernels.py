@@ -1,0 +1,392 @@
+r"""Compiled kernels for the per-sample algebra of the control path.
+
+Every sample, the arm stack does a few dozen operations on 6 x 6 matrices and 7-vectors. In
+NumPy each of them costs about half a microsecond of call overhead, more than its
+arithmetic. These kernels, compiled by Numba on first use and cached on disk, each do one
+group of them in one call. The controllers call them where the formula is theirs: the task
+inertia in :class:`~unified_ic.models.RobotModel`, the torque mapping and the limits in
+:class:`~unified_ic.controllers.ArmController`, the impedance law with :math:`M_d = \Lambda`,
+the inertia-shaped position loop and the trapezoidal admittance filter.
+
+Each kernel evaluates the formula of its docstring for any task dimension ``d``, so the
+paper's 1-DoF case study and the arm run the same code. The tests check each kernel against
+the NumPy form of its formula (:mod:`unified_ic.controllers.laws` where the law is there).
+The results agree to rounding: a kernel sums its products in its own order, not BLAS's.
+
+Arguments must be C-contiguous float arrays (as NumPy and Pinocchio produce them); NaN
+propagates through every kernel, so that a diverging run stays detectable.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from unified_ic.validation import FloatArray
+
+__all__ = [
+    "arm_torque",
+    "inertial_impedance_force",
+    "regular_task_inertia",
+    "saturate",
+    "shaped_position_force",
+    "task_inertia_terms",
+    "trapezoid_step",
+]
+
+_compile = njit(cache=True, nogil=True)
+
+
+@_compile
+def _cholesky(matrix: FloatArray, factor: FloatArray) -> bool:
+    """Lower Cholesky factor of the symmetric ``matrix`` (lower triangle read) into the lower
+    triangle of ``factor``; False (``factor`` partly written) if not positive definite."""
+    size = matrix.shape[0]
+    for j in range(size):
+        total = matrix[j, j]
+        for k in range(j):
+            total -= factor[j, k] * factor[j, k]
+        if not total > 0.0:  # also catches nan
+            return False
+        pivot = math.sqrt(total)
+        factor[j, j] = pivot
+        for i in range(j + 1, size):
+            total = matrix[i, j]
+            for k in range(j):
+                total -= factor[i, k] * factor[j, k]
+            factor[i, j] = total / pivot
+    return True
+
+
+@_compile
+def _cholesky_inverse(factor: FloatArray) -> FloatArray:
+    """:math:`(L L^T)^{-1} = L^{-T} L^{-1}` for the lower factor L, symmetric."""
+    size = factor.shape[0]
+    inverse_factor = np.zeros((size, size))
+    for i in range(size):
+        inverse_factor[i, i] = 1.0 / factor[i, i]
+        for j in range(i):
+            total = 0.0
+            for k in range(j, i):
+                total -= factor[i, k] * inverse_factor[k, j]
+            inverse_factor[i, j] = total / factor[i, i]
+    result = np.empty((size, size))
+    for i in range(size):
+        for j in range(i, size):
+            total = 0.0
+            for k in range(j, size):
+                total += inverse_factor[k, i] * inverse_factor[k, j]
+            result[i, j] = total
+            result[j, i] = total
+    return result
+
+
+@_compile
+def _matvec(matrix: FloatArray, vector: FloatArray) -> FloatArray:
+    rows, cols = matrix.shape
+    out = np.empty(rows)
+    for i in range(rows):
+        total = 0.0
+        for k in range(cols):
+            total += matrix[i, k] * vector[k]
+        out[i] = total
+    return out
+
+
+@_compile
+def _transposed_matvec(matrix: FloatArray, vector: FloatArray) -> FloatArray:
+    rows, cols = matrix.shape
+    out = np.zeros(cols)
+    for k in range(rows):
+        value = vector[k]
+        for i in range(cols):
+            out[i] += matrix[k, i] * value
+    return out
+
+
+@_compile
+def regular_task_inertia(
+    inverse_inertia: FloatArray, inverse_bound: FloatArray
+) -> tuple[FloatArray, bool]:
+    r""":math:`(\Lambda, \mathrm{regular})` from :math:`A = J M^{-1} J^T` and the diagonal
+    :math:`b^{-1}` of :math:`B^{-1}`: :math:`\Lambda = A^{-1}` when :math:`A - B^{-1} \succ 0`
+    (that is :math:`\Lambda \prec B`); otherwise ``regular`` is False and :math:`\Lambda` is
+    not computed (a zero matrix): the caller takes the bounded path."""
+    size = inverse_inertia.shape[0]
+    shifted = inverse_inertia.copy()
+    for i in range(size):
+        shifted[i, i] -= inverse_bound[i]
+    factor = np.zeros((size, size))
+    if not _cholesky(shifted, factor) or not _cholesky(inverse_inertia, factor):
+        return np.zeros((size, size)), False
+    return _cholesky_inverse(factor), True
+
+
+@_compile
+def task_inertia_terms(
+    jacobian: FloatArray, inverse_mass: FloatArray, velocity: FloatArray, inverse_bound: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray, bool]:
+    r""":math:`(A, \Lambda, J \dot q, \mathrm{regular})` with :math:`A = J M^{-1} J^T`
+    (symmetric) and :math:`\Lambda, \mathrm{regular}` as :func:`regular_task_inertia`."""
+    rows, cols = jacobian.shape
+    product = np.zeros((rows, cols))  # J M^-1
+    for i in range(rows):
+        for k in range(cols):
+            value = jacobian[i, k]
+            for j in range(cols):
+                product[i, j] += value * inverse_mass[k, j]
+    inverse_inertia = np.empty((rows, rows))
+    for i in range(rows):
+        for j in range(i, rows):
+            total = 0.0
+            for k in range(cols):
+                total += product[i, k] * jacobian[j, k]
+            inverse_inertia[i, j] = total
+            inverse_inertia[j, i] = total
+    inertia, regular = regular_task_inertia(inverse_inertia, inverse_bound)
+    return inverse_inertia, inertia, _matvec(jacobian, velocity), regular
+
+
+@_compile
+def saturate(
+    torque: FloatArray, previous: FloatArray, has_previous: bool, limits: FloatArray
+) -> tuple[FloatArray, bool]:
+    r""":math:`\mathrm{clip}(\mathrm{clip}(\tau, \tau_{prev} \pm s), \pm\tau_{max})` and whether
+    it differs from :math:`\tau`. ``limits`` is (2, n): :math:`\tau_{max}`, then the rate step
+    :math:`s = \dot\tau_{max} \Delta t` (``inf``: no limit); without ``has_previous`` only the
+    magnitude is limited. NaN passes through (and counts as saturated)."""
+    size = torque.size
+    out = np.empty(size)
+    changed = False
+    for i in range(size):
+        value = torque[i]
+        if has_previous:
+            low, high = previous[i] - limits[1, i], previous[i] + limits[1, i]
+            if value < low:
+                value = low
+            if value > high:
+                value = high
+        if value < -limits[0, i]:
+            value = -limits[0, i]
+        if value > limits[0, i]:
+            value = limits[0, i]
+        out[i] = value
+        if value != torque[i]:
+            changed = True
+    return out, changed
+
+
+@_compile
+def arm_torque(
+    force: FloatArray,
+    jacobian: FloatArray,
+    task_inertia: FloatArray,
+    jacobian_dot_v: FloatArray,
+    inverse_mass: FloatArray,
+    nonlinear: FloatArray,
+    q: FloatArray,
+    v: FloatArray,
+    posture: FloatArray,
+    previous: FloatArray,
+    has_previous: bool,
+    limits: FloatArray,
+) -> tuple[FloatArray, FloatArray, bool]:
+    r"""The arm's joint torque for the task force :math:`F`, raw and saturated.
+
+    .. math::
+        \tau_0 = K_n (q_n - q) - D_n \dot q, \qquad
+        \tau = J^T \big(F - \Lambda (\dot J \dot q + J M^{-1} \tau_0)\big) + C \dot q + g
+               + \tau_0
+
+    (:math:`J^T (F - \Lambda \dot J \dot q) + N \tau_0` with the dynamically consistent null
+    space, in one product with :math:`J^T`). ``posture`` is (3, n): :math:`q_n, K_n, D_n`
+    (zero gains: no posture control); ``limits`` as in :func:`saturate`. Returns
+    ``(raw, saturated torque, whether they differ)``.
+    """
+    size = q.size
+    posture_torque = np.empty(size)
+    for i in range(size):
+        posture_torque[i] = posture[1, i] * (posture[0, i] - q[i]) - posture[2, i] * v[i]
+    accel = jacobian_dot_v + _matvec(jacobian, _matvec(inverse_mass, posture_torque))
+    task = force - _matvec(task_inertia, accel)
+    raw = _transposed_matvec(jacobian, task)
+    for i in range(size):
+        raw[i] = raw[i] + nonlinear[i] + posture_torque[i]
+    limited, changed = saturate(raw, previous, has_previous, limits)
+    return raw, limited, changed
+
+
+@_compile
+def inertial_impedance_force(
+    task_inertia: FloatArray,
+    reference_acceleration: FloatArray,
+    damping: FloatArray,
+    error_rate: FloatArray,
+    stiffness: FloatArray,
+    error: FloatArray,
+) -> FloatArray:
+    r"""The impedance law (3) with :math:`M_d = \Lambda`:
+    :math:`F = \Lambda \ddot x_0 - D_d \dot e - K_d e`."""
+    size = error.size
+    force = np.empty(size)
+    for i in range(size):
+        inertial = 0.0
+        damped = 0.0
+        elastic = 0.0
+        for k in range(size):
+            inertial += task_inertia[i, k] * reference_acceleration[k]
+            damped += damping[i, k] * error_rate[k]
+            elastic += stiffness[i, k] * error[k]
+        force[i] = (inertial - damped) - elastic
+    return force
+
+
+@_compile
+def shaped_position_force(
+    task_inertia: FloatArray,
+    offset_gain: float,
+    offset: FloatArray,
+    rate_gain: float,
+    error_rate: FloatArray,
+) -> FloatArray:
+    r"""The position loop (4) with inertia-shaped gains:
+    :math:`F = \Lambda (\omega^2 (e_d - e) - 2\zeta\omega \dot e)`, ``offset`` :math:`= e_d - e`,
+    ``offset_gain`` :math:`= \omega^2`, ``rate_gain`` :math:`= 2\zeta\omega`."""
+    size = offset.size
+    shaped = np.empty(size)
+    for i in range(size):
+        shaped[i] = offset_gain * offset[i] - rate_gain * error_rate[i]
+    return _matvec(task_inertia, shaped)
+
+
+@_compile
+def trapezoid_step(
+    inertia: FloatArray,
+    trapezoid: FloatArray,
+    stiffness: FloatArray,
+    error: FloatArray,
+    error_rate: FloatArray,
+    wrench: FloatArray,
+    dt: float,
+) -> tuple[FloatArray, FloatArray]:
+    r"""One trapezoidal step of the admittance filter (6) with :math:`M_d = M` held over the
+    sample, ``trapezoid`` :math:`T = \frac{\Delta t}{2} D_d + \frac{\Delta t^2}{4} K_d`:
+
+    .. math::
+        (M + T)\, \dot e^+ = (M - T)\, \dot e + \Delta t\, (F_{ext} - K_d e), \qquad
+        e^+ = e + \tfrac{\Delta t}{2} (\dot e + \dot e^+)
+
+    solved by Cholesky when :math:`M + T \succ 0`, else by LU. Returns
+    :math:`(e^+, \dot e^+)`."""
+    size = error.size
+    left = inertia + trapezoid
+    rhs = np.empty(size)
+    for i in range(size):
+        total = 0.0
+        elastic = 0.0
+        for k in range(size):
+            total += (inertia[i, k] - trapezoid[i, k]) * error_rate[k]
+            elastic += stiffness[i, k] * error[k]
+        rhs[i] = total + dt * (wrench[i] - elastic)
+    factor = np.zeros((size, size))
+    rate = np.empty(size)
+    if _cholesky(left, factor):  # forward, then backward substitution
+        for i in range(size):
+            total = rhs[i]
+            for k in range(i):
+                total -= factor[i, k] * rate[k]
+            rate[i] = total / factor[i, i]
+        for i in range(size - 1, -1, -1):
+            total = rate[i]
+            for k in range(i + 1, size):
+                total -= factor[k, i] * rate[k]
+            rate[i] = total / factor[i, i]
+    else:
+        rate[:] = np.linalg.solve(left, rhs)
+    new_error = np.empty(size)
+    half = 0.5 * dt
+    for i in range(size):
+        new_error[i] = error[i] + half * (error_rate[i] + rate[i])
+    return new_error, rate
+
+
+@_compile
+def _log3_product(first: FloatArray, second: FloatArray) -> tuple[float, float, float]:
+    r"""The rotation vector :math:`\log(R_1 R_2^T)` of the rotation blocks (first three
+    columns) of two poses ``[R | p]``, as three floats."""
+    r = np.empty((3, 3))  # R_1 R_2^T
+    for i in range(3):
+        for j in range(3):
+            r[i, j] = (
+                first[i, 0] * second[j, 0]
+                + first[i, 1] * second[j, 1]
+                + (first[i, 2] * second[j, 2])
+            )
+    x, y, z = r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]  # 2 sin(theta) n
+    cosine = 0.5 * (r[0, 0] + r[1, 1] + r[2, 2] - 1.0)
+    double_sine = math.sqrt(x * x + y * y + z * z)
+    angle = math.atan2(0.5 * double_sine, cosine)  # accurate at small angles, unlike acos
+    if angle < 1e-4:  # theta / (2 sin theta) by its series (error below 1e-17)
+        scale = 0.5 + angle * angle / 12.0
+        return scale * x, scale * y, scale * z
+    if angle < math.pi - 1e-3:
+        scale = angle / double_sine
+        return scale * x, scale * y, scale * z
+    # near pi sin(theta) vanishes: the axis from the diagonal, R_ii = c + (1 - c) n_i^2, and
+    # its signs from the skew part
+    beta = angle * angle / (1.0 - cosine)
+    axis = np.empty(3)
+    skew = (x, y, z)
+    for i in range(3):
+        square = (r[i, i] - cosine) * beta
+        magnitude = math.sqrt(square) if square > 0.0 else 0.0
+        axis[i] = magnitude if skew[i] >= 0.0 else -magnitude
+    return axis[0], axis[1], axis[2]
+
+
+@_compile
+def pose_difference(position: FloatArray, reference: FloatArray) -> FloatArray:
+    r"""The pose error :math:`(p - p_0,\; \log(R R_0^T))` of two poses ``[R | p]`` (3 x 4)."""
+    error = np.empty(6)
+    for i in range(3):
+        error[i] = position[i, 3] - reference[i, 3]
+    error[3], error[4], error[5] = _log3_product(position, reference)
+    return error
+
+
+@_compile
+def pose_retract(reference: FloatArray, error: FloatArray) -> FloatArray:
+    r"""The pose :math:`[\exp(e_r) R_0 \;|\; p_0 + e_p]` for the error :math:`(e_p, e_r)`,
+    the inverse of :func:`pose_difference`; :math:`\exp` by Rodrigues' formula."""
+    x, y, z = error[3], error[4], error[5]
+    squared = x * x + y * y + z * z
+    angle = math.sqrt(squared)
+    if angle < 1e-4:  # sin(t)/t and (1 - cos t)/t^2 by their series
+        first = 1.0 - squared / 6.0
+        second = 0.5 - squared / 24.0
+    else:
+        half_sine = math.sin(0.5 * angle)
+        first = math.sin(angle) / angle
+        second = 2.0 * half_sine * half_sine / squared  # (1 - cos t) / t^2 without cancelling
+    rotation = np.empty((3, 3))  # I + a [w]x + b [w]x^2, [w]x^2 = w w^T - |w|^2 I
+    rotation[0, 0] = 1.0 + second * (x * x - squared)
+    rotation[1, 1] = 1.0 + second * (y * y - squared)
+    rotation[2, 2] = 1.0 + second * (z * z - squared)
+    rotation[0, 1] = second * x * y - first * z
+    rotation[1, 0] = second * x * y + first * z
+    rotation[0, 2] = second * x * z + first * y
+    rotation[2, 0] = second * x * z - first * y
+    rotation[1, 2] = second * y * z - first * x
+    rotation[2, 1] = second * y * z + first * x
+    pose = np.empty((3, 4))
+    for i in range(3):
+        for j in range(3):
+            pose[i, j] = (
+                rotation[i, 0] * reference[0, j]
+                + rotation[i, 1] * reference[1, j]
+                + (rotation[i, 2] * reference[2, j])
+            )
+        pose[i, 3] = reference[i, 3] + error[i]
+    return pose
