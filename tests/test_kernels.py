@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -153,3 +157,24 @@ def test_pose_difference_and_retract_match_pinocchio_log3_and_exp3(rng, angle):
         retracted = kernels.pose_retract(reference, np.concatenate([error[:3], rotation_vector]))
         np.testing.assert_allclose(retracted[:, :3], pose[:, :3], atol=1e-14)
         np.testing.assert_allclose(retracted[:, 3], translation, atol=1e-15)
+
+
+def test_kernels_compile_without_a_writable_cache_location(tmp_path):
+    """Numba refuses ``cache=True`` when no cache location is writable; the kernels then
+    compile uncached, with one warning, instead of failing at import."""
+    code = (
+        "import warnings, numpy as np\n"
+        "with warnings.catch_warnings(record=True) as caught:\n"
+        "    warnings.simplefilter('always')\n"
+        "    from unified_ic import kernels\n"
+        "print(len(caught), kernels._uncached[:1])\n"
+        "print(kernels.saturate(np.array([3.0]), np.zeros(1), False, np.ones((2, 1)))[0])\n"
+    )
+    env = {**os.environ, "NUMBA_CACHE_LOCATOR_CLASSES": "ZipCacheLocator"}
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=tmp_path
+    )
+    assert result.returncode == 0, result.stderr
+    count, saturated = result.stdout.splitlines()[:2]
+    assert count.startswith("1 ['_cholesky']")
+    assert saturated == "[1.]"

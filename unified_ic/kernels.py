@@ -13,13 +13,18 @@ paper's 1-DoF case study and the arm run the same code. The tests check each ker
 the NumPy form of its formula (:mod:`unified_ic.controllers.laws` where the law is there).
 The results agree to rounding: a kernel sums its products in its own order, not BLAS's.
 
-Arguments must be C-contiguous float arrays (as NumPy and Pinocchio produce them); NaN
-propagates through every kernel, so that a diverging run stays detectable.
+Arguments are float arrays (Numba compiles one version per layout; the control path passes
+C-contiguous ones, as NumPy and Pinocchio produce them); NaN propagates through every kernel,
+so that a diverging run stays detectable. The compiled code is cached next to this file, or in
+Numba's user cache (``NUMBA_CACHE_DIR``) if the package folder is read-only.
 """
 
 from __future__ import annotations
 
 import math
+import warnings
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -36,7 +41,25 @@ __all__ = [
     "trapezoid_step",
 ]
 
-_compile = njit(cache=True, nogil=True)
+_uncached: list[str] = []  # kernels that could not be cached (no writable location)
+
+
+def _compile(function: Callable[..., Any]) -> Any:
+    """Numba's ``njit``, cached on disk; without a writable cache location (a read-only
+    install and no writable home: Numba then refuses ``cache=True``) compiled uncached, once per
+    process, with one warning."""
+    try:
+        return njit(cache=True, nogil=True)(function)
+    except RuntimeError:
+        if not _uncached:
+            warnings.warn(
+                "unified_ic: no writable cache location for the compiled kernels (set "
+                "NUMBA_CACHE_DIR to a writable folder): they compile anew in every process",
+                RuntimeWarning,
+                stacklevel=2,
+            )
+        _uncached.append(function.__name__)
+        return njit(nogil=True)(function)
 
 
 @_compile
