@@ -75,6 +75,9 @@ def step_latencies(kind: str, samples: int = 5000) -> dict[str, float]:
     # the per-sample sum against the physics step, sample by sample (median of the ratios)
     ratio = (np.array(control) + np.array(sensing)) / np.array(physics)
     row["controller_plus_sensor_over_physics"] = float(np.median(ratio))
+    # the same with the simulator queries counted as well (they also read the sensor's reaction)
+    ratio = (np.array(control) + np.array(sensing) + np.array(querying)) / np.array(physics)
+    row["with_simulator_queries_over_physics"] = float(np.median(ratio))
     return row
 
 
@@ -106,7 +109,8 @@ def main() -> None:
             f"alone {row['pinocchio_calls_us']:.1f} us), sensor {row['sensor_us']:.1f} us, "
             f"physics step {row['physics_step_us']:.1f} us: (controller + sensor) / physics "
             f"{row['controller_plus_sensor_over_physics']:.2f}; simulator queries "
-            f"{row['simulator_queries_us']:.1f} us"
+            f"{row['simulator_queries_us']:.1f} us (with them "
+            f"{row['with_simulator_queries_over_physics']:.2f})"
         )
         if "table_press_realtime_factor" in row:
             line += f"; table_press {row['table_press_realtime_factor']:.1f}x real time"

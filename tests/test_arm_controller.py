@@ -14,6 +14,7 @@ from unified_ic.controllers import (
     InteractionController,
 )
 from unified_ic.controllers.arm import ArmController, NullspacePosture, TorqueLimits
+from unified_ic.exceptions import DimensionError
 from unified_ic.gains import InertiaShapedGains, TargetImpedance
 from unified_ic.robots import load_robot
 from unified_ic.scenarios.library import load_scenario
@@ -204,6 +205,44 @@ def test_arm_controller_saturates_and_reports_it(panda):
     step = np.array(panda.settings.torque_rate_limit) * 1e-3
     np.testing.assert_array_equal(second, np.clip(arm.last_raw_torque, first - step, first + step))
     assert arm.saturated
+
+
+def test_arm_controller_reports_no_saturation_within_the_limits(panda):
+    """A small task force stays within the limits: the flag is down, the torque is the raw
+    one; with no limits at all the flag stays down too."""
+    limits = TorqueLimits(panda.settings.torque_limit, panda.settings.torque_rate_limit)
+    q, v = panda.home, np.zeros(7)
+    for arm_limits in (limits, None):
+        arm = ArmController(panda, _FixedForce(np.full(6, 0.1)), limits=arm_limits)
+        for k in range(3):
+            torque = arm.step(k * 1e-3, q, v, _reference_at(panda, q), _NO_WRENCH)
+            assert not arm.saturated
+            np.testing.assert_array_equal(torque, arm.last_raw_torque)
+
+
+def test_arm_controller_takes_lists_and_passes_nan_through(panda):
+    """q and v as lists give the array result; a nan state gives non-finite torques (what
+    the runner detects as divergence), not an exception."""
+    limits = TorqueLimits(panda.settings.torque_limit, panda.settings.torque_rate_limit)
+    arm = ArmController(panda, _FixedForce(np.full(6, 0.1)), limits=limits)
+    q, v = panda.home, np.full(7, 0.01)
+    reference = _reference_at(panda, q)
+    expected = arm.step(0.0, q, v, reference, _NO_WRENCH)
+    arm.reset()
+    np.testing.assert_array_equal(arm.step(0.0, list(q), tuple(v), reference, _NO_WRENCH), expected)
+    broken = q.copy()
+    broken[3] = np.nan
+    assert np.isnan(panda.compute(broken, v).task_inertia).all()
+    assert not np.isfinite(arm.step(1e-3, broken, v, reference, _NO_WRENCH)).all()
+    assert not np.isfinite(arm.step(2e-3, q, v, reference, _NO_WRENCH)).all()  # nan previous
+
+
+def test_torque_limits_broadcast_one_limit_and_refuse_other_sizes():
+    limits = TorqueLimits(10.0, 1000.0)
+    np.testing.assert_array_equal(limits.apply(np.full(7, 100.0), None, 1e-3), np.full(7, 10.0))
+    np.testing.assert_array_equal(limits.apply(np.full(3, 100.0), 0.0, 1e-3), np.ones(3))
+    with pytest.raises(DimensionError, match=r"torque has shape \(7,\): expected \(3,\)"):
+        TorqueLimits([1.0, 2.0, 3.0]).apply(np.ones(7), None, 1e-3)
 
 
 def test_torque_mapping_gives_the_task_dynamics_the_laws_assume(panda, rng):

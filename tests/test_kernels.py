@@ -67,9 +67,17 @@ def test_saturate_is_the_rate_clip_then_the_magnitude_clip(rng):
         assert changed == bool(np.any(expected != torque))
         limited, changed = kernels.saturate(torque, previous, False, packed)
         np.testing.assert_array_equal(limited, np.clip(torque, -limit, limit))
+    inside = np.array([0.5, -0.5, 0.2])
+    for has_previous in (True, False):
+        limited, changed = kernels.saturate(inside, np.zeros(3), has_previous, packed)
+        np.testing.assert_array_equal(limited, inside)
+        assert not changed
     nan = np.array([np.nan, 1.0, 1.0])
     limited, changed = kernels.saturate(nan, np.zeros(3), True, packed)
     assert np.isnan(limited[0]) and changed  # nan is not clipped away: divergence stays visible
+    # a nan previous torque (np.clip gives nan): the rate limit cannot be silently dropped
+    limited, changed = kernels.saturate(inside, np.array([np.nan, 0.0, 0.0]), True, packed)
+    assert np.isnan(limited[0]) and limited[1] == -0.5 and changed
 
 
 def test_arm_torque_is_the_mapping_with_the_nullspace_posture(rng):
@@ -121,7 +129,11 @@ def test_shaped_position_force_is_eq_4_with_inertia_shaped_gains(rng):
 @pytest.mark.parametrize("positive_definite", [True, False])
 def test_trapezoid_step_solves_the_trapezoidal_rule(rng, positive_definite):
     dt = 1e-3
-    inertia = spd(rng, 6) if positive_definite else rng.normal(size=(6, 6))
+    if positive_definite:
+        inertia = spd(rng, 6)
+    else:  # symmetric and indefinite (Cholesky fails): the LU path
+        vectors = np.linalg.qr(rng.normal(size=(6, 6)))[0]
+        inertia = (vectors * np.array([-3.0, -1.0, 0.5, 1.0, 2.0, 4.0])) @ vectors.T
     damping, stiffness = spd(rng, 6), spd(rng, 6)
     trapezoid = 0.5 * dt * damping + 0.25 * dt * dt * stiffness
     error, rate, wrench = (rng.normal(size=6) for _ in range(3))
@@ -178,3 +190,70 @@ def test_kernels_compile_without_a_writable_cache_location(tmp_path):
     count, saturated = result.stdout.splitlines()[:2]
     assert count.startswith("1 ['_cholesky']")
     assert saturated == "[1.]"
+
+
+def test_trapezoid_step_gives_nan_for_a_diverged_input(rng):
+    inertia, stiffness = spd(rng, 6), spd(rng, 6)
+    error = rng.normal(size=6)
+    error[2] = np.inf
+    new_error, new_rate = kernels.trapezoid_step(
+        inertia, 1e-3 * stiffness, stiffness, error, np.zeros(6), np.zeros(6), 1e-3
+    )
+    assert np.isnan(new_rate).all() and not np.isfinite(new_error).all()
+
+
+@pytest.mark.parametrize("gap", [0.0, 1e-15, 1e-12, 1e-9, 1e-6, 1e-3, 0.5, 1.0, np.pi / 2])
+def test_pose_difference_is_exact_toward_pi(rng, gap):
+    """exp(log R) = R and |log R| = theta for angles pi - gap, axis-aligned ones included
+    (where the skew part vanishes first); at pi itself n and -n are the same rotation."""
+    angle = np.pi - gap
+    axes = [rng.normal(size=3) for _ in range(30)] + list(np.eye(3)) + [np.array([1.0, -1, 0])]
+    for axis in axes:
+        axis = axis / np.linalg.norm(axis)
+        reference = pose_array(pin.exp3(rng.normal(size=3)), np.zeros(3))
+        pose = pose_array(pin.exp3(angle * axis) @ reference[:, :3], np.zeros(3))
+        rotation_vector = kernels.pose_difference(pose, reference)[3:]
+        np.testing.assert_allclose(
+            pin.exp3(rotation_vector) @ reference[:, :3], pose[:, :3], rtol=0, atol=5e-15
+        )
+        true = angle * axis
+        closest = min(np.abs(rotation_vector - true).max(), np.abs(rotation_vector + true).max())
+        assert closest < 5e-15 if gap < 1e-12 else np.abs(rotation_vector - true).max() < 5e-15
+
+
+def test_kernels_pass_nan_through_the_rotation_maps():
+    pose = pose_array(np.eye(3), np.zeros(3))
+    broken = pose.copy()
+    broken[1, 1] = np.nan
+    assert np.isnan(kernels.pose_difference(broken, pose)[3:]).all()
+    assert np.isnan(kernels.pose_retract(pose, np.full(6, np.nan))).all()
+
+
+def _shape_cases():
+    v6, m6, v7, m7 = np.zeros(6), np.eye(6), np.zeros(7), np.eye(7)
+    pose = pose_array(np.eye(3), np.zeros(3))
+    limits, posture = np.ones((2, 7)), np.zeros((3, 7))
+    return {
+        "task_inertia_terms": (kernels.task_inertia_terms, (np.zeros((6, 7)), m6, v7, v6)),
+        "regular_task_inertia": (kernels.regular_task_inertia, (m6, np.ones(3))),
+        "saturate": (kernels.saturate, (v7, v7, True, np.ones((2, 3)))),
+        "arm_torque": (
+            kernels.arm_torque,
+            (v6, np.zeros((6, 7)), m6, v6, m7, v6, v7, v7, posture, v7, True, limits),
+        ),
+        "inertial_impedance_force": (
+            kernels.inertial_impedance_force, (np.eye(3), v6, m6, v6, m6, v6),
+        ),
+        "shaped_position_force": (kernels.shaped_position_force, (m6, 1.0, v6, 1.0, np.zeros(3))),
+        "trapezoid_step": (kernels.trapezoid_step, (m6, m6, m6, v6, v6, np.zeros(3), 1e-3)),
+        "pose_difference": (kernels.pose_difference, (pose, np.zeros((3, 3)))),
+        "pose_retract": (kernels.pose_retract, (pose, np.zeros(3))),
+    }  # fmt: skip
+
+
+@pytest.mark.parametrize("name", list(_shape_cases()))
+def test_kernels_refuse_arguments_whose_shapes_disagree(name):
+    """A compiled loop does not check its indices: each kernel checks its shapes instead."""
+    kernel, arguments = _shape_cases()[name]
+    with pytest.raises(ValueError, match=name):
+        kernel(*arguments)

@@ -7,7 +7,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from unified_ic.exceptions import InvalidParameterError
+from unified_ic.exceptions import DimensionError, InvalidParameterError
 from unified_ic.models import HOME_INERTIA_FACTOR, PointMassModel, RobotModel, TaskInertiaBound
 from unified_ic.robots import load_robot
 
@@ -333,6 +333,19 @@ def test_task_inertia_bound_closed_form(rng):
         if not bounded:
             assert floored is inverse
             np.testing.assert_allclose(inertia, np.linalg.inv(inverse), rtol=1e-12)
+
+
+def test_task_inertia_bound_checks_its_input_and_passes_nan_through():
+    bound = TaskInertiaBound.for_pose(1.0, 1.0)
+    whole = 4 * np.eye(6, dtype=int)  # integers: the same as their floats
+    as_floats = bound.task_inertia(whole.astype(float))
+    for a, b in zip(bound.task_inertia(whole), as_floats, strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert not bound.task_inertia(whole)[2]
+    with pytest.raises(DimensionError, match=r"inverse_inertia has shape \(3, 3\)"):
+        bound.task_inertia(np.eye(3))
+    inertia, _, bounded = bound.task_inertia(np.full((6, 6), np.nan))  # a diverged state
+    assert np.isnan(inertia).all() and not bounded
 
 
 def test_inertia_scale_scales_mass_matrix_and_gravity(panda, rng):

@@ -13,10 +13,13 @@ paper's 1-DoF case study and the arm run the same code. The tests check each ker
 the NumPy form of its formula (:mod:`unified_ic.controllers.laws` where the law is there).
 The results agree to rounding: a kernel sums its products in its own order, not BLAS's.
 
-Arguments are float arrays (Numba compiles one version per layout; the control path passes
-C-contiguous ones, as NumPy and Pinocchio produce them); NaN propagates through every kernel,
-so that a diverging run stays detectable. The compiled code is cached next to this file, or in
-Numba's user cache (``NUMBA_CACHE_DIR``) if the package folder is read-only.
+Arguments are float arrays of any memory layout (Numba compiles one version per layout; the
+control path passes C-contiguous ones, as NumPy and Pinocchio produce them). Each kernel checks
+that the shapes of its arguments agree (a ``ValueError`` otherwise: a compiled loop does not
+check its indices). A nan or inf in the input gives nan in the output (torques, forces, the
+filter state, the rotation vector), so that a diverging run stays detectable. The compiled
+code is cached next to this file, or in Numba's user cache (``NUMBA_CACHE_DIR``) if the
+package folder is read-only.
 """
 
 from __future__ import annotations
@@ -34,6 +37,8 @@ from unified_ic.validation import FloatArray
 __all__ = [
     "arm_torque",
     "inertial_impedance_force",
+    "pose_difference",
+    "pose_retract",
     "regular_task_inertia",
     "saturate",
     "shaped_position_force",
@@ -138,7 +143,9 @@ def regular_task_inertia(
     (that is :math:`\Lambda \prec B`); otherwise ``regular`` is False and :math:`\Lambda` is
     not computed (a zero matrix): the caller takes the bounded path."""
     size = inverse_inertia.shape[0]
-    shifted = inverse_inertia.copy()
+    if inverse_inertia.shape[1] != size or inverse_bound.shape != (size,):
+        raise ValueError("regular_task_inertia: expected a (d, d) matrix and d bounds")
+    shifted = inverse_inertia.astype(np.float64)  # a copy, in floats
     for i in range(size):
         shifted[i, i] -= inverse_bound[i]
     factor = np.zeros((size, size))
@@ -154,6 +161,8 @@ def task_inertia_terms(
     r""":math:`(A, \Lambda, J \dot q, \mathrm{regular})` with :math:`A = J M^{-1} J^T`
     (symmetric) and :math:`\Lambda, \mathrm{regular}` as :func:`regular_task_inertia`."""
     rows, cols = jacobian.shape
+    if inverse_mass.shape != (cols, cols) or velocity.shape != (cols,):
+        raise ValueError("task_inertia_terms: expected J (m, n), M^-1 (n, n) and v (n,)")
     product = np.zeros((rows, cols))  # J M^-1
     for i in range(rows):
         for k in range(cols):
@@ -181,12 +190,16 @@ def saturate(
     :math:`s = \dot\tau_{max} \Delta t` (``inf``: no limit); without ``has_previous`` only the
     magnitude is limited. NaN passes through (and counts as saturated)."""
     size = torque.size
+    if torque.ndim != 1 or previous.shape != (size,) or limits.shape != (2, size):
+        raise ValueError("saturate: expected torques (n,), previous (n,) and limits (2, n)")
     out = np.empty(size)
     changed = False
     for i in range(size):
         value = torque[i]
         if has_previous:
             low, high = previous[i] - limits[1, i], previous[i] + limits[1, i]
+            if math.isnan(low) or math.isnan(high):  # a nan bound gives nan, as np.clip does
+                value = math.nan
             if value < low:
                 value = low
             if value > high:
@@ -229,6 +242,19 @@ def arm_torque(
     ``(raw, saturated torque, whether they differ)``.
     """
     size = q.size
+    rows = force.size
+    if (
+        force.shape != (rows,)
+        or jacobian.shape != (rows, size)
+        or task_inertia.shape != (rows, rows)
+        or jacobian_dot_v.shape != (rows,)
+        or inverse_mass.shape != (size, size)
+        or nonlinear.shape != (size,)
+        or q.shape != (size,)
+        or v.shape != (size,)
+        or posture.shape != (3, size)
+    ):
+        raise ValueError("arm_torque: the shapes of the task and joint terms do not agree")
     posture_torque = np.empty(size)
     for i in range(size):
         posture_torque[i] = posture[1, i] * (posture[0, i] - q[i]) - posture[2, i] * v[i]
@@ -253,6 +279,16 @@ def inertial_impedance_force(
     r"""The impedance law (3) with :math:`M_d = \Lambda`:
     :math:`F = \Lambda \ddot x_0 - D_d \dot e - K_d e`."""
     size = error.size
+    matrix = (size, size)
+    if (
+        error.shape != (size,)
+        or task_inertia.shape != matrix
+        or damping.shape != matrix
+        or stiffness.shape != matrix
+        or reference_acceleration.shape != (size,)
+        or error_rate.shape != (size,)
+    ):
+        raise ValueError("inertial_impedance_force: expected (d, d) matrices and (d,) vectors")
     force = np.empty(size)
     for i in range(size):
         inertial = 0.0
@@ -278,6 +314,8 @@ def shaped_position_force(
     :math:`F = \Lambda (\omega^2 (e_d - e) - 2\zeta\omega \dot e)`, ``offset`` :math:`= e_d - e`,
     ``offset_gain`` :math:`= \omega^2`, ``rate_gain`` :math:`= 2\zeta\omega`."""
     size = offset.size
+    if offset.shape != (size,) or error_rate.shape != (size,) or task_inertia.shape != (size, size):
+        raise ValueError("shaped_position_force: expected a (d, d) inertia and (d,) vectors")
     shaped = np.empty(size)
     for i in range(size):
         shaped[i] = offset_gain * offset[i] - rate_gain * error_rate[i]
@@ -301,9 +339,20 @@ def trapezoid_step(
         (M + T)\, \dot e^+ = (M - T)\, \dot e + \Delta t\, (F_{ext} - K_d e), \qquad
         e^+ = e + \tfrac{\Delta t}{2} (\dot e + \dot e^+)
 
-    solved by Cholesky when :math:`M + T \succ 0`, else by LU. Returns
-    :math:`(e^+, \dot e^+)`."""
+    with :math:`M` and :math:`T` symmetric (the lower triangle of :math:`M + T` is read),
+    solved by Cholesky when :math:`M + T \succ 0`, else by LU; a non-finite input gives nan.
+    Returns :math:`(e^+, \dot e^+)`."""
     size = error.size
+    matrix = (size, size)
+    if (
+        error.shape != (size,)
+        or inertia.shape != matrix
+        or trapezoid.shape != matrix
+        or stiffness.shape != matrix
+        or error_rate.shape != (size,)
+        or wrench.shape != (size,)
+    ):
+        raise ValueError("trapezoid_step: expected (d, d) matrices and (d,) vectors")
     left = inertia + trapezoid
     rhs = np.empty(size)
     for i in range(size):
@@ -315,7 +364,9 @@ def trapezoid_step(
         rhs[i] = total + dt * (wrench[i] - elastic)
     factor = np.zeros((size, size))
     rate = np.empty(size)
-    if _cholesky(left, factor):  # forward, then backward substitution
+    if not np.isfinite(left).all() or not np.isfinite(rhs).all():
+        rate[:] = math.nan  # a diverged input (LAPACK's LU would refuse it)
+    elif _cholesky(left, factor):  # forward, then backward substitution
         for i in range(size):
             total = rhs[i]
             for k in range(i):
@@ -351,27 +402,37 @@ def _log3_product(first: FloatArray, second: FloatArray) -> tuple[float, float, 
     cosine = 0.5 * (r[0, 0] + r[1, 1] + r[2, 2] - 1.0)
     double_sine = math.sqrt(x * x + y * y + z * z)
     angle = math.atan2(0.5 * double_sine, cosine)  # accurate at small angles, unlike acos
+    if math.isnan(angle):  # nan (or inf) in a rotation: nan fails every comparison below
+        return math.nan, math.nan, math.nan
     if angle < 1e-4:  # theta / (2 sin theta) by its series (error below 1e-17)
         scale = 0.5 + angle * angle / 12.0
         return scale * x, scale * y, scale * z
-    if angle < math.pi - 1e-3:
+    if angle < 0.5 * math.pi:  # here sin(theta) > theta / 1.6: the skew part is accurate
         scale = angle / double_sine
         return scale * x, scale * y, scale * z
-    # near pi sin(theta) vanishes: the axis from the diagonal, R_ii = c + (1 - c) n_i^2, and
-    # its signs from the skew part
-    beta = angle * angle / (1.0 - cosine)
+    # toward pi sin(theta) vanishes: the axis from the symmetric part,
+    # (R + R^T)/2 - c I = (1 - c) n n^T, through its largest diagonal entry k (n_k^2 >= 1/3),
+    # and the sign of n from the skew part (at pi itself n and -n give the same rotation)
+    k = 0
+    if r[1, 1] > r[k, k]:
+        k = 1
+    if r[2, 2] > r[k, k]:
+        k = 2
+    spread = 1.0 - cosine
+    largest = math.sqrt(max((r[k, k] - cosine) / spread, 1.0 / 3.0))
     axis = np.empty(3)
+    for j in range(3):
+        axis[j] = largest if j == k else (r[k, j] + r[j, k]) / (2.0 * spread * largest)
     skew = (x, y, z)
-    for i in range(3):
-        square = (r[i, i] - cosine) * beta
-        magnitude = math.sqrt(square) if square > 0.0 else 0.0
-        axis[i] = magnitude if skew[i] >= 0.0 else -magnitude
-    return axis[0], axis[1], axis[2]
+    scale = -angle if skew[k] < 0.0 else angle
+    return scale * axis[0], scale * axis[1], scale * axis[2]
 
 
 @_compile
 def pose_difference(position: FloatArray, reference: FloatArray) -> FloatArray:
     r"""The pose error :math:`(p - p_0,\; \log(R R_0^T))` of two poses ``[R | p]`` (3 x 4)."""
+    if position.shape != (3, 4) or reference.shape != (3, 4):
+        raise ValueError("pose_difference: expected two (3, 4) poses [R | p]")
     error = np.empty(6)
     for i in range(3):
         error[i] = position[i, 3] - reference[i, 3]
@@ -383,6 +444,8 @@ def pose_difference(position: FloatArray, reference: FloatArray) -> FloatArray:
 def pose_retract(reference: FloatArray, error: FloatArray) -> FloatArray:
     r"""The pose :math:`[\exp(e_r) R_0 \;|\; p_0 + e_p]` for the error :math:`(e_p, e_r)`,
     the inverse of :func:`pose_difference`; :math:`\exp` by Rodrigues' formula."""
+    if reference.shape != (3, 4) or error.shape != (6,):
+        raise ValueError("pose_retract: expected a (3, 4) pose [R | p] and a (6,) error")
     x, y, z = error[3], error[4], error[5]
     squared = x * x + y * y + z * z
     angle = math.sqrt(squared)

@@ -110,13 +110,15 @@ class TorqueLimits:
         """Saturate ``torque`` [N m]: its rate against ``previous`` (if given), then its
         magnitude; ``dt`` is the sample period [s]. Returns a new array."""
         torque = np.ascontiguousarray(torque, dtype=float)
-        limited, _ = _saturate(
-            torque,
-            torque if previous is None else np.ascontiguousarray(previous, dtype=float),
-            previous is not None,
-            self.packed(dt),
-        )
-        return limited
+        packed = self.packed(dt)
+        if packed.shape[1] != torque.size:  # one limit for every joint, as NumPy broadcasts it
+            if packed.shape[1] != 1 or torque.ndim != 1:
+                raise DimensionError("torque", torque.shape, f"({packed.shape[1]},)")
+            packed = np.repeat(packed, torque.size, axis=1)
+        if previous is None:
+            return _saturate(torque, torque, False, packed)[0]
+        last = np.ascontiguousarray(np.broadcast_to(np.asarray(previous, float), torque.shape))
+        return _saturate(torque, last, True, packed)[0]
 
     def packed(self, dt: float) -> FloatArray:
         r"""The limits as the compiled kernels take them: a (2, n) array of
@@ -209,6 +211,7 @@ class ArmController:
         measurement: WrenchMeasurement,
     ) -> FloatArray:
         """Joint torques [N m] for the sample at time ``t`` [s]."""
+        q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
         state, dynamics = self.task_state(q, v)
         force = self.controller.step(t, state, reference, measurement)
         previous = self._previous

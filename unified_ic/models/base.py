@@ -43,7 +43,7 @@ import numpy as np
 import numpy.typing as npt
 import scipy.linalg.lapack
 
-from unified_ic.exceptions import InvalidParameterError
+from unified_ic.exceptions import DimensionError, InvalidParameterError
 from unified_ic.kernels import regular_task_inertia
 from unified_ic.validation import FloatArray
 
@@ -129,9 +129,15 @@ class TaskInertiaBound:
             itself when the bound is not active, else the floored matrix) and whether the bound
             was active.
         """
+        inverse_inertia = np.asarray(inverse_inertia, dtype=float)
+        size = self.bound.size
+        if inverse_inertia.shape != (size, size):
+            raise DimensionError("inverse_inertia", inverse_inertia.shape, f"({size}, {size})")
         inertia, regular = regular_task_inertia(inverse_inertia, self.inverse_diagonal)
         if regular:  # A - B^-1 > 0: Lambda < B
             return inertia, inverse_inertia, False
+        if not np.isfinite(inverse_inertia).all():  # a diverged state: nan for the caller to see
+            return np.full((size, size), np.nan), inverse_inertia, False
         scaled = inverse_inertia * self._scale
         eigenvalues, vectors, info = _syevd(scaled)
         if info != 0:  # LAPACK did not converge (not seen on finite input): the slow path

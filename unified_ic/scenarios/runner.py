@@ -57,6 +57,23 @@ class ScenarioResult:
 LOG_FIELDS = ("t", *_LOG_SHAPES)
 
 
+#: Samples of the warm-up before the clock starts (at least two switching periods).
+WARM_UP_SAMPLES = 50
+
+
+def _warm_up(setup: ScenarioSetup, dt: float, steps: int) -> None:
+    """Step the controller, not the world, through a few switching periods at the initial
+    state, so that its compiled kernels are compiled (or loaded from their cache) before the
+    run's clock starts: the real-time factor is the run's alone. The run then resets both."""
+    world, controller, motion = setup.world, setup.controller, setup.motion
+    world.reset()
+    q, v = world.read_state()
+    measurement = world.read_sensor()
+    period = getattr(controller.controller, "samples_per_period", 1)
+    for k in range(min(steps, max(WARM_UP_SAMPLES, 2 * period + 2))):
+        controller.step(k * dt, q, v, motion(k * dt), measurement)
+
+
 def run_scenario(
     spec: ScenarioSpec,
     *,
@@ -80,6 +97,8 @@ def run_scenario(
     ).tolist()
     interaction = controller.controller
     estimator = setup.estimator
+    with threadpool_limits(limits=1, user_api="blas"):
+        _warm_up(setup, spec.dt, steps)
     world.reset()
     controller.reset()
     count, diverged = steps, False
