@@ -2,7 +2,9 @@
 
 - the controller step (Pinocchio dynamics + the law + torque mapping + limits), median over
   samples of a table_press run, for impedance, admittance and hybrid (n = 0.5), against the
-  physics step of the same run (PyBullet's stepSimulation alone), in the same process;
+  physics step of the same run (PyBullet's stepSimulation alone), in the same process; for
+  the hybrid also the mean step and the median of its reset samples (the real-time factor
+  sees the mean);
 - the wrist sensor's cost per sample (tare and rotation of the mount's reaction to the world
   frame, then the sensor model: delay, noise), apart from the simulator queries that read the
   joint state, the reaction and the probe's pose (``getJointStates``, ``getLinkState``); the
@@ -28,18 +30,25 @@ from threadpoolctl import threadpool_limits
 
 from unified_ic.scenarios.build import build_scenario
 from unified_ic.scenarios.library import load_scenario
-from unified_ic.scenarios.runner import run_scenario
+from unified_ic.scenarios.runner import (
+    DIVERGENCE_ERROR_M,
+    DIVERGENCE_VELOCITY_FACTOR,
+    run_scenario,
+)
 
 
 def step_latencies(kind: str, samples: int = 5000) -> dict[str, float]:
-    """Median controller-step and physics-step times [us] along a table_press run."""
+    """Median controller-step and physics-step times [us] along a table_press run, up to
+    its end or its divergence (the admittance run diverges in the stiff contact)."""
     spec = load_scenario("table_press", [f"controller.kind={kind}", "controller.n=0.5"])
     setup = build_scenario(spec)
     world, controller, motion = setup.world, setup.controller, setup.motion
     world.reset()
     controller.reset()
     control, physics, querying, sensing, dynamics = [], [], [], [], []
+    resets: list[bool] = []  # the hybrid's reset samples (impedance -> admittance)
     model = setup.model
+    velocity_limit = np.array(model.settings.velocity_limit)
     for k in range(samples):
         t = k * spec.dt
         q, v = world.read_state()
@@ -47,11 +56,23 @@ def step_latencies(kind: str, samples: int = 5000) -> dict[str, float]:
         start = time.perf_counter()
         torque = controller.step(t, q, v, reference, measurement)
         control.append(time.perf_counter() - start)
+        resets.append(bool(getattr(controller.controller, "switched", False)))
         start = time.perf_counter()
         model.rigid_body_terms(q, v)
         dynamics.append(time.perf_counter() - start)
+        error = float(np.linalg.norm(controller.last_dynamics.position - reference.position[:, 3]))
+        if (
+            not np.isfinite(torque).all()
+            or error > DIVERGENCE_ERROR_M
+            or np.any(np.abs(v) > DIVERGENCE_VELOCITY_FACTOR * velocity_limit)
+        ):
+            control.pop(), dynamics.pop(), resets.pop()  # this sample has no physics step
+            break  # the run diverged (the runner's test): later samples would time garbage
+        # world.step() up to the physics step: viscous friction, the surface under the probe
+        applied = (torque - world.viscous * world._velocity).tolist()
+        world._update_surface()
         pybullet.setJointMotorControlArray(
-            world.body, world.arm_indices, pybullet.TORQUE_CONTROL, forces=torque.tolist(),
+            world.body, world.arm_indices, pybullet.TORQUE_CONTROL, forces=applied,
             physicsClientId=world._client,
         )  # fmt: skip
         start = time.perf_counter()
@@ -66,7 +87,9 @@ def step_latencies(kind: str, samples: int = 5000) -> dict[str, float]:
         sensing.append(time.perf_counter() - start)
     world.close()
     row = {
+        "samples": float(len(control)),
         "controller_step_us": float(np.median(control)) * 1e6,
+        "controller_step_mean_us": float(np.mean(control)) * 1e6,
         "physics_step_us": float(np.median(physics)) * 1e6,
         "sensor_us": float(np.median(sensing)) * 1e6,
         "simulator_queries_us": float(np.median(querying)) * 1e6,
@@ -74,6 +97,8 @@ def step_latencies(kind: str, samples: int = 5000) -> dict[str, float]:
     }
     # the per-sample sum against the physics step, sample by sample (median of the ratios)
     ratio = (np.array(control) + np.array(sensing)) / np.array(physics)
+    if any(resets):
+        row["reset_sample_us"] = float(np.median(np.array(control)[np.array(resets)])) * 1e6
     row["controller_plus_sensor_over_physics"] = float(np.median(ratio))
     # the same with the simulator queries counted as well (they also read the sensor's reaction)
     ratio = (np.array(control) + np.array(sensing) + np.array(querying)) / np.array(physics)
@@ -105,13 +130,19 @@ def main() -> None:
         return
     for kind, row in results.items():
         line = (
-            f"{kind:>10}: controller step {row['controller_step_us']:.1f} us (Pinocchio terms "
+            f"{kind:>10} ({row['samples']:.0f} samples): controller step "
+            f"{row['controller_step_us']:.1f} us (Pinocchio terms "
             f"alone {row['pinocchio_calls_us']:.1f} us), sensor {row['sensor_us']:.1f} us, "
             f"physics step {row['physics_step_us']:.1f} us: (controller + sensor) / physics "
             f"{row['controller_plus_sensor_over_physics']:.2f}; simulator queries "
             f"{row['simulator_queries_us']:.1f} us (with them "
             f"{row['with_simulator_queries_over_physics']:.2f})"
         )
+        if "reset_sample_us" in row:
+            line += (
+                f"; mean controller step {row['controller_step_mean_us']:.1f} us, reset "
+                f"samples {row['reset_sample_us']:.1f} us"
+            )
         if "table_press_realtime_factor" in row:
             line += f"; table_press {row['table_press_realtime_factor']:.1f}x real time"
         print(line)

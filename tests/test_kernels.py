@@ -11,8 +11,11 @@ import pinocchio as pin
 import pytest
 
 from unified_ic import kernels
+from unified_ic.controllers import AdmittanceController
 from unified_ic.controllers.laws import impedance_force, position_loop_force
-from unified_ic.spaces import pose_array
+from unified_ic.gains import InertiaShapedGains, TargetImpedance
+from unified_ic.spaces import PoseSpace, pose_array
+from unified_ic.task import TaskReference, TaskState, WrenchMeasurement
 
 
 def spd(rng, size, floor=1.0):
@@ -248,6 +251,10 @@ def _shape_cases():
         "trapezoid_step": (kernels.trapezoid_step, (m6, m6, m6, v6, v6, np.zeros(3), 1e-3)),
         "pose_difference": (kernels.pose_difference, (pose, np.zeros((3, 3)))),
         "pose_retract": (kernels.pose_retract, (pose, np.zeros(3))),
+        "admittance_pose_step": (
+            kernels.admittance_pose_step,
+            (m6, pose, np.zeros(3), pose, v6, v6, v6, v6, v6, m6, m6, 1.0, 1.0, 1e-3),
+        ),
     }  # fmt: skip
 
 
@@ -257,3 +264,33 @@ def test_kernels_refuse_arguments_whose_shapes_disagree(name):
     kernel, arguments = _shape_cases()[name]
     with pytest.raises(ValueError, match=name):
         kernel(*arguments)
+
+
+def test_the_compiled_admittance_step_equals_the_step_by_step_one(rng):
+    """admittance_pose_step composes the same kernels as AdmittanceController's steps: the
+    forces and the filter's states agree bit for bit, with x_0 at rest and moving."""
+    damping, stiffness = np.diag([60.0] * 3 + [1.0] * 3), np.diag([800.0] * 3 + [30.0] * 3)
+    target = TargetImpedance(None, damping, stiffness)
+    compiled, stepwise = (
+        AdmittanceController(target, InertiaShapedGains(100.0), 1e-3, PoseSpace()) for _ in "ab"
+    )
+    stepwise._compiled_step = False
+    assert compiled._compiled_step
+    inertia = spd(rng, 6)
+    reference_pose = pose_array(pin.exp3(rng.normal(size=3)), rng.normal(size=3))
+    for k in range(60):
+        moving = k % 3 == 0
+        reference = TaskReference(
+            reference_pose,
+            rng.normal(size=6) if moving else np.zeros(6),
+            rng.normal(size=6) if moving and k % 2 else np.zeros(6),
+        )
+        offset = np.concatenate([1e-3 * rng.normal(size=3), 1e-2 * rng.normal(size=3)])
+        state = TaskState(
+            PoseSpace().retract(reference_pose, offset), rng.normal(size=6), inertia, None
+        )
+        wrench = WrenchMeasurement(rng.normal(size=6))
+        forces = [c.step(k * 1e-3, state, reference, wrench) for c in (compiled, stepwise)]
+        np.testing.assert_array_equal(forces[0], forces[1])
+        np.testing.assert_array_equal(compiled.filter.position, stepwise.filter.position)
+        np.testing.assert_array_equal(compiled.filter.velocity, stepwise.filter.velocity)

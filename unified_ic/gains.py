@@ -211,6 +211,16 @@ class InertiaShapedGains:
         object.__setattr__(self, "_offset_gain", float(omega * omega))
         object.__setattr__(self, "_rate_gain", float(2.0 * self.damping_ratio * omega))
 
+    @property
+    def offset_gain(self) -> float:
+        r""":math:`\omega^2` [1/s^2]."""
+        return self._offset_gain
+
+    @property
+    def rate_gain(self) -> float:
+        r""":math:`2 \zeta \omega` [1/s]."""
+        return self._rate_gain
+
     def matrices(self, task_inertia: FloatArray) -> tuple[FloatArray, FloatArray]:
         r""":math:`(K_p, K_v)` for the task inertia :math:`\Lambda` (d x d)."""
         omega = self.bandwidth

@@ -35,6 +35,7 @@ from numba import njit
 from unified_ic.validation import FloatArray
 
 __all__ = [
+    "admittance_pose_step",
     "arm_torque",
     "inertial_impedance_force",
     "pose_difference",
@@ -476,3 +477,62 @@ def pose_retract(reference: FloatArray, error: FloatArray) -> FloatArray:
             )
         pose[i, 3] = reference[i, 3] + error[i]
     return pose
+
+
+@_compile
+def admittance_pose_step(
+    task_inertia: FloatArray,
+    filter_position: FloatArray,
+    filter_velocity: FloatArray,
+    reference_position: FloatArray,
+    reference_velocity: FloatArray,
+    reference_acceleration: FloatArray,
+    error: FloatArray,
+    error_rate: FloatArray,
+    wrench: FloatArray,
+    trapezoid: FloatArray,
+    stiffness: FloatArray,
+    offset_gain: float,
+    rate_gain: float,
+    dt: float,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    r"""One sample of admittance control on the pose space with inertia-shaped gains and
+    :math:`M_d = \Lambda`: the steps of
+    :meth:`~unified_ic.controllers.AdmittanceController.step_from_errors` in one call, from the
+    same kernels.
+
+    1. the filter's error :math:`e_d = x_d \ominus x_0`, :math:`\dot e_d = \dot x_d -
+       \dot x_0` (:func:`pose_difference`);
+    2. the position loop (4), :math:`F = \Lambda (\omega^2 (e_d - e) - 2\zeta\omega \dot e)`
+       (:func:`shaped_position_force`);
+    3. the filter's trapezoidal step (:func:`trapezoid_step`), then :math:`x_d` placed again
+       relative to where :math:`x_0` will be after the sample,
+       :math:`x_0 \oplus (\dot x_0 \Delta t + \ddot x_0 \Delta t^2/2)`, with
+       :math:`\dot x_d = \dot x_0 + \ddot x_0 \Delta t + \dot e_d^+`
+       (:meth:`~unified_ic.controllers.admittance_filter.AdmittanceFilter.advance`).
+
+    Returns ``(F, x_d, dx_d)``: the force of this sample and the filter's next state.
+    """
+    size = error.size
+    if (
+        filter_velocity.shape != (size,)
+        or reference_velocity.shape != (size,)
+        or reference_acceleration.shape != (size,)
+    ):
+        raise ValueError("admittance_pose_step: expected (6,) velocities and accelerations")
+    desired = pose_difference(filter_position, reference_position)
+    desired_rate = filter_velocity - reference_velocity
+    force = shaped_position_force(task_inertia, offset_gain, desired - error, rate_gain, error_rate)
+    new_error, new_rate = trapezoid_step(
+        task_inertia, trapezoid, stiffness, desired, desired_rate, wrench, dt
+    )
+    moving = False
+    for i in range(size):
+        if reference_velocity[i] != 0.0 or reference_acceleration[i] != 0.0:
+            moving = True
+    if not moving:  # x_0 at rest: no drift, and dx_d = de_d
+        return force, pose_retract(reference_position, new_error), new_rate
+    drift = reference_velocity * dt + (0.5 * dt * dt) * reference_acceleration
+    anchor = pose_retract(reference_position, drift)
+    velocity = reference_velocity + reference_acceleration * dt + new_rate
+    return force, pose_retract(anchor, new_error), velocity

@@ -11,7 +11,8 @@ from unified_ic.controllers.laws import (
 )
 from unified_ic.exceptions import DimensionError
 from unified_ic.gains import InertiaShapedGains, PositionLoopGains, TargetImpedance
-from unified_ic.spaces import TaskSpace
+from unified_ic.kernels import admittance_pose_step as _admittance_pose_step
+from unified_ic.spaces import PoseSpace, TaskSpace
 from unified_ic.task import TaskReference, TaskState, WrenchMeasurement
 from unified_ic.validation import FloatArray
 
@@ -55,6 +56,13 @@ class AdmittanceController(InteractionController):
         self.mode = ADMITTANCE
         self.duty_cycle = 1.0
         self._started = False
+        # on a pose space with inertia-shaped gains and M_d = Lambda (the arm's default) one
+        # compiled call does the filter error, the position loop and the filter's advance
+        self._compiled_step = (
+            isinstance(self.space, PoseSpace)
+            and isinstance(position_gains, InertiaShapedGains)
+            and target.inertia is None
+        )
 
     def reset(self) -> None:
         """Restart the filter from the measured motion at the next sample."""
@@ -133,6 +141,27 @@ class AdmittanceController(InteractionController):
         controller's space (the hybrid controller forms them once per sample)."""
         if not self._started:
             self.start_at_motion(state)
+        if self._compiled_step:  # the three steps below in one compiled call, same kernels
+            gains, flt = self.position_gains, self.filter
+            assert isinstance(gains, InertiaShapedGains)
+            force, position, velocity = _admittance_pose_step(
+                state.inertia,
+                flt._position,
+                flt._velocity,
+                reference.position,
+                reference.velocity,
+                reference.acceleration,
+                error,
+                error_rate,
+                measurement.wrench,
+                flt._trapezoid,
+                self.target.stiffness,
+                gains.offset_gain,
+                gains.rate_gain,
+                self.dt,
+            )
+            flt._position, flt._velocity = position, velocity  # fresh arrays from the kernel
+            return force
         filter_error = self.filter.error(reference)
         # eq. (4): K_p (e_d - e) - K_v de, in one product for inertia-shaped gains
         force = self.position_gains.force(state.inertia, filter_error[0] - error, error_rate)
