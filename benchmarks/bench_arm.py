@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import time
 
 import numpy as np
@@ -48,7 +49,7 @@ def step_latencies(kind: str, samples: int = 5000) -> dict[str, float]:
     control, physics, querying, sensing, dynamics = [], [], [], [], []
     resets: list[bool] = []  # the hybrid's reset samples (impedance -> admittance)
     model = setup.model
-    velocity_limit = np.array(model.settings.velocity_limit)
+    velocity_limit = [DIVERGENCE_VELOCITY_FACTOR * limit for limit in model.settings.velocity_limit]
     for k in range(samples):
         t = k * spec.dt
         q, v = world.read_state()
@@ -60,11 +61,12 @@ def step_latencies(kind: str, samples: int = 5000) -> dict[str, float]:
         start = time.perf_counter()
         model.rigid_body_terms(q, v)
         dynamics.append(time.perf_counter() - start)
-        error = float(np.linalg.norm(controller.last_dynamics.position - reference.position[:, 3]))
+        # the runner's divergence test, as the runner does it (on lists)
+        error = math.dist(controller.last_dynamics.position.tolist(), reference.position[:, 3])
         if (
-            not np.isfinite(torque).all()
+            not math.isfinite(sum(torque.tolist()))
             or error > DIVERGENCE_ERROR_M
-            or np.any(np.abs(v) > DIVERGENCE_VELOCITY_FACTOR * velocity_limit)
+            or any([abs(a) > b for a, b in zip(v.tolist(), velocity_limit, strict=True)])
         ):
             control.pop(), dynamics.pop(), resets.pop()  # this sample has no physics step
             break  # the run diverged (the runner's test): later samples would time garbage
