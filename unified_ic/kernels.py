@@ -6,12 +6,15 @@ arithmetic. These kernels, compiled by Numba on first use and cached on disk, ea
 group of them in one call. The controllers call them where the formula is theirs: the task
 inertia in :class:`~unified_ic.models.RobotModel`, the torque mapping and the limits in
 :class:`~unified_ic.controllers.ArmController`, the impedance law with :math:`M_d = \Lambda`,
-the inertia-shaped position loop and the trapezoidal admittance filter.
+the inertia-shaped position loop, the trapezoidal admittance filter, the SO(3) maps of
+:class:`~unified_ic.spaces.PoseSpace`, and one whole admittance sample on the pose space.
 
-Each kernel evaluates the formula of its docstring for any task dimension ``d``, so the
-paper's 1-DoF case study and the arm run the same code. The tests check each kernel against
-the NumPy form of its formula (:mod:`unified_ic.controllers.laws` where the law is there).
-The results agree to rounding: a kernel sums its products in its own order, not BLAS's.
+Each kernel evaluates the formula of its docstring for any task dimension ``d`` (the tests
+use d = 1, 3 and 6). The paths they do not cover stay in NumPy: a fixed :math:`M_d` (the
+paper's 1-DoF case study), fixed position-loop gains, the reset map. The tests check each
+kernel against the NumPy form of its formula (:mod:`unified_ic.controllers.laws` where the
+law is there). The results agree to rounding: a kernel sums its products in its own order,
+not BLAS's.
 
 Arguments are float arrays of any memory layout (Numba compiles one version per layout; the
 control path passes C-contiguous ones, as NumPy and Pinocchio produce them). Each kernel checks
