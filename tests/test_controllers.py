@@ -367,3 +367,42 @@ def test_hybrid_rejects_two_different_targets():
             0.02,
             0.5,
         )
+
+
+def test_the_backward_difference_at_a_switch_uses_the_previous_sample(nominal, rng):
+    """Without a measured rate the reset map differentiates the wrench over the last sample:
+    the same forces as a sensor that reports that difference, over periods whose n changes
+    (n = 1 switches at a period's first sample, after the previous period's last); a sample
+    the controller did not see gives a rate of 0, as at the first sample."""
+    from unified_ic.controllers import TimeVaryingDutyCycle
+
+    duty = [0.5, 1.0, 0.0, 1.0, 0.25, 0.7]
+
+    def schedule():
+        return TimeVaryingDutyCycle(lambda t: duty[min(round(t / 0.01), len(duty) - 1)])
+
+    estimated, measured = (make_hybrid(nominal, 1e-3, 0.01, schedule()) for _ in "ab")
+    wrenches = rng.normal(size=(60, 1))
+    switches = []
+    for k in range(60):
+        state = TaskState(rng.normal(size=1), rng.normal(size=1), np.eye(1))
+        reference = TaskReference(np.zeros(1), np.zeros(1), np.zeros(1))
+        rate = (wrenches[k] - wrenches[max(k - 1, 0)]) / 1e-3
+        forces = [
+            estimated.step(k * 1e-3, state, reference, WrenchMeasurement(wrenches[k])),
+            measured.step(k * 1e-3, state, reference, WrenchMeasurement(wrenches[k], rate)),
+        ]
+        np.testing.assert_array_equal(forces[0], forces[1])
+        switches.append(estimated.switched)
+    assert np.flatnonzero(switches).tolist() == [5, 10, 30, 48, 53]
+    # a skipped sample before a switch: the rate is 0 there
+    skipping, still = (make_hybrid(nominal, 1e-3, 0.01, 0.5) for _ in "ab")
+    for k in [*range(4), 5]:
+        state = TaskState(np.full(1, 1e-3 * k), np.zeros(1), np.eye(1))
+        reference = TaskReference(np.zeros(1), np.zeros(1), np.zeros(1))
+        forces = [
+            skipping.step(k * 1e-3, state, reference, WrenchMeasurement(wrenches[k])),
+            still.step(k * 1e-3, state, reference, WrenchMeasurement(wrenches[k], np.zeros(1))),
+        ]
+    assert skipping.switched
+    np.testing.assert_array_equal(forces[0], forces[1])

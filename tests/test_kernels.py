@@ -11,7 +11,7 @@ import pinocchio as pin
 import pytest
 
 from unified_ic import kernels
-from unified_ic.controllers import AdmittanceController
+from unified_ic.controllers import AdmittanceController, ImpedanceController
 from unified_ic.controllers.laws import impedance_force, position_loop_force
 from unified_ic.gains import InertiaShapedGains, TargetImpedance
 from unified_ic.spaces import PoseSpace, pose_array
@@ -255,6 +255,13 @@ def _shape_cases():
             kernels.admittance_pose_step,
             (m6, pose, np.zeros(3), pose, v6, v6, v6, v6, v6, m6, m6, 1.0, 1.0, 1e-3),
         ),
+        "admittance_pose_sample": (
+            kernels.admittance_pose_sample,
+            (m6, pose, np.zeros(3), pose, v6, pose, v6, v6, v6, m6, m6, 1.0, 1.0, 1e-3),
+        ),
+        "impedance_pose_force": (
+            kernels.impedance_pose_force, (m6, pose, np.zeros(3), pose, v6, v6, m6, m6),
+        ),
     }  # fmt: skip
 
 
@@ -267,15 +274,17 @@ def test_kernels_refuse_arguments_whose_shapes_disagree(name):
 
 
 def test_the_compiled_admittance_step_equals_the_step_by_step_one(rng):
-    """admittance_pose_step composes the same kernels as AdmittanceController's steps: the
-    forces and the filter's states agree bit for bit, with x_0 at rest and moving."""
+    """admittance_pose_sample (errors formed in the call) and admittance_pose_step (errors
+    given) compose the same kernels as AdmittanceController's steps: the forces and the
+    filter's states agree bit for bit, with x_0 at rest and moving."""
     damping, stiffness = np.diag([60.0] * 3 + [1.0] * 3), np.diag([800.0] * 3 + [30.0] * 3)
     target = TargetImpedance(None, damping, stiffness)
-    compiled, stepwise = (
-        AdmittanceController(target, InertiaShapedGains(100.0), 1e-3, PoseSpace()) for _ in "ab"
+    compiled, from_errors, stepwise = (
+        AdmittanceController(target, InertiaShapedGains(100.0), 1e-3, PoseSpace()) for _ in "abc"
     )
     stepwise._compiled_step = False
-    assert compiled._compiled_step
+    assert compiled._compiled_step and from_errors._compiled_step
+    space = PoseSpace()
     inertia = spd(rng, 6)
     reference_pose = pose_array(pin.exp3(rng.normal(size=3)), rng.normal(size=3))
     for k in range(60):
@@ -291,6 +300,41 @@ def test_the_compiled_admittance_step_equals_the_step_by_step_one(rng):
         )
         wrench = WrenchMeasurement(rng.normal(size=6))
         forces = [c.step(k * 1e-3, state, reference, wrench) for c in (compiled, stepwise)]
-        np.testing.assert_array_equal(forces[0], forces[1])
-        np.testing.assert_array_equal(compiled.filter.position, stepwise.filter.position)
-        np.testing.assert_array_equal(compiled.filter.velocity, stepwise.filter.velocity)
+        errors = space.errors(state, reference)
+        forces.append(from_errors.step_from_errors(state, reference, wrench, *errors))
+        for other, force in zip((stepwise, from_errors), forces[1:], strict=True):
+            np.testing.assert_array_equal(forces[0], force)
+            np.testing.assert_array_equal(compiled.filter.position, other.filter.position)
+            np.testing.assert_array_equal(compiled.filter.velocity, other.filter.velocity)
+    # the filter's state is updated in place, its accessors return copies
+    position = compiled.filter.position
+    compiled.step(0.0, state, reference, wrench)
+    assert not np.array_equal(position, compiled.filter.position)
+
+
+def test_the_compiled_impedance_force_on_the_pose_space_equals_eq_3(rng):
+    """impedance_pose_force forms the errors in the call: the force equals the one from
+    errors formed apart (bit for bit) and eq. (3) of controllers.laws (to rounding)."""
+    damping, stiffness = spd(rng, 6), spd(rng, 6)
+    controller = ImpedanceController(TargetImpedance(None, damping, stiffness), 1e-3, PoseSpace())
+    assert controller._compiled_pose_force
+    space, inertia = PoseSpace(), spd(rng, 6)
+    for _ in range(20):
+        reference = TaskReference(
+            pose_array(pin.exp3(rng.normal(size=3)), rng.normal(size=3)),
+            rng.normal(size=6),
+            rng.normal(size=6),
+        )
+        offset = np.concatenate([1e-2 * rng.normal(size=3), rng.normal(size=3)])
+        state = TaskState(space.retract(reference.position, offset), rng.normal(size=6), inertia)
+        wrench = WrenchMeasurement(rng.normal(size=6))
+        got = controller.step(0.0, state, reference, wrench)
+        error, rate = space.errors(state, reference)
+        np.testing.assert_array_equal(
+            got, controller.force_from_errors(state, reference, wrench, error, rate)
+        )
+        expected = impedance_force(
+            error, rate, wrench.wrench, np.eye(6), inertia, reference.acceleration, damping,
+            stiffness,
+        )  # fmt: skip
+        np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-10)

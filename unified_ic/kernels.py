@@ -7,7 +7,8 @@ group of them in one call. The controllers call them where the formula is theirs
 inertia in :class:`~unified_ic.models.RobotModel`, the torque mapping and the limits in
 :class:`~unified_ic.controllers.ArmController`, the impedance law with :math:`M_d = \Lambda`,
 the inertia-shaped position loop, the trapezoidal admittance filter, the SO(3) maps of
-:class:`~unified_ic.spaces.PoseSpace`, and one whole admittance sample on the pose space.
+:class:`~unified_ic.spaces.PoseSpace`, and on the pose space one whole sample of each law,
+its errors included (:func:`impedance_pose_force`, :func:`admittance_pose_sample`).
 
 Each kernel evaluates the formula of its docstring for any task dimension ``d`` (the tests
 use d = 1, 3 and 6). The paths they do not cover stay in NumPy: a fixed :math:`M_d` (the
@@ -38,8 +39,10 @@ from numba import njit
 from unified_ic.validation import FloatArray
 
 __all__ = [
+    "admittance_pose_sample",
     "admittance_pose_step",
     "arm_torque",
+    "impedance_pose_force",
     "inertial_impedance_force",
     "pose_difference",
     "pose_retract",
@@ -498,7 +501,7 @@ def admittance_pose_step(
     offset_gain: float,
     rate_gain: float,
     dt: float,
-) -> tuple[FloatArray, FloatArray, FloatArray]:
+) -> FloatArray:
     r"""One sample of admittance control on the pose space with inertia-shaped gains and
     :math:`M_d = \Lambda`: the steps of
     :meth:`~unified_ic.controllers.AdmittanceController.step_from_errors` in one call, from the
@@ -514,7 +517,8 @@ def admittance_pose_step(
        :math:`\dot x_d = \dot x_0 + \ddot x_0 \Delta t + \dot e_d^+`
        (:meth:`~unified_ic.controllers.admittance_filter.AdmittanceFilter.advance`).
 
-    Returns ``(F, x_d, dx_d)``: the force of this sample and the filter's next state.
+    Returns :math:`F`, the force of this sample; the filter's next state is written into
+    ``filter_position`` and ``filter_velocity`` (read first: they are the present state).
     """
     size = error.size
     if (
@@ -534,8 +538,77 @@ def admittance_pose_step(
         if reference_velocity[i] != 0.0 or reference_acceleration[i] != 0.0:
             moving = True
     if not moving:  # x_0 at rest: no drift, and dx_d = de_d
-        return force, pose_retract(reference_position, new_error), new_rate
+        filter_position[:] = pose_retract(reference_position, new_error)
+        filter_velocity[:] = new_rate
+        return force
     drift = reference_velocity * dt + (0.5 * dt * dt) * reference_acceleration
     anchor = pose_retract(reference_position, drift)
-    velocity = reference_velocity + reference_acceleration * dt + new_rate
-    return force, pose_retract(anchor, new_error), velocity
+    filter_position[:] = pose_retract(anchor, new_error)
+    filter_velocity[:] = reference_velocity + reference_acceleration * dt + new_rate
+    return force
+
+
+@_compile
+def admittance_pose_sample(
+    task_inertia: FloatArray,
+    position: FloatArray,
+    velocity: FloatArray,
+    filter_position: FloatArray,
+    filter_velocity: FloatArray,
+    reference_position: FloatArray,
+    reference_velocity: FloatArray,
+    reference_acceleration: FloatArray,
+    wrench: FloatArray,
+    trapezoid: FloatArray,
+    stiffness: FloatArray,
+    offset_gain: float,
+    rate_gain: float,
+    dt: float,
+) -> FloatArray:
+    r""":func:`admittance_pose_step` from the measured pose ``[R | p]`` and twist: the errors
+    :math:`e = x \ominus x_0` (:func:`pose_difference`), :math:`\dot e = \dot x - \dot x_0`
+    formed first, in the same call."""
+    if velocity.shape != reference_velocity.shape:
+        raise ValueError("admittance_pose_sample: expected (6,) velocities")
+    return admittance_pose_step(
+        task_inertia,
+        filter_position,
+        filter_velocity,
+        reference_position,
+        reference_velocity,
+        reference_acceleration,
+        pose_difference(position, reference_position),
+        velocity - reference_velocity,
+        wrench,
+        trapezoid,
+        stiffness,
+        offset_gain,
+        rate_gain,
+        dt,
+    )
+
+
+@_compile
+def impedance_pose_force(
+    task_inertia: FloatArray,
+    position: FloatArray,
+    velocity: FloatArray,
+    reference_position: FloatArray,
+    reference_velocity: FloatArray,
+    reference_acceleration: FloatArray,
+    damping: FloatArray,
+    stiffness: FloatArray,
+) -> FloatArray:
+    r""":func:`inertial_impedance_force` on the pose space from the measured pose
+    ``[R | p]`` and twist: the errors :math:`e = x \ominus x_0` (:func:`pose_difference`),
+    :math:`\dot e = \dot x - \dot x_0` formed first, in the same call."""
+    if velocity.shape != reference_velocity.shape:
+        raise ValueError("impedance_pose_force: expected (6,) velocities")
+    return inertial_impedance_force(
+        task_inertia,
+        reference_acceleration,
+        damping,
+        velocity - reference_velocity,
+        stiffness,
+        pose_difference(position, reference_position),
+    )

@@ -11,6 +11,7 @@ from unified_ic.controllers.laws import (
 )
 from unified_ic.exceptions import DimensionError
 from unified_ic.gains import InertiaShapedGains, PositionLoopGains, TargetImpedance
+from unified_ic.kernels import admittance_pose_sample as _admittance_pose_sample
 from unified_ic.kernels import admittance_pose_step as _admittance_pose_step
 from unified_ic.spaces import PoseSpace, TaskSpace
 from unified_ic.task import TaskReference, TaskState, WrenchMeasurement
@@ -124,6 +125,25 @@ class AdmittanceController(InteractionController):
         measurement: WrenchMeasurement,
     ) -> FloatArray:
         """Commanded task force [N]; then the filter advances one sample."""
+        if self._compiled_step and self._started:  # the errors too, in the same call
+            gains, flt = self.position_gains, self.filter
+            assert isinstance(gains, InertiaShapedGains)
+            return _admittance_pose_sample(
+                state.inertia,
+                state.position,
+                state.velocity,
+                flt._position,  # x_d and dx_d: updated in place
+                flt._velocity,
+                reference.position,
+                reference.velocity,
+                reference.acceleration,
+                measurement.wrench,
+                flt._trapezoid,
+                self.target.stiffness,
+                gains.offset_gain,
+                gains.rate_gain,
+                self.dt,
+            )
         return self.step_from_errors(
             state, reference, measurement, *self.space.errors(state, reference)
         )
@@ -138,15 +158,15 @@ class AdmittanceController(InteractionController):
     ) -> FloatArray:
         r""":meth:`step` for errors the caller has formed already: ``error``
         :math:`= x \ominus x_0` and ``error_rate`` :math:`= \dot x - \dot x_0` on this
-        controller's space (the hybrid controller forms them once per sample)."""
+        controller's space (the hybrid controller forms them once at a switch)."""
         if not self._started:
             self.start_at_motion(state)
         if self._compiled_step:  # the three steps below in one compiled call, same kernels
             gains, flt = self.position_gains, self.filter
             assert isinstance(gains, InertiaShapedGains)
-            force, position, velocity = _admittance_pose_step(
+            return _admittance_pose_step(
                 state.inertia,
-                flt._position,
+                flt._position,  # x_d and dx_d: updated in place
                 flt._velocity,
                 reference.position,
                 reference.velocity,
@@ -160,8 +180,6 @@ class AdmittanceController(InteractionController):
                 gains.rate_gain,
                 self.dt,
             )
-            flt._position, flt._velocity = position, velocity  # fresh arrays from the kernel
-            return force
         filter_error = self.filter.error(reference)
         # eq. (4): K_p (e_d - e) - K_v de, in one product for inertia-shaped gains
         force = self.position_gains.force(state.inertia, filter_error[0] - error, error_rate)

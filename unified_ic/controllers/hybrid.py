@@ -51,7 +51,8 @@ class HybridController(InteractionController):
     With ``n = 1`` the filter is still reset at every period start, as in the analysis.
 
     The reset needs :math:`\dot F_{ext}`: taken from the measurement if it carries a rate,
-    otherwise a backward difference of the measured force over one sample. (With
+    otherwise a backward difference of the measured force over one sample (0 if the
+    controller did not see the previous sample, as at the first). (With
     :math:`M_d = \Lambda` its coefficient vanishes and the estimate does not matter.)
 
     Args:
@@ -97,7 +98,7 @@ class HybridController(InteractionController):
             schedule if isinstance(schedule, DutyCycleSchedule) else ConstantDutyCycle(schedule)
         )
         self.reset_map = reset_map
-        # one error per sample serves both laws when they form errors alike
+        # at a switch one error serves both laws when they form errors alike
         self._shared_space = impedance.space == admittance.space
         self.reset()
 
@@ -113,6 +114,7 @@ class HybridController(InteractionController):
         self._period_index = -1
         self._impedance_samples = self.samples_per_period
         self._previous_wrench: FloatArray | None = None
+        self._previous_sample = -2  # the sample of _previous_wrench
 
     def step(
         self,
@@ -139,39 +141,43 @@ class HybridController(InteractionController):
             self.duty_cycle = 1.0 - self._impedance_samples / self.samples_per_period
 
         wrench = measurement.wrench
-        previous = self._previous_wrench
-        self._previous_wrench = np.array(wrench, dtype=float)
+        # the wrench of the previous sample, for the backward difference at a switch: kept
+        # (copied) only where the next sample can be a switch, the last impedance sample of a
+        # period or its last sample (the next period's n may be 1)
+        previous = self._previous_wrench if self._previous_sample == sample - 1 else None
+        if phase + 1 in (self._impedance_samples, self.samples_per_period):
+            self._previous_wrench = np.array(wrench, dtype=float)
+            self._previous_sample = sample
         impedance, admittance = self.impedance, self.admittance
-        # the errors of this sample, formed once (e = x - x_0 on the space, de = V - V_0)
-        error, error_rate = impedance.space.errors(state, reference)
-
         self.switched = False
         if phase < self._impedance_samples:
             self.mode = IMPEDANCE
-            return impedance.force_from_errors(state, reference, measurement, error, error_rate)
+            return impedance.step(t, state, reference, measurement)
+        self.mode = ADMITTANCE
+        if phase != self._impedance_samples:
+            return admittance.step(t, state, reference, measurement)
+        # the switch to admittance: the reset map, with the errors of this sample formed once
+        # (e = x - x_0 on the space, de = V - V_0) for both laws
+        self.switched = True
+        error, error_rate = impedance.space.errors(state, reference)
         admittance_error = (
             error
             if self._shared_space
             else admittance.space.difference(state.position, reference.position)
         )
-        if phase == self._impedance_samples:
-            self.switched = True
-            if self.reset_map == "continuous":
-                wrench_rate = measurement.rate
-                if wrench_rate is None:  # backward difference (0 at the first sample)
-                    wrench_rate = (wrench - (wrench if previous is None else previous)) / self.dt
-                force = impedance.force_from_errors(
-                    state, reference, measurement, error, error_rate
-                )
-                force_rate = impedance.force_rate(
-                    state, reference, measurement, force, wrench_rate, error_rate
-                )
-                admittance.start_at_force(
-                    state, reference, measurement, force, force_rate, admittance_error, error_rate
-                )
-            else:
-                admittance.start_at_motion(state)
-        self.mode = ADMITTANCE
+        if self.reset_map == "continuous":
+            wrench_rate = measurement.rate
+            if wrench_rate is None:  # backward difference (0 at the first sample)
+                wrench_rate = (wrench - (wrench if previous is None else previous)) / self.dt
+            force = impedance.force_from_errors(state, reference, measurement, error, error_rate)
+            force_rate = impedance.force_rate(
+                state, reference, measurement, force, wrench_rate, error_rate
+            )
+            admittance.start_at_force(
+                state, reference, measurement, force, force_rate, admittance_error, error_rate
+            )
+        else:
+            admittance.start_at_motion(state)
         return admittance.step_from_errors(
             state, reference, measurement, admittance_error, error_rate
         )

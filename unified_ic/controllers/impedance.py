@@ -12,8 +12,9 @@ from unified_ic.controllers.laws import (
 )
 from unified_ic.exceptions import DimensionError
 from unified_ic.gains import TargetImpedance
+from unified_ic.kernels import impedance_pose_force as _impedance_pose_force
 from unified_ic.kernels import inertial_impedance_force as _inertial_impedance_force
-from unified_ic.spaces import EuclideanSpace, TaskSpace
+from unified_ic.spaces import EuclideanSpace, PoseSpace, TaskSpace
 from unified_ic.task import TaskReference, TaskState, WrenchMeasurement
 from unified_ic.validation import FloatArray
 
@@ -47,6 +48,9 @@ class ImpedanceController(InteractionController):
             raise DimensionError("space", (self.space.dimension,), f"({target.dimension},)")
         self._inverse_inertia = None if target.inertia is None else np.linalg.inv(target.inertia)
         self._identity = np.eye(self.dimension)
+        # on a pose space with M_d = Lambda (the arm's default) one compiled call forms the
+        # errors and evaluates the law
+        self._compiled_pose_force = isinstance(self.space, PoseSpace) and target.inertia is None
         self.mode = IMPEDANCE
         self.duty_cycle = 0.0
 
@@ -63,6 +67,18 @@ class ImpedanceController(InteractionController):
         self, state: TaskState, reference: TaskReference, measurement: WrenchMeasurement
     ) -> FloatArray:
         """The impedance force (3) [N] for this sample."""
+        if self._compiled_pose_force:
+            target = self.target
+            return _impedance_pose_force(
+                state.inertia,
+                state.position,
+                state.velocity,
+                reference.position,
+                reference.velocity,
+                reference.acceleration,
+                target.damping,
+                target.stiffness,
+            )
         return self.force_from_errors(
             state, reference, measurement, *self.space.errors(state, reference)
         )
@@ -77,7 +93,7 @@ class ImpedanceController(InteractionController):
     ) -> FloatArray:
         r"""The impedance force (3) [N] for errors the caller has formed already:
         ``error`` :math:`= x \ominus x_0` and ``error_rate`` :math:`= \dot x - \dot x_0` on
-        this controller's space (the hybrid controller forms them once per sample)."""
+        this controller's space (the hybrid controller forms them once at a switch)."""
         if self._inverse_inertia is None:  # M_d = Lambda: (3) needs no measured force
             target = self.target
             return _inertial_impedance_force(

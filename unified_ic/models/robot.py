@@ -98,6 +98,7 @@ class RobotModel(TaskModel):
         self.task_frame = settings.task_frame
         self.task_frame_id = self.frame_id(settings.task_frame)
         self._zero = np.zeros(self.nv)
+        self._shapes = ((self.nq,), (self.nv,))
         # Pinocchio 3+ returns M^-1 (and M) with both triangles filled; older bindings filled
         # only the upper one. Check once here instead of symmetrizing every sample.
         probe = pin.computeMinverse(model, self.data, self.home + 0.1)
@@ -205,8 +206,9 @@ class RobotModel(TaskModel):
         The arrays returned are fresh (Pinocchio's bindings copy out of ``data``): a later
         call does not change them.
         """
-        q = self._check("q", q, self.nq)
-        v = self._check("v", v, self.nv)
+        q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
+        if q.shape != self._shapes[0] or v.shape != self._shapes[1]:
+            q, v = self._check("q", q, self.nq), self._check("v", v, self.nv)
         pose, jacobian, bias, nonlinear, inverse = self._rigid_body_terms(q, v)
         # J M^-1 J^T, Lambda where it is below the bound, and J v, in one compiled call
         inverse_inertia, task_inertia, twist, regular = _task_inertia_terms(
