@@ -15,7 +15,13 @@
 - whole table_press runs on one core: the real-time factor (simulated / wall time), best
   of 3.
 
-    python benchmarks/bench_arm.py [--json]
+The latencies are measured in ``--passes`` passes (default 3), the three controllers in turn
+in each. A shared VM has spells in which other load slows everything, the Python side more
+than PyBullet's physics: each controller's figures are those of its quietest pass (the
+smallest median physics step), and the range of its ratio over all passes is printed with
+them.
+
+    python benchmarks/bench_arm.py [--passes N] [--json]
 """
 
 from __future__ import annotations
@@ -120,11 +126,22 @@ def realtime_factor(kind: str) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true")
+    parser.add_argument("--passes", type=int, default=3, help="latency passes (default 3)")
     args = parser.parse_args()
-    results: dict[str, dict[str, float]] = {}
+    if args.passes < 1:
+        parser.error(f"--passes must be at least 1, got {args.passes}")
+    kinds = ("impedance", "admittance", "hybrid")
+    passes: dict[str, list[dict[str, float]]] = {kind: [] for kind in kinds}
     with threadpool_limits(limits=1, user_api="blas"):
-        for kind in ("impedance", "admittance", "hybrid"):
-            results[kind] = step_latencies(kind)
+        for _ in range(args.passes):
+            for kind in kinds:
+                passes[kind].append(step_latencies(kind))
+    results: dict[str, dict[str, float]] = {}
+    for kind, rows in passes.items():
+        ratios = [row["controller_plus_sensor_over_physics"] for row in rows]
+        results[kind] = dict(min(rows, key=lambda row: row["physics_step_us"]))  # the quietest
+        results[kind]["ratio_lowest_over_passes"] = min(ratios)
+        results[kind]["ratio_highest_over_passes"] = max(ratios)
     for kind in ("impedance", "hybrid"):
         results[kind]["table_press_realtime_factor"] = realtime_factor(kind)
     if args.json:
@@ -136,7 +153,9 @@ def main() -> None:
             f"{row['controller_step_us']:.1f} us (Pinocchio terms "
             f"alone {row['pinocchio_calls_us']:.1f} us), sensor {row['sensor_us']:.1f} us, "
             f"physics step {row['physics_step_us']:.1f} us: (controller + sensor) / physics "
-            f"{row['controller_plus_sensor_over_physics']:.2f}; simulator queries "
+            f"{row['controller_plus_sensor_over_physics']:.2f} (over {args.passes} passes "
+            f"{row['ratio_lowest_over_passes']:.2f}-{row['ratio_highest_over_passes']:.2f}); "
+            f"simulator queries "
             f"{row['simulator_queries_us']:.1f} us (with them "
             f"{row['with_simulator_queries_over_physics']:.2f})"
         )

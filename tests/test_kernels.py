@@ -262,6 +262,22 @@ def _shape_cases():
         "impedance_pose_force": (
             kernels.impedance_pose_force, (m6, pose, np.zeros(3), pose, v6, v6, m6, m6),
         ),
+        # the _into forms: right inputs, one output of the wrong shape
+        "task_inertia_terms_into": (
+            kernels.task_inertia_terms_into,
+            (np.zeros((6, 7)), m7, v7, v6, m6, m6, np.zeros(7)),
+        ),
+        "arm_torque_into": (
+            kernels.arm_torque_into,
+            (v6, np.zeros((6, 7)), m6, v6, m7, v7, v7, v7, posture, v7, True, limits, v7, v6),
+        ),
+        "impedance_pose_force_into": (
+            kernels.impedance_pose_force_into, (m6, pose, v6, pose, v6, v6, m6, m6, v7),
+        ),
+        "admittance_pose_sample_into": (
+            kernels.admittance_pose_sample_into,
+            (m6, pose, v6, pose, v6, pose, v6, v6, v6, m6, m6, 1.0, 1.0, 1e-3, np.zeros(3)),
+        ),
     }  # fmt: skip
 
 
@@ -269,8 +285,64 @@ def _shape_cases():
 def test_kernels_refuse_arguments_whose_shapes_disagree(name):
     """A compiled loop does not check its indices: each kernel checks its shapes instead."""
     kernel, arguments = _shape_cases()[name]
-    with pytest.raises(ValueError, match=name):
+    with pytest.raises(ValueError, match=name.removesuffix("_into")):
         kernel(*arguments)
+
+
+def test_the_into_forms_fill_the_callers_arrays_as_the_allocating_forms_return_them(rng):
+    """The control path's kernels write into arrays it makes: every entry is written (the
+    arrays start as nan) and equals, bit for bit, what the allocating form returns."""
+
+    def nan(*shape):
+        return np.full(shape, np.nan)
+
+    jacobian, inverse_mass, v = rng.normal(size=(6, 7)), spd(rng, 7), rng.normal(size=7)
+    for bound in (np.full(6, 1e-6), np.full(6, 1e6)):  # Lambda regular, then bounded (zeros)
+        outputs = nan(6, 6), nan(6, 6), nan(6)
+        regular = kernels.task_inertia_terms_into(jacobian, inverse_mass, v, bound, *outputs)
+        expected = kernels.task_inertia_terms(jacobian, inverse_mass, v, bound)
+        assert regular == expected[3] == (bound[0] < 1.0)
+        for got, want in zip(outputs, expected[:3], strict=True):
+            np.testing.assert_array_equal(got, want)
+    inertia = np.linalg.inv(jacobian @ inverse_mass @ jacobian.T)
+    posture = np.vstack([rng.normal(size=7), rng.uniform(1, 10, 7), rng.uniform(0, 2, 7)])
+    limits = np.vstack([np.full(7, 5.0), np.full(7, 0.8)])
+    terms = (
+        rng.normal(size=6), jacobian, inertia, rng.normal(size=6), inverse_mass,
+        rng.normal(size=7), rng.normal(size=7), v, posture, rng.normal(size=7),
+    )  # fmt: skip
+    for has_previous in (True, False):
+        raw, limited = nan(7), nan(7)
+        changed = kernels.arm_torque_into(*terms, has_previous, limits, raw, limited)
+        expected = kernels.arm_torque(*terms, has_previous, limits)
+        np.testing.assert_array_equal(raw, expected[0])
+        np.testing.assert_array_equal(limited, expected[1])
+        assert changed == expected[2]
+    damping, stiffness = spd(rng, 6), spd(rng, 6)
+    pose = pose_array(pin.exp3(rng.normal(size=3)), rng.normal(size=3))
+    reference = pose_array(pin.exp3(rng.normal(size=3)), rng.normal(size=3))
+    twist, velocity, acceleration = rng.normal(size=6), rng.normal(size=6), rng.normal(size=6)
+    law = (inertia, pose, twist, reference, velocity, acceleration, damping, stiffness)
+    force = nan(6)
+    kernels.impedance_pose_force_into(*law, force)
+    np.testing.assert_array_equal(force, kernels.impedance_pose_force(*law))
+    filters = [(pose.copy(), rng.normal(size=6))]
+    filters.append((filters[0][0].copy(), filters[0][1].copy()))
+    trapezoid = 5e-4 * damping + 2.5e-7 * stiffness
+    wrench = rng.normal(size=6)
+    forces = [nan(6), None]
+    for index, (position, filter_velocity) in enumerate(filters):
+        arguments = (
+            inertia, pose, twist, position, filter_velocity, reference, velocity, acceleration,
+            wrench, trapezoid, stiffness, 1e4, 200.0, 1e-3,
+        )  # fmt: skip
+        if index == 0:
+            kernels.admittance_pose_sample_into(*arguments, forces[0])
+        else:
+            forces[1] = kernels.admittance_pose_sample(*arguments)
+    np.testing.assert_array_equal(forces[0], forces[1])
+    for first, second in zip(filters[0], filters[1], strict=True):  # the filter, in place
+        np.testing.assert_array_equal(first, second)
 
 
 def test_the_compiled_admittance_step_equals_the_step_by_step_one(rng):

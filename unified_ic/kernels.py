@@ -10,6 +10,13 @@ the inertia-shaped position loop, the trapezoidal admittance filter, the SO(3) m
 :class:`~unified_ic.spaces.PoseSpace`, and on the pose space one whole sample of each law,
 its errors included (:func:`impedance_pose_force`, :func:`admittance_pose_sample`).
 
+The four kernels of the arm's sample have an ``_into`` form that writes its results into
+arrays the caller passes (:func:`task_inertia_terms_into`, :func:`impedance_pose_force_into`,
+:func:`admittance_pose_sample_into`, :func:`arm_torque_into`); the form without the suffix
+allocates them and calls it. The control path uses the ``_into`` forms: Numba wraps every
+array a kernel returns in a new Python object, about a microsecond each, more than the
+kernel's arithmetic, whereas ``np.empty`` in the caller costs a third of that.
+
 Each kernel evaluates the formula of its docstring for any task dimension ``d`` (the tests
 use d = 1, 3 and 6). The paths they do not cover stay in NumPy: a fixed :math:`M_d` (the
 paper's 1-DoF case study), fixed position-loop gains, the reset map. The tests check each
@@ -40,9 +47,12 @@ from unified_ic.validation import FloatArray
 
 __all__ = [
     "admittance_pose_sample",
+    "admittance_pose_sample_into",
     "admittance_pose_step",
     "arm_torque",
+    "arm_torque_into",
     "impedance_pose_force",
+    "impedance_pose_force_into",
     "inertial_impedance_force",
     "pose_difference",
     "pose_retract",
@@ -50,6 +60,7 @@ __all__ = [
     "saturate",
     "shaped_position_force",
     "task_inertia_terms",
+    "task_inertia_terms_into",
     "trapezoid_step",
 ]
 
@@ -162,21 +173,37 @@ def regular_task_inertia(
 
 
 @_compile
-def task_inertia_terms(
-    jacobian: FloatArray, inverse_mass: FloatArray, velocity: FloatArray, inverse_bound: FloatArray
-) -> tuple[FloatArray, FloatArray, FloatArray, bool]:
-    r""":math:`(A, \Lambda, J \dot q, \mathrm{regular})` with :math:`A = J M^{-1} J^T`
-    (symmetric) and :math:`\Lambda, \mathrm{regular}` as :func:`regular_task_inertia`."""
+def task_inertia_terms_into(
+    jacobian: FloatArray,
+    inverse_mass: FloatArray,
+    velocity: FloatArray,
+    inverse_bound: FloatArray,
+    inverse_inertia: FloatArray,
+    inertia: FloatArray,
+    twist: FloatArray,
+) -> bool:
+    r""":func:`task_inertia_terms` written into the caller's arrays ``inverse_inertia``
+    :math:`A` and ``inertia`` :math:`\Lambda` (m x m) and ``twist`` :math:`J \dot q` (m,);
+    returns ``regular``. (Numba returns each new array as a fresh Python object, which costs
+    more than the arithmetic here: the control path passes arrays it made itself.)"""
     rows, cols = jacobian.shape
-    if inverse_mass.shape != (cols, cols) or velocity.shape != (cols,):
-        raise ValueError("task_inertia_terms: expected J (m, n), M^-1 (n, n) and v (n,)")
+    if (
+        inverse_mass.shape != (cols, cols)
+        or velocity.shape != (cols,)
+        or inverse_inertia.shape != (rows, rows)
+        or inertia.shape != (rows, rows)
+        or twist.shape != (rows,)
+    ):
+        raise ValueError(
+            "task_inertia_terms: expected J (m, n), M^-1 (n, n), v (n,) and outputs (m, m), "
+            "(m, m), (m,)"
+        )
     product = np.zeros((rows, cols))  # J M^-1
     for i in range(rows):
         for k in range(cols):
             value = jacobian[i, k]
             for j in range(cols):
                 product[i, j] += value * inverse_mass[k, j]
-    inverse_inertia = np.empty((rows, rows))
     for i in range(rows):
         for j in range(i, rows):
             total = 0.0
@@ -184,22 +211,47 @@ def task_inertia_terms(
                 total += product[i, k] * jacobian[j, k]
             inverse_inertia[i, j] = total
             inverse_inertia[j, i] = total
-    inertia, regular = regular_task_inertia(inverse_inertia, inverse_bound)
-    return inverse_inertia, inertia, _matvec(jacobian, velocity), regular
+    regular_inertia, regular = regular_task_inertia(inverse_inertia, inverse_bound)
+    inertia[:, :] = regular_inertia
+    for i in range(rows):
+        total = 0.0
+        for k in range(cols):
+            total += jacobian[i, k] * velocity[k]
+        twist[i] = total
+    return regular
 
 
 @_compile
-def saturate(
-    torque: FloatArray, previous: FloatArray, has_previous: bool, limits: FloatArray
-) -> tuple[FloatArray, bool]:
-    r""":math:`\mathrm{clip}(\mathrm{clip}(\tau, \tau_{prev} \pm s), \pm\tau_{max})` and whether
-    it differs from :math:`\tau`. ``limits`` is (2, n): :math:`\tau_{max}`, then the rate step
-    :math:`s = \dot\tau_{max} \Delta t` (``inf``: no limit); without ``has_previous`` only the
-    magnitude is limited. NaN passes through (and counts as saturated)."""
+def task_inertia_terms(
+    jacobian: FloatArray, inverse_mass: FloatArray, velocity: FloatArray, inverse_bound: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray, bool]:
+    r""":math:`(A, \Lambda, J \dot q, \mathrm{regular})` with :math:`A = J M^{-1} J^T`
+    (symmetric) and :math:`\Lambda, \mathrm{regular}` as :func:`regular_task_inertia`."""
+    rows = jacobian.shape[0]
+    inverse_inertia, inertia, twist = np.empty((rows, rows)), np.empty((rows, rows)), np.empty(rows)
+    regular = task_inertia_terms_into(
+        jacobian, inverse_mass, velocity, inverse_bound, inverse_inertia, inertia, twist
+    )
+    return inverse_inertia, inertia, twist, regular
+
+
+@_compile
+def _saturate_into(
+    torque: FloatArray,
+    previous: FloatArray,
+    has_previous: bool,
+    limits: FloatArray,
+    out: FloatArray,
+) -> bool:
+    """:func:`saturate` written into ``out``; returns whether it differs from ``torque``."""
     size = torque.size
-    if torque.ndim != 1 or previous.shape != (size,) or limits.shape != (2, size):
+    if (
+        torque.ndim != 1
+        or previous.shape != (size,)
+        or limits.shape != (2, size)
+        or out.shape != (size,)
+    ):
         raise ValueError("saturate: expected torques (n,), previous (n,) and limits (2, n)")
-    out = np.empty(size)
     changed = False
     for i in range(size):
         value = torque[i]
@@ -218,7 +270,66 @@ def saturate(
         out[i] = value
         if value != torque[i]:
             changed = True
+    return changed
+
+
+@_compile
+def saturate(
+    torque: FloatArray, previous: FloatArray, has_previous: bool, limits: FloatArray
+) -> tuple[FloatArray, bool]:
+    r""":math:`\mathrm{clip}(\mathrm{clip}(\tau, \tau_{prev} \pm s), \pm\tau_{max})` and whether
+    it differs from :math:`\tau`. ``limits`` is (2, n): :math:`\tau_{max}`, then the rate step
+    :math:`s = \dot\tau_{max} \Delta t` (``inf``: no limit); without ``has_previous`` only the
+    magnitude is limited. NaN passes through (and counts as saturated)."""
+    out = np.empty(torque.size)
+    changed = _saturate_into(torque, previous, has_previous, limits, out)
     return out, changed
+
+
+@_compile
+def arm_torque_into(
+    force: FloatArray,
+    jacobian: FloatArray,
+    task_inertia: FloatArray,
+    jacobian_dot_v: FloatArray,
+    inverse_mass: FloatArray,
+    nonlinear: FloatArray,
+    q: FloatArray,
+    v: FloatArray,
+    posture: FloatArray,
+    previous: FloatArray,
+    has_previous: bool,
+    limits: FloatArray,
+    raw: FloatArray,
+    limited: FloatArray,
+) -> bool:
+    """:func:`arm_torque` written into the caller's arrays ``raw`` and ``limited`` (n,);
+    returns whether they differ."""
+    size = q.size
+    rows = force.size
+    if (
+        force.shape != (rows,)
+        or jacobian.shape != (rows, size)
+        or task_inertia.shape != (rows, rows)
+        or jacobian_dot_v.shape != (rows,)
+        or inverse_mass.shape != (size, size)
+        or nonlinear.shape != (size,)
+        or q.shape != (size,)
+        or v.shape != (size,)
+        or posture.shape != (3, size)
+        or raw.shape != (size,)
+        or limited.shape != (size,)
+    ):
+        raise ValueError("arm_torque: the shapes of the task and joint terms do not agree")
+    posture_torque = np.empty(size)
+    for i in range(size):
+        posture_torque[i] = posture[1, i] * (posture[0, i] - q[i]) - posture[2, i] * v[i]
+    accel = jacobian_dot_v + _matvec(jacobian, _matvec(inverse_mass, posture_torque))
+    task = force - _matvec(task_inertia, accel)
+    mapped = _transposed_matvec(jacobian, task)
+    for i in range(size):
+        raw[i] = mapped[i] + nonlinear[i] + posture_torque[i]
+    return _saturate_into(raw, previous, has_previous, limits, limited)
 
 
 @_compile
@@ -248,29 +359,11 @@ def arm_torque(
     (zero gains: no posture control); ``limits`` as in :func:`saturate`. Returns
     ``(raw, saturated torque, whether they differ)``.
     """
-    size = q.size
-    rows = force.size
-    if (
-        force.shape != (rows,)
-        or jacobian.shape != (rows, size)
-        or task_inertia.shape != (rows, rows)
-        or jacobian_dot_v.shape != (rows,)
-        or inverse_mass.shape != (size, size)
-        or nonlinear.shape != (size,)
-        or q.shape != (size,)
-        or v.shape != (size,)
-        or posture.shape != (3, size)
-    ):
-        raise ValueError("arm_torque: the shapes of the task and joint terms do not agree")
-    posture_torque = np.empty(size)
-    for i in range(size):
-        posture_torque[i] = posture[1, i] * (posture[0, i] - q[i]) - posture[2, i] * v[i]
-    accel = jacobian_dot_v + _matvec(jacobian, _matvec(inverse_mass, posture_torque))
-    task = force - _matvec(task_inertia, accel)
-    raw = _transposed_matvec(jacobian, task)
-    for i in range(size):
-        raw[i] = raw[i] + nonlinear[i] + posture_torque[i]
-    limited, changed = saturate(raw, previous, has_previous, limits)
+    raw, limited = np.empty(q.size), np.empty(q.size)
+    changed = arm_torque_into(
+        force, jacobian, task_inertia, jacobian_dot_v, inverse_mass, nonlinear, q, v, posture,
+        previous, has_previous, limits, raw, limited,
+    )  # fmt: skip
     return raw, limited, changed
 
 
@@ -549,6 +642,46 @@ def admittance_pose_step(
 
 
 @_compile
+def admittance_pose_sample_into(
+    task_inertia: FloatArray,
+    position: FloatArray,
+    velocity: FloatArray,
+    filter_position: FloatArray,
+    filter_velocity: FloatArray,
+    reference_position: FloatArray,
+    reference_velocity: FloatArray,
+    reference_acceleration: FloatArray,
+    wrench: FloatArray,
+    trapezoid: FloatArray,
+    stiffness: FloatArray,
+    offset_gain: float,
+    rate_gain: float,
+    dt: float,
+    force: FloatArray,
+) -> None:
+    """:func:`admittance_pose_sample` with the force written into the caller's array
+    ``force`` (6,)."""
+    if velocity.shape != reference_velocity.shape or force.shape != velocity.shape:
+        raise ValueError("admittance_pose_sample: expected (6,) velocities and force")
+    force[:] = admittance_pose_step(
+        task_inertia,
+        filter_position,
+        filter_velocity,
+        reference_position,
+        reference_velocity,
+        reference_acceleration,
+        pose_difference(position, reference_position),
+        velocity - reference_velocity,
+        wrench,
+        trapezoid,
+        stiffness,
+        offset_gain,
+        rate_gain,
+        dt,
+    )
+
+
+@_compile
 def admittance_pose_sample(
     task_inertia: FloatArray,
     position: FloatArray,
@@ -568,23 +701,37 @@ def admittance_pose_sample(
     r""":func:`admittance_pose_step` from the measured pose ``[R | p]`` and twist: the errors
     :math:`e = x \ominus x_0` (:func:`pose_difference`), :math:`\dot e = \dot x - \dot x_0`
     formed first, in the same call."""
-    if velocity.shape != reference_velocity.shape:
-        raise ValueError("admittance_pose_sample: expected (6,) velocities")
-    return admittance_pose_step(
+    force = np.empty(velocity.size)
+    admittance_pose_sample_into(
+        task_inertia, position, velocity, filter_position, filter_velocity, reference_position,
+        reference_velocity, reference_acceleration, wrench, trapezoid, stiffness, offset_gain,
+        rate_gain, dt, force,
+    )  # fmt: skip
+    return force
+
+
+@_compile
+def impedance_pose_force_into(
+    task_inertia: FloatArray,
+    position: FloatArray,
+    velocity: FloatArray,
+    reference_position: FloatArray,
+    reference_velocity: FloatArray,
+    reference_acceleration: FloatArray,
+    damping: FloatArray,
+    stiffness: FloatArray,
+    force: FloatArray,
+) -> None:
+    """:func:`impedance_pose_force` written into the caller's array ``force`` (6,)."""
+    if velocity.shape != reference_velocity.shape or force.shape != velocity.shape:
+        raise ValueError("impedance_pose_force: expected (6,) velocities and force")
+    force[:] = inertial_impedance_force(
         task_inertia,
-        filter_position,
-        filter_velocity,
-        reference_position,
-        reference_velocity,
         reference_acceleration,
-        pose_difference(position, reference_position),
+        damping,
         velocity - reference_velocity,
-        wrench,
-        trapezoid,
         stiffness,
-        offset_gain,
-        rate_gain,
-        dt,
+        pose_difference(position, reference_position),
     )
 
 
@@ -602,13 +749,9 @@ def impedance_pose_force(
     r""":func:`inertial_impedance_force` on the pose space from the measured pose
     ``[R | p]`` and twist: the errors :math:`e = x \ominus x_0` (:func:`pose_difference`),
     :math:`\dot e = \dot x - \dot x_0` formed first, in the same call."""
-    if velocity.shape != reference_velocity.shape:
-        raise ValueError("impedance_pose_force: expected (6,) velocities")
-    return inertial_impedance_force(
-        task_inertia,
-        reference_acceleration,
-        damping,
-        velocity - reference_velocity,
-        stiffness,
-        pose_difference(position, reference_position),
-    )
+    force = np.empty(velocity.size)
+    impedance_pose_force_into(
+        task_inertia, position, velocity, reference_position, reference_velocity,
+        reference_acceleration, damping, stiffness, force,
+    )  # fmt: skip
+    return force

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from unified_ic.controllers.admittance_filter import AdmittanceFilter
 from unified_ic.controllers.base import ADMITTANCE, InteractionController
 from unified_ic.controllers.laws import (
@@ -11,7 +13,7 @@ from unified_ic.controllers.laws import (
 )
 from unified_ic.exceptions import DimensionError
 from unified_ic.gains import InertiaShapedGains, PositionLoopGains, TargetImpedance
-from unified_ic.kernels import admittance_pose_sample as _admittance_pose_sample
+from unified_ic.kernels import admittance_pose_sample_into as _admittance_pose_sample_into
 from unified_ic.kernels import admittance_pose_step as _admittance_pose_step
 from unified_ic.spaces import PoseSpace, TaskSpace
 from unified_ic.task import TaskReference, TaskState, WrenchMeasurement
@@ -126,9 +128,9 @@ class AdmittanceController(InteractionController):
     ) -> FloatArray:
         """Commanded task force [N]; then the filter advances one sample."""
         if self._compiled_step and self._started:  # the errors too, in the same call
-            gains, flt = self.position_gains, self.filter
+            gains, flt, force = self.position_gains, self.filter, np.empty(self.dimension)
             assert isinstance(gains, InertiaShapedGains)
-            return _admittance_pose_sample(
+            _admittance_pose_sample_into(
                 state.inertia,
                 state.position,
                 state.velocity,
@@ -143,7 +145,9 @@ class AdmittanceController(InteractionController):
                 gains.offset_gain,
                 gains.rate_gain,
                 self.dt,
+                force,
             )
+            return force
         return self.step_from_errors(
             state, reference, measurement, *self.space.errors(state, reference)
         )

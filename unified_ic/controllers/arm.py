@@ -32,7 +32,7 @@ import numpy.typing as npt
 
 from unified_ic.controllers.base import InteractionController
 from unified_ic.exceptions import DimensionError, InvalidParameterError
-from unified_ic.kernels import arm_torque as _arm_torque
+from unified_ic.kernels import arm_torque_into as _arm_torque_into
 from unified_ic.kernels import saturate as _saturate
 from unified_ic.models.base import TaskSpaceDynamics
 from unified_ic.models.robot import RobotModel
@@ -215,8 +215,10 @@ class ArmController:
         state, dynamics = self.task_state(q, v)
         force = self.controller.step(t, state, reference, measurement)
         previous = self._previous
-        # the torque mapping with the null-space posture torque, then the limits: one call
-        raw, torque, saturated = _arm_torque(
+        # the torque mapping with the null-space posture torque, then the limits: one call,
+        # into fresh arrays made here
+        raw, torque = np.empty(self.model.nv), np.empty(self.model.nv)
+        saturated = _arm_torque_into(
             force,
             dynamics.jacobian,
             dynamics.task_inertia,
@@ -229,6 +231,8 @@ class ArmController:
             q if previous is None else previous,
             previous is not None,
             self._limits,
+            raw,
+            torque,
         )
         self.last_dynamics = dynamics
         self.last_task_force = force

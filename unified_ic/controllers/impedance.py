@@ -12,7 +12,7 @@ from unified_ic.controllers.laws import (
 )
 from unified_ic.exceptions import DimensionError
 from unified_ic.gains import TargetImpedance
-from unified_ic.kernels import impedance_pose_force as _impedance_pose_force
+from unified_ic.kernels import impedance_pose_force_into as _impedance_pose_force_into
 from unified_ic.kernels import inertial_impedance_force as _inertial_impedance_force
 from unified_ic.spaces import EuclideanSpace, PoseSpace, TaskSpace
 from unified_ic.task import TaskReference, TaskState, WrenchMeasurement
@@ -68,8 +68,8 @@ class ImpedanceController(InteractionController):
     ) -> FloatArray:
         """The impedance force (3) [N] for this sample."""
         if self._compiled_pose_force:
-            target = self.target
-            return _impedance_pose_force(
+            target, force = self.target, np.empty(self.dimension)
+            _impedance_pose_force_into(
                 state.inertia,
                 state.position,
                 state.velocity,
@@ -78,7 +78,9 @@ class ImpedanceController(InteractionController):
                 reference.acceleration,
                 target.damping,
                 target.stiffness,
+                force,
             )
+            return force
         return self.force_from_errors(
             state, reference, measurement, *self.space.errors(state, reference)
         )

@@ -9,7 +9,7 @@ import numpy as np
 import pinocchio as pin
 
 from unified_ic.exceptions import DimensionError, InvalidParameterError, UnknownNameError
-from unified_ic.kernels import task_inertia_terms as _task_inertia_terms
+from unified_ic.kernels import task_inertia_terms_into as _task_inertia_terms_into
 from unified_ic.models.base import (
     TaskInertiaBound,
     TaskModel,
@@ -24,6 +24,7 @@ if TYPE_CHECKING:  # the robots package imports this module
 __all__ = ["HOME_INERTIA_FACTOR", "RobotModel"]
 
 _WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+empty = np.empty
 
 #: Default bound on the task inertia, as a multiple of the home posture's largest apparent mass
 #: and rotational inertia (see :class:`~unified_ic.models.TaskInertiaBound`). On the Panda:
@@ -210,9 +211,12 @@ class RobotModel(TaskModel):
         if q.shape != self._shapes[0] or v.shape != self._shapes[1]:
             q, v = self._check("q", q, self.nq), self._check("v", v, self.nv)
         pose, jacobian, bias, nonlinear, inverse = self._rigid_body_terms(q, v)
-        # J M^-1 J^T, Lambda where it is below the bound, and J v, in one compiled call
-        inverse_inertia, task_inertia, twist, regular = _task_inertia_terms(
-            jacobian, inverse, v, self._inverse_bound
+        # J M^-1 J^T, Lambda where it is below the bound, and J v, in one compiled call that
+        # writes into fresh arrays made here (cheaper than arrays the kernel returns)
+        rows = jacobian.shape[0]
+        inverse_inertia, task_inertia, twist = empty((rows, rows)), empty((rows, rows)), empty(rows)
+        regular = _task_inertia_terms_into(
+            jacobian, inverse, v, self._inverse_bound, inverse_inertia, task_inertia, twist
         )
         bounded = not regular
         if bounded:  # near a singularity (or a model that is not positive definite)
