@@ -214,7 +214,9 @@ class RobotModel(TaskModel):
         # J M^-1 J^T, Lambda where it is below the bound, and J v, in one compiled call that
         # writes into fresh arrays made here (cheaper than arrays the kernel returns)
         rows = jacobian.shape[0]
-        inverse_inertia, task_inertia, twist = empty((rows, rows)), empty((rows, rows)), empty(rows)
+        inverse_inertia: FloatArray = empty((rows, rows))
+        task_inertia: FloatArray = empty((rows, rows))
+        twist: FloatArray = empty(rows)
         regular = _task_inertia_terms_into(
             jacobian, inverse, v, self._inverse_bound, inverse_inertia, task_inertia, twist
         )
