@@ -24,7 +24,7 @@ if TYPE_CHECKING:  # the robots package imports this module
 __all__ = ["HOME_INERTIA_FACTOR", "RobotModel"]
 
 _WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-empty = np.empty
+_empty = np.empty  # a module global: one lookup less per sample
 
 #: Default bound on the task inertia, as a multiple of the home posture's largest apparent mass
 #: and rotational inertia (see :class:`~unified_ic.models.TaskInertiaBound`). On the Panda:
@@ -214,9 +214,9 @@ class RobotModel(TaskModel):
         # J M^-1 J^T, Lambda where it is below the bound, and J v, in one compiled call that
         # writes into fresh arrays made here (cheaper than arrays the kernel returns)
         rows = jacobian.shape[0]
-        inverse_inertia: FloatArray = empty((rows, rows))
-        task_inertia: FloatArray = empty((rows, rows))
-        twist: FloatArray = empty(rows)
+        inverse_inertia: FloatArray = _empty((rows, rows))
+        task_inertia: FloatArray = _empty((rows, rows))
+        twist: FloatArray = _empty(rows)
         regular = _task_inertia_terms_into(
             jacobian, inverse, v, self._inverse_bound, inverse_inertia, task_inertia, twist
         )
