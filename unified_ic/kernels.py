@@ -14,8 +14,9 @@ The four kernels of the arm's sample have an ``_into`` form that writes its resu
 arrays the caller passes (:func:`task_inertia_terms_into`, :func:`impedance_pose_force_into`,
 :func:`admittance_pose_sample_into`, :func:`arm_torque_into`); the form without the suffix
 allocates them and calls it. The control path uses the ``_into`` forms: Numba wraps every
-array a kernel returns in a new Python object, about a microsecond each, more than the
-kernel's arithmetic, whereas ``np.empty`` in the caller costs a third of that.
+array a kernel returns in a new Python object, which costs more than the kernel's arithmetic
+and two to three times an ``np.empty`` in the caller (``benchmarks/bench_controller_call.py``
+measures both).
 
 Each kernel evaluates the formula of its docstring for any task dimension ``d`` (the tests
 use d = 1, 3 and 6). The paths they do not cover stay in NumPy: a fixed :math:`M_d` (the
