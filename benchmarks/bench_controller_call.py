@@ -108,10 +108,12 @@ def main() -> None:
     else:
         with tempfile.TemporaryDirectory() as folder:
             reference = Path(folder) / "reference"
-            subprocess.run(
+            added = subprocess.run(
                 ["git", "-C", str(ROOT), "worktree", "add", "--detach", str(reference), args.ref],
-                check=True, capture_output=True,
+                check=False, capture_output=True,
             )  # fmt: skip
+            if added.returncode != 0:
+                parser.error(f"--ref {args.ref!r}: not a revision of this repository")
             try:
                 runs: dict[str, list[dict[str, float]]] = {"current": [], "reference": []}
                 for _ in range(3):  # alternate: a spell of other load hits both
