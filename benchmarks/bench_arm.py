@@ -13,7 +13,11 @@
   kinematics, Jacobian, J-dot v, C v + g, M^-1) at the same states: the part of the
   controller step that a faster law cannot remove;
 - whole table_press runs on one core: the real-time factor (simulated / wall time), best
-  of 3.
+  of 3;
+- the real-time ceiling of the host, from the same samples: ``dt`` over the median of the
+  physics step and the simulator queries alone (no controller at all), and with the
+  Pinocchio terms and the sensor added (a controller whose law and torque mapping cost
+  nothing). Where these are below 10 no controller can make table_press 10x real time.
 
 The latencies are measured in ``--passes`` passes (default 3), the three controllers in turn
 in each. A shared VM has spells in which other load slows everything, the Python side more
@@ -111,6 +115,13 @@ def step_latencies(kind: str, samples: int = 5000) -> dict[str, float]:
     # the same with the simulator queries counted as well (they also read the sensor's reaction)
     ratio = (np.array(control) + np.array(sensing) + np.array(querying)) / np.array(physics)
     row["with_simulator_queries_over_physics"] = float(np.median(ratio))
+    # what this host allows, whatever the controller: the real-time factor of a sample that
+    # only steps and reads the simulator, and of one whose controller is the Pinocchio terms
+    # and the sensor alone (a law and a torque mapping that cost nothing)
+    floor = np.array(physics) + np.array(querying)
+    row["realtime_ceiling_no_controller"] = spec.dt / float(np.median(floor))
+    floor += np.array(sensing) + np.array(dynamics)
+    row["realtime_ceiling_free_law"] = spec.dt / float(np.median(floor))
     return row
 
 
@@ -166,6 +177,11 @@ def main() -> None:
             )
         if "table_press_realtime_factor" in row:
             line += f"; table_press {row['table_press_realtime_factor']:.1f}x real time"
+        line += (
+            f"; real-time ceiling on this host {row['realtime_ceiling_no_controller']:.1f}x "
+            f"stepping and reading the simulator alone, {row['realtime_ceiling_free_law']:.1f}x "
+            f"with the Pinocchio terms and the sensor (a law that costs nothing)"
+        )
         print(line)
 
 
