@@ -11,7 +11,7 @@ import pinocchio as pin
 import pytest
 
 from unified_ic import kernels
-from unified_ic.controllers import AdmittanceController, ImpedanceController
+from unified_ic.controllers import AdmittanceController, HybridController, ImpedanceController
 from unified_ic.controllers.laws import impedance_force, position_loop_force
 from unified_ic.gains import InertiaShapedGains, TargetImpedance
 from unified_ic.spaces import PoseSpace, pose_array
@@ -278,6 +278,10 @@ def _shape_cases():
             kernels.admittance_pose_sample_into,
             (m6, pose, v6, pose, v6, pose, v6, v6, v6, m6, m6, 1.0, 1.0, 1e-3, np.zeros(3)),
         ),
+        "hybrid_pose_switch_into": (  # a (3, 3) filter pose
+            kernels.hybrid_pose_switch_into,
+            (m6, m6, pose, v6, pose, v6, v6, v6, m6, m6, m6, 1.0, 1.0, 1e-3, np.eye(3), v6, v6),
+        ),
     }  # fmt: skip
 
 
@@ -410,3 +414,55 @@ def test_the_compiled_impedance_force_on_the_pose_space_equals_eq_3(rng):
             stiffness,
         )  # fmt: skip
         np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-10)
+
+
+def test_the_compiled_switch_equals_the_numpy_reset_map(rng):
+    """hybrid_pose_switch_into (the arm's switch to admittance in one call) gives the forces
+    and filter states of the NumPy reset map (controllers.laws) to rounding, at every sample
+    of six periods, with x_0 at rest and moving; at each switch the force is the impedance
+    force of that sample, which is what the reset map is for."""
+    target = TargetImpedance(None, spd(rng, 6), spd(rng, 6))
+
+    def hybrid():
+        return HybridController(
+            ImpedanceController(target, 1e-3, PoseSpace()),
+            AdmittanceController(target, InertiaShapedGains(100.0), 1e-3, PoseSpace()),
+            0.01,
+            0.5,
+        )
+
+    compiled, stepwise = hybrid(), hybrid()
+    stepwise._compiled_switch = False
+    assert compiled._compiled_switch
+    impedance = ImpedanceController(target, 1e-3, PoseSpace())
+    inertia = spd(rng, 6)
+    reference_pose = pose_array(pin.exp3(rng.normal(size=3)), rng.normal(size=3))
+    switches = []
+    for k in range(60):
+        moving = k >= 30
+        reference = TaskReference(
+            reference_pose,
+            rng.normal(size=6) if moving else np.zeros(6),
+            rng.normal(size=6) if moving else np.zeros(6),
+        )
+        offset = np.concatenate([1e-3 * rng.normal(size=3), 1e-2 * rng.normal(size=3)])
+        state = TaskState(
+            PoseSpace().retract(reference_pose, offset),
+            rng.normal(size=6),
+            inertia,
+            np.linalg.inv(inertia),
+        )
+        wrench = WrenchMeasurement(rng.normal(size=6))
+        forces = [c.step(k * 1e-3, state, reference, wrench) for c in (compiled, stepwise)]
+        assert compiled.switched == stepwise.switched
+        np.testing.assert_allclose(forces[0], forces[1], rtol=1e-9, atol=1e-9)
+        for got, want in (
+            (compiled.admittance.filter.position, stepwise.admittance.filter.position),
+            (compiled.admittance.filter.velocity, stepwise.admittance.filter.velocity),
+        ):
+            np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
+        if compiled.switched:
+            switches.append(k)
+            expected = impedance.step(k * 1e-3, state, reference, wrench)
+            np.testing.assert_allclose(forces[0], expected, rtol=1e-9, atol=1e-9)
+    assert switches == [5, 15, 25, 35, 45, 55]

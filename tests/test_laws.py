@@ -12,6 +12,7 @@ from unified_ic.controllers.laws import (
     position_loop_force,
     reset_admittance_state,
 )
+from unified_ic.gains import InertiaShapedGains, PositionLoopGains
 
 
 def test_impedance_law_is_eq_3_in_one_dimension(rng):
@@ -78,3 +79,30 @@ def test_reset_reproduces_force_and_force_rate(rng):
     np.testing.assert_allclose(position_loop_force(e, de, ed, kp, kv), force, atol=1e-9)
     # derivative of (4): K_p (de_d - de) - K_v dde
     np.testing.assert_allclose(kp @ (ded - de) - kv @ dde, force_rate, atol=1e-9)
+
+
+@pytest.mark.parametrize("shaped", [False, True], ids=["fixed gains", "inertia-shaped gains"])
+def test_reset_with_the_gains_stiffness_inverse_reproduces_force_and_rate(rng, shaped):
+    """The reset map's products with K_p^-1 from the gains give what its solves give, and so
+    the force and force rate of (4), for full (not diagonal) K_p and K_v."""
+    d = 6
+    a = rng.normal(size=(d, d))
+    inertia = a @ a.T + d * np.eye(d)  # a task inertia Lambda, positive definite
+    if shaped:
+        gains = InertiaShapedGains(80.0, 0.7, dimension=d)
+    else:
+        b = rng.normal(size=(d, d))
+        gains = PositionLoopGains(1e4 * (b @ b.T + d * np.eye(d)), 30.0 * inertia)
+    kp, kv = gains.matrices(inertia)
+    given = None if not shaped else np.linalg.inv(inertia)  # the model's Lambda^-1, or none
+    inverse = gains.stiffness_inverse(inertia, given)
+    np.testing.assert_allclose(inverse @ kp, np.eye(d), atol=1e-12)
+    e, de, force, force_rate, dde = rng.normal(size=(5, d))
+    solved = reset_admittance_state(e, de, force, force_rate, dde, kp, kv)
+    ed, ded = reset_admittance_state(e, de, force, force_rate, dde, kp, kv, inverse)
+    np.testing.assert_allclose(ed, solved[0], rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(ded, solved[1], rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(position_loop_force(e, de, ed, kp, kv), force, atol=1e-9)
+    np.testing.assert_allclose(kp @ (ded - de) - kv @ dde, force_rate, atol=1e-9)
+    if shaped:  # without the model's inverse the gains invert Lambda themselves
+        np.testing.assert_allclose(gains.stiffness_inverse(inertia), inverse, rtol=1e-12)

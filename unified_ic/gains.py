@@ -141,6 +141,7 @@ class PositionLoopGains:
     stiffness: FloatArray
     damping: FloatArray
     dimension: int
+    _stiffness_inverse: FloatArray = field(repr=False, compare=False)
 
     def __init__(
         self, stiffness: npt.ArrayLike, damping: npt.ArrayLike, *, dimension: int | None = None
@@ -151,10 +152,17 @@ class PositionLoopGains:
         object.__setattr__(
             self, "damping", _frozen(as_gain_matrix("K_v", damping, d, strict=False))
         )
+        object.__setattr__(self, "_stiffness_inverse", _frozen(np.linalg.inv(self.stiffness)))
 
     def matrices(self, task_inertia: FloatArray) -> tuple[FloatArray, FloatArray]:
         """:math:`(K_p, K_v)` for the model's current task inertia (fixed gains ignore it)."""
         return self.stiffness, self.damping
+
+    def stiffness_inverse(
+        self, task_inertia: FloatArray, inverse_inertia: FloatArray | None = None
+    ) -> FloatArray:
+        """:math:`K_p^{-1}` (computed once; the task inertia is ignored)."""
+        return self._stiffness_inverse
 
     def force(
         self, task_inertia: FloatArray, offset: FloatArray, error_rate: FloatArray
@@ -225,6 +233,15 @@ class InertiaShapedGains:
         r""":math:`(K_p, K_v)` for the task inertia :math:`\Lambda` (d x d)."""
         omega = self.bandwidth
         return omega * omega * task_inertia, 2.0 * self.damping_ratio * omega * task_inertia
+
+    def stiffness_inverse(
+        self, task_inertia: FloatArray, inverse_inertia: FloatArray | None = None
+    ) -> FloatArray:
+        r""":math:`K_p^{-1} = \Lambda^{-1} / \omega^2`, from ``inverse_inertia``
+        :math:`\Lambda^{-1}` if the model has it at hand (else inverted here)."""
+        if inverse_inertia is None:
+            inverse_inertia = np.linalg.inv(task_inertia)
+        return inverse_inertia / self._offset_gain
 
     def force(
         self, task_inertia: FloatArray, offset: FloatArray, error_rate: FloatArray

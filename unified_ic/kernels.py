@@ -8,7 +8,8 @@ inertia in :class:`~unified_ic.models.RobotModel`, the torque mapping and the li
 :class:`~unified_ic.controllers.ArmController`, the impedance law with :math:`M_d = \Lambda`,
 the inertia-shaped position loop, the trapezoidal admittance filter, the SO(3) maps of
 :class:`~unified_ic.spaces.PoseSpace`, and on the pose space one whole sample of each law,
-its errors included (:func:`impedance_pose_force`, :func:`admittance_pose_sample`).
+its errors included (:func:`impedance_pose_force`, :func:`admittance_pose_sample`), and the
+hybrid controller's switch to admittance with its reset map (:func:`hybrid_pose_switch_into`).
 
 The four kernels of the arm's sample have an ``_into`` form that writes its results into
 arrays the caller passes (:func:`task_inertia_terms_into`, :func:`impedance_pose_force_into`,
@@ -20,7 +21,8 @@ measures both).
 
 Each kernel evaluates the formula of its docstring for any task dimension ``d`` (the tests
 use d = 1, 3 and 6). The paths they do not cover stay in NumPy: a fixed :math:`M_d` (the
-paper's 1-DoF case study), fixed position-loop gains, the reset map. The tests check each
+paper's 1-DoF case study), fixed position-loop gains, the reset map but on the arm's
+pose space (and the naive ``"position"`` map everywhere). The tests check each
 kernel against the NumPy form of its formula (:mod:`unified_ic.controllers.laws` where the
 law is there). The results agree to rounding: a kernel sums its products in its own order,
 not BLAS's.
@@ -52,6 +54,7 @@ __all__ = [
     "admittance_pose_step",
     "arm_torque",
     "arm_torque_into",
+    "hybrid_pose_switch_into",
     "impedance_pose_force",
     "impedance_pose_force_into",
     "inertial_impedance_force",
@@ -709,6 +712,92 @@ def admittance_pose_sample(
         rate_gain, dt, force,
     )  # fmt: skip
     return force
+
+
+@_compile
+def hybrid_pose_switch_into(
+    task_inertia: FloatArray,
+    inverse_inertia: FloatArray,
+    position: FloatArray,
+    velocity: FloatArray,
+    reference_position: FloatArray,
+    reference_velocity: FloatArray,
+    reference_acceleration: FloatArray,
+    wrench: FloatArray,
+    damping: FloatArray,
+    stiffness: FloatArray,
+    trapezoid: FloatArray,
+    offset_gain: float,
+    rate_gain: float,
+    dt: float,
+    filter_position: FloatArray,
+    filter_velocity: FloatArray,
+    force: FloatArray,
+) -> None:
+    r"""The hybrid controller's switch to admittance on the pose space, with
+    :math:`M_d = \Lambda` and inertia-shaped gains, in one call: the steps of
+    :meth:`~unified_ic.controllers.HybridController.step` at a switch, from the same kernels.
+
+    1. the errors :math:`e = x \ominus x_0`, :math:`\dot e = \dot x - \dot x_0` and the
+       impedance force (3), :math:`F = \Lambda \ddot x_0 - D_d \dot e - K_d e`
+       (:func:`inertial_impedance_force`);
+    2. its rate along the motion, :math:`\dot F = -D_d \ddot e - K_d \dot e` with
+       :math:`\ddot e = \Lambda^{-1}(F + F_{ext}) - \ddot x_0` (with :math:`M_d = \Lambda`
+       the measured force's rate drops out of :math:`\dot F`;
+       :func:`~unified_ic.controllers.laws.impedance_force_rate`);
+    3. the reset map :math:`S_{ai}` (11) with :math:`K_p^{-1} = \Lambda^{-1}/\omega^2`,
+       :math:`K_v = 2\zeta\omega\Lambda`: :math:`e_d = e + K_p^{-1}(F + K_v \dot e)`,
+       :math:`\dot e_d = \dot e + K_p^{-1}(\dot F + K_v \ddot e)`
+       (:func:`~unified_ic.controllers.laws.reset_admittance_state`), and the filter state
+       :math:`x_d = x_0 \oplus e_d`, :math:`\dot x_d = \dot x_0 + \dot e_d`;
+    4. the admittance sample from there (:func:`admittance_pose_step`).
+
+    ``inverse_inertia`` is :math:`\Lambda^{-1}` (the model's). The force of the sample is
+    written into ``force`` (6,), the filter's state after it into ``filter_position``
+    (3 x 4) and ``filter_velocity`` (6,).
+    """
+    size = velocity.size
+    if (
+        inverse_inertia.shape != (size, size)
+        or wrench.shape != (size,)
+        or reference_velocity.shape != (size,)
+        or filter_position.shape != (3, 4)
+        or filter_velocity.shape != (size,)
+        or force.shape != (size,)
+    ):
+        raise ValueError(
+            "hybrid_pose_switch: expected a (6, 6) inverse inertia, (6,) wrench, velocities "
+            "and force, and a (3, 4) filter pose"
+        )
+    error = pose_difference(position, reference_position)
+    error_rate = velocity - reference_velocity
+    impedance = inertial_impedance_force(
+        task_inertia, reference_acceleration, damping, error_rate, stiffness, error
+    )
+    error_accel = _matvec(inverse_inertia, impedance + wrench) - reference_acceleration
+    impedance_rate = -_matvec(damping, error_accel) - _matvec(stiffness, error_rate)
+    offset = impedance + rate_gain * _matvec(task_inertia, error_rate)
+    offset_rate = impedance_rate + rate_gain * _matvec(task_inertia, error_accel)
+    desired = error + _matvec(inverse_inertia, offset) / offset_gain
+    desired_rate = error_rate + _matvec(inverse_inertia, offset_rate) / offset_gain
+    filter_position[:, :] = pose_retract(reference_position, desired)
+    filter_velocity[:] = reference_velocity + desired_rate
+    force[:] = admittance_pose_step(
+        task_inertia,
+        filter_position,
+        filter_velocity,
+        reference_position,
+        reference_velocity,
+        reference_acceleration,
+        error,
+        error_rate,
+        wrench,
+        trapezoid,
+        stiffness,
+        offset_gain,
+        rate_gain,
+        dt,
+    )
 
 
 @_compile

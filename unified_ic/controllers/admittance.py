@@ -97,9 +97,17 @@ class AdmittanceController(InteractionController):
         error_accel = error_acceleration(
             force, measurement.wrench, state.inertia, reference.acceleration, state.inverse_inertia
         )
-        stiffness, damping = self.position_gains.matrices(state.inertia)
+        gains = self.position_gains
+        stiffness, damping = gains.matrices(state.inertia)
         desired_error, desired_error_rate = reset_admittance_state(
-            error, error_rate, force, force_rate, error_accel, stiffness, damping
+            error,
+            error_rate,
+            force,
+            force_rate,
+            error_accel,
+            stiffness,
+            damping,
+            gains.stiffness_inverse(state.inertia, state.inverse_inertia),
         )
         self.filter.set_state(
             self.space.retract(reference.position, desired_error),

@@ -11,7 +11,8 @@ from unified_ic.controllers.base import ADMITTANCE, IMPEDANCE, InteractionContro
 from unified_ic.controllers.impedance import ImpedanceController
 from unified_ic.controllers.schedules import ConstantDutyCycle, DutyCycleSchedule
 from unified_ic.exceptions import InvalidParameterError, UnknownNameError
-from unified_ic.gains import TargetImpedance
+from unified_ic.gains import InertiaShapedGains, TargetImpedance
+from unified_ic.kernels import hybrid_pose_switch_into as _hybrid_pose_switch_into
 from unified_ic.task import TaskReference, TaskState, WrenchMeasurement
 from unified_ic.validation import FloatArray, samples_in
 
@@ -100,6 +101,14 @@ class HybridController(InteractionController):
         self.reset_map = reset_map
         # at a switch one error serves both laws when they form errors alike
         self._shared_space = impedance.space == admittance.space
+        # on a pose space with M_d = Lambda and inertia-shaped gains (the arm's default) one
+        # compiled call does the switch: errors, impedance force and rate, reset, first sample
+        self._compiled_switch = (
+            reset_map == "continuous"
+            and self._shared_space
+            and impedance._compiled_pose_force
+            and admittance._compiled_step
+        )
         self.reset()
 
     def reset(self) -> None:
@@ -145,7 +154,10 @@ class HybridController(InteractionController):
         # (copied) only where the next sample can be a switch, the last impedance sample of a
         # period or its last sample (the next period's n may be 1)
         previous = self._previous_wrench if self._previous_sample == sample - 1 else None
-        if phase + 1 in (self._impedance_samples, self.samples_per_period):
+        if not self._compiled_switch and phase + 1 in (
+            self._impedance_samples,
+            self.samples_per_period,
+        ):
             self._previous_wrench = np.array(wrench, dtype=float)
             self._previous_sample = sample
         impedance, admittance = self.impedance, self.admittance
@@ -159,6 +171,8 @@ class HybridController(InteractionController):
         # the switch to admittance: the reset map, with the errors of this sample formed once
         # (e = x - x_0 on the space, de = V - V_0) for both laws
         self.switched = True
+        if self._compiled_switch and state.inverse_inertia is not None:
+            return self._compiled_switch_sample(state, reference, measurement)
         error, error_rate = impedance.space.errors(state, reference)
         admittance_error = (
             error
@@ -181,6 +195,38 @@ class HybridController(InteractionController):
         return admittance.step_from_errors(
             state, reference, measurement, admittance_error, error_rate
         )
+
+    def _compiled_switch_sample(
+        self, state: TaskState, reference: TaskReference, measurement: WrenchMeasurement
+    ) -> FloatArray:
+        """The switch sample in one compiled call (:func:`kernels.hybrid_pose_switch_into`):
+        with M_d = Lambda the measured force's rate is not needed."""
+        admittance, target = self.admittance, self.impedance.target
+        gains, flt = admittance.position_gains, admittance.filter
+        assert isinstance(gains, InertiaShapedGains) and state.inverse_inertia is not None
+        flt._position, flt._velocity = np.empty((3, 4)), np.empty(self.dimension)
+        force = np.empty(self.dimension)
+        _hybrid_pose_switch_into(
+            state.inertia,
+            state.inverse_inertia,
+            state.position,
+            state.velocity,
+            reference.position,
+            reference.velocity,
+            reference.acceleration,
+            measurement.wrench,
+            target.damping,
+            target.stiffness,
+            flt._trapezoid,
+            gains.offset_gain,
+            gains.rate_gain,
+            self.dt,
+            flt._position,
+            flt._velocity,
+            force,
+        )
+        admittance._started = True
+        return force
 
 
 def _same_target(first: TargetImpedance, second: TargetImpedance) -> bool:

@@ -122,6 +122,7 @@ def reset_admittance_state(
     error_accel: FloatArray,
     stiffness: FloatArray,
     damping: FloatArray,
+    stiffness_inverse: FloatArray | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     r"""The reset map :math:`S_{ai}` of eq. (11), generalized to task space.
 
@@ -133,10 +134,15 @@ def reset_admittance_state(
         \dot e_d = \dot e + K_p^{-1} (\dot F + K_v \ddot e)
 
     with :math:`\ddot e = \Lambda^{-1}(F + F_{ext}) - \ddot x_0` (see :func:`error_acceleration`).
+    ``stiffness_inverse`` :math:`K_p^{-1}`, if the caller has it (the gains keep it), replaces
+    the two solves with :math:`K_p` by products.
 
     Returns:
         ``(e_d, de_d)`` [m], [m/s].
     """
-    desired_error = error + np.linalg.solve(stiffness, force + damping @ error_rate)
-    desired_error_rate = error_rate + np.linalg.solve(stiffness, force_rate + damping @ error_accel)
+    offset, offset_rate = force + damping @ error_rate, force_rate + damping @ error_accel
+    if stiffness_inverse is not None:
+        return error + stiffness_inverse @ offset, error_rate + stiffness_inverse @ offset_rate
+    desired_error = error + np.linalg.solve(stiffness, offset)
+    desired_error_rate = error_rate + np.linalg.solve(stiffness, offset_rate)
     return desired_error, desired_error_rate
