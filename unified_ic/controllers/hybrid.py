@@ -56,6 +56,12 @@ class HybridController(InteractionController):
     controller did not see the previous sample, as at the first). (With
     :math:`M_d = \Lambda` its coefficient vanishes and the estimate does not matter.)
 
+    On the pose space with :math:`M_d = \Lambda` and inertia-shaped gains (the arm's
+    default) the switch sample is one compiled call
+    (:func:`~unified_ic.kernels.hybrid_pose_switch_into`), which needs the model's
+    :math:`\Lambda^{-1}` in the task state; elsewhere the NumPy laws of
+    :mod:`unified_ic.controllers.laws` do it.
+
     Args:
         impedance: The impedance law used in impedance phases and for the reset.
         admittance: The admittance controller used in admittance phases.
@@ -171,7 +177,11 @@ class HybridController(InteractionController):
         # the switch to admittance: the reset map, with the errors of this sample formed once
         # (e = x - x_0 on the space, de = V - V_0) for both laws
         self.switched = True
-        if self._compiled_switch and state.inverse_inertia is not None:
+        if (
+            self._compiled_switch
+            and self.reset_map == "continuous"  # (the attribute may change after __init__)
+            and state.inverse_inertia is not None
+        ):
             return self._compiled_switch_sample(state, reference, measurement)
         error, error_rate = impedance.space.errors(state, reference)
         admittance_error = (
