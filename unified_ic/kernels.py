@@ -14,7 +14,8 @@ hybrid controller's switch to admittance with its reset map (:func:`hybrid_pose_
 The four kernels of the arm's sample have an ``_into`` form that writes its results into
 arrays the caller passes (:func:`task_inertia_terms_into`, :func:`impedance_pose_force_into`,
 :func:`admittance_pose_sample_into`, :func:`arm_torque_into`); the form without the suffix
-allocates them and calls it. The control path uses the ``_into`` forms: Numba wraps every
+allocates them and calls it (the hybrid's switch, :func:`hybrid_pose_switch_into`, has only
+the ``_into`` form). The control path uses the ``_into`` forms: Numba wraps every
 array a kernel returns in a new Python object, which costs more than the kernel's arithmetic
 and two to three times an ``np.empty`` in the caller (``benchmarks/bench_controller_call.py``
 measures both).
