@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -174,25 +175,75 @@ def test_pose_difference_and_retract_match_pinocchio_log3_and_exp3(rng, angle):
         np.testing.assert_allclose(retracted[:, 3], translation, atol=1e-15)
 
 
-def test_kernels_compile_without_a_writable_cache_location(tmp_path):
-    """Numba refuses ``cache=True`` when no cache location is writable; the kernels then
-    compile uncached, with one warning, instead of failing at import."""
-    code = (
-        "import warnings, numpy as np\n"
-        "with warnings.catch_warnings(record=True) as caught:\n"
-        "    warnings.simplefilter('always')\n"
-        "    from unified_ic import kernels\n"
-        "print(len(caught), kernels._uncached[:1])\n"
-        "print(kernels.saturate(np.array([3.0]), np.zeros(1), False, np.ones((2, 1)))[0])\n"
-    )
-    env = {**os.environ, "NUMBA_CACHE_LOCATOR_CLASSES": "ZipCacheLocator"}
+_SATURATE_ONE = (
+    "import warnings, numpy as np\n"
+    "with warnings.catch_warnings(record=True) as caught:\n"
+    "    warnings.simplefilter('always')\n"
+    "    from unified_ic import kernels\n"
+    "print(len(caught), kernels._uncached[:1])\n"
+    "print(kernels.saturate(np.array([3.0]), np.zeros(1), False, np.ones((2, 1)))[0])\n"
+)
+
+
+PACKAGE = Path(kernels.__file__).resolve().parent
+
+
+def _package_cache_files() -> set[Path]:
+    return {path for pattern in ("*.nbi", "*.nbc") for path in PACKAGE.rglob(pattern)}
+
+
+def test_kernels_cache_in_the_user_cache_folder_never_in_the_package(tmp_path):
+    """The compiled kernels are cached under ``$UNIFIED_IC_CACHE/numba``; the package's
+    folder (pip's files) gets nothing, so an uninstall or reinstall leaves nothing behind."""
+    before = _package_cache_files()
+    env = {**os.environ, "UNIFIED_IC_CACHE": str(tmp_path / "cache")}
+    for _ in range(2):  # the second process loads what the first wrote
+        result = subprocess.run(
+            [sys.executable, "-c", _SATURATE_ONE],
+            capture_output=True,
+            text=True,
+            env=env,
+            cwd=tmp_path,
+        )
+        assert result.returncode == 0, result.stderr
+        assert result.stdout.splitlines()[:2] == ["0 []", "[1.]"]
+    cached = sorted(path.name for path in (tmp_path / "cache" / "numba").rglob("*.nbi"))
+    assert "kernels.saturate-" in " ".join(cached)
+    assert _package_cache_files() == before
+
+
+def test_kernels_cache_in_numba_cache_dir_where_the_user_names_one(tmp_path):
+    before = _package_cache_files()
+    env = {**os.environ, "UNIFIED_IC_CACHE": str(tmp_path / "ours")}
+    env["NUMBA_CACHE_DIR"] = str(tmp_path / "numba")
     result = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=tmp_path
+        [sys.executable, "-c", _SATURATE_ONE], capture_output=True, text=True, env=env
+    )
+    assert result.returncode == 0, result.stderr
+    assert any((tmp_path / "numba").rglob("kernels.saturate-*.nbi"))
+    assert not (tmp_path / "ours").exists()
+    assert _package_cache_files() == before
+
+
+def test_kernels_compile_without_a_writable_cache_location(tmp_path):
+    """Without a writable cache folder (here a path below a regular file) the kernels compile
+    uncached, with one warning naming the folder, instead of failing at import or caching
+    into the package's folder."""
+    (tmp_path / "file").write_text("")
+    before = _package_cache_files()
+    env = {**os.environ, "UNIFIED_IC_CACHE": str(tmp_path / "file" / "cache")}
+    result = subprocess.run(
+        [sys.executable, "-c", _SATURATE_ONE],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=tmp_path,
     )
     assert result.returncode == 0, result.stderr
     count, saturated = result.stdout.splitlines()[:2]
     assert count.startswith("1 ['_cholesky']")
     assert saturated == "[1.]"
+    assert _package_cache_files() == before
 
 
 def test_trapezoid_step_gives_nan_for_a_diverged_input(rng):

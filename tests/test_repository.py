@@ -21,9 +21,13 @@ def test_readme_quickstart_has_two_commands_install_run_and_test():
     assert 'pip install -e ".[test]"' in commands[1] and "pytest" in commands[1]
 
 
-def test_ci_runs_exactly_the_readme_test_command():
+def test_ci_runs_the_readme_commands_verbatim_and_in_order():
+    """The main job first, then the test command, in the same .venv: the sequence a new user
+    runs (an editable install over a regular one that has already run)."""
     ci_lines = (ROOT / ".ci" / "run").read_text().splitlines()
-    assert _quickstart_commands()[1] in ci_lines
+    main_job, test_command = _quickstart_commands()
+    assert main_job in ci_lines and test_command in ci_lines
+    assert ci_lines.index(main_job) < ci_lines.index(test_command)
 
 
 def test_figures_of_the_readme_and_docs_exist():

@@ -33,21 +33,37 @@ control path passes C-contiguous ones, as NumPy and Pinocchio produce them). Eac
 that the shapes of its arguments agree (a ``ValueError`` otherwise: a compiled loop does not
 check its indices). A nan or inf in the input gives nan in the output (torques, forces, the
 filter state, the rotation vector), so that a diverging run stays detectable. The compiled
-code is cached next to this file, or in Numba's user cache (``NUMBA_CACHE_DIR``) if the
-package folder is read-only.
+code is cached in the user's cache folder (:func:`unified_ic.data.cache_folder`, set by
+``UNIFIED_IC_CACHE``), never in the package's folder.
 """
 
 from __future__ import annotations
 
+import inspect
 import math
 import warnings
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numba import njit
+from numba.core import caching
 
+from unified_ic.data import cache_folder
 from unified_ic.validation import FloatArray
+
+
+def _numba_cache_class(name: str) -> Any:
+    """A class of Numba's cache machinery (public names in current Numba, with a leading
+    underscore in older releases)."""
+    return getattr(caching, name, None) or getattr(caching, f"_{name}")
+
+
+_CacheImpl = _numba_cache_class("CacheImpl")
+_NumbaCacheDirLocator = _numba_cache_class("UserProvidedCacheLocator")
+_NumbaCacheLocator: Any = caching._CacheLocator
+_SourceFileBackedLocatorMixin: Any = caching._SourceFileBackedLocatorMixin
 
 __all__ = [
     "admittance_pose_sample",
@@ -70,24 +86,63 @@ __all__ = [
 ]
 
 _uncached: list[str] = []  # kernels that could not be cached (no writable location)
+_PACKAGE = Path(__file__).resolve().parent
+
+
+class _CacheLocator(_SourceFileBackedLocatorMixin, _NumbaCacheLocator):
+    """Numba's cache location for this package's functions: ``cache_folder()/numba``, never
+    the package's own folder (the installed files are pip's: a cache written there outlives
+    ``pip uninstall`` and, left alone, turns the folder into a namespace package that shadows
+    a later editable install). Functions of other files are left to Numba's own locators."""
+
+    def __init__(self, py_func: Callable[..., Any], py_file: str) -> None:
+        self._py_file = py_file
+        self._lineno = py_func.__code__.co_firstlineno
+        folder = cache_folder() / "numba" / self.get_suitable_cache_subpath(py_file)
+        self._cache_path = str(folder)
+
+    def get_cache_path(self) -> str:
+        return self._cache_path
+
+    @classmethod
+    def from_function(cls, py_func: Callable[..., Any], py_file: str) -> Any:
+        if Path(py_file).resolve().parent != _PACKAGE:
+            return None
+        return super().from_function(py_func, py_file)
+
+
+# ahead of Numba's in-tree locator (the package's folder); behind its NUMBA_CACHE_DIR locator,
+# so that a folder the user names for Numba is honoured (NUMBA_CACHE_LOCATOR_CLASSES, where a
+# user sets it, replaces the whole list)
+if _CacheLocator not in _CacheImpl._locator_classes:
+    _CacheImpl._locator_classes.insert(
+        _CacheImpl._locator_classes.index(_NumbaCacheDirLocator) + 1, _CacheLocator
+    )
 
 
 def _compile(function: Callable[..., Any]) -> Any:
-    """Numba's ``njit``, cached on disk; without a writable cache location (a read-only
-    install and no writable home: Numba then refuses ``cache=True``) compiled uncached, once per
-    process, with one warning."""
-    try:
-        return njit(cache=True, nogil=True)(function)
-    except RuntimeError:
-        if not _uncached:
-            warnings.warn(
-                "unified_ic: no writable cache location for the compiled kernels (set "
-                "NUMBA_CACHE_DIR to a writable folder): they compile anew in every process",
-                RuntimeWarning,
-                stacklevel=2,
-            )
-        _uncached.append(function.__name__)
-        return njit(nogil=True)(function)
+    """Numba's ``njit``, cached on disk in :func:`~unified_ic.data.cache_folder` (or in
+    ``NUMBA_CACHE_DIR`` where the user sets it); without a writable cache location there,
+    compiled uncached (once per process, with one warning) rather than cached anywhere else."""
+    source = inspect.getfile(function)
+    if any(
+        locator.from_function(function, source) is not None
+        for locator in (_NumbaCacheDirLocator, _CacheLocator)
+    ):
+        try:
+            return njit(cache=True, nogil=True)(function)
+        except RuntimeError:  # a user's NUMBA_CACHE_LOCATOR_CLASSES found no location
+            pass
+    if not _uncached:
+        warnings.warn(
+            f"unified_ic: the compiled kernels cannot be cached in {cache_folder() / 'numba'} "
+            "(not a writable folder; set UNIFIED_IC_CACHE to one): they compile anew in "
+            "every process",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+    _uncached.append(function.__name__)
+    return njit(nogil=True)(function)
 
 
 @_compile

@@ -19,21 +19,13 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from unified_ic.data import cache_folder
 from unified_ic.exceptions import UnknownNameError
 from unified_ic.robots.settings import RobotSettings, SettingsFileError
 
-__all__ = ["cache_folder", "derived_urdf", "package_share", "source_urdf"]
+__all__ = ["derived_urdf", "package_share", "source_urdf"]
 
 _FORMAT_VERSION = "1"
-
-
-def cache_folder() -> Path:
-    """``$UNIFIED_IC_CACHE``, else ``$XDG_CACHE_HOME/unified_ic``, else ``~/.cache/unified_ic``."""
-    explicit = os.environ.get("UNIFIED_IC_CACHE")
-    if explicit:
-        return Path(explicit)
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "unified_ic"
 
 
 def package_share(package: str) -> Path:
