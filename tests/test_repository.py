@@ -92,3 +92,24 @@ def test_the_public_api_resolves_and_loads_the_arm_stack_lazily():
     )
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
+
+
+def test_help_and_list_import_none_of_the_heavy_dependencies():
+    """``unified-ic --help`` and ``unified-ic list`` answer without SciPy, Numba, Pinocchio,
+    PyBullet, Meshcat or matplotlib (the package and the command line load them lazily)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import contextlib, io, sys\n"
+        "from unified_ic.cli import main\n"
+        "for argv in (['--help'], ['list'], ['run', '--help']):\n"
+        "    with contextlib.redirect_stdout(io.StringIO()) as out:\n"
+        "        main(argv)\n"
+        "    assert out.getvalue(), argv\n"
+        "heavy = ('scipy', 'numba', 'pinocchio', 'pybullet', 'meshcat', 'matplotlib')\n"
+        "loaded = [m for m in heavy if m in sys.modules]\n"
+        "assert not loaded, loaded\n"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr

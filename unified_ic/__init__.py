@@ -18,56 +18,92 @@ mass is the smallest task space. Main entry points:
 from typing import TYPE_CHECKING
 
 from unified_ic._lazy import lazy_attributes
-from unified_ic.analysis import LinearHybridSystem, StabilityMap, stability_map
-from unified_ic.controllers import (
-    ADMITTANCE,
-    IMPEDANCE,
-    AdmittanceController,
-    ArmController,
-    ConstantDutyCycle,
-    ContactStiffnessEstimator,
-    HybridController,
-    ImpedanceController,
-    KnownStiffness,
-    NullspacePosture,
-    RecursiveStiffnessEstimator,
-    StiffnessAdaptiveDutyCycle,
-    TorqueLimits,
-)
-from unified_ic.exceptions import (
-    DimensionError,
-    InvalidParameterError,
-    UnifiedICError,
-    UnknownNameError,
-)
-from unified_ic.gains import PositionLoopGains, TargetImpedance
-from unified_ic.plants import MassSpringPlant, WrenchSensor
-from unified_ic.references import ConstantReference, StepReference
-from unified_ic.simulation import SimulationLog, simulate
-from unified_ic.spaces import EuclideanSpace, PoseSpace
-from unified_ic.task import TaskReference, TaskState, WrenchMeasurement
 
+# Every public name loads its module on first use, so that ``import unified_ic`` (and the
+# command line's ``--help`` and ``list``) does not import SciPy, Numba, Pinocchio, PyBullet or
+# Meshcat until they are needed.
 if TYPE_CHECKING:
+    from unified_ic.analysis import LinearHybridSystem, StabilityMap, stability_map
+    from unified_ic.controllers import (
+        ADMITTANCE,
+        IMPEDANCE,
+        AdmittanceController,
+        ArmController,
+        ConstantDutyCycle,
+        ContactStiffnessEstimator,
+        HybridController,
+        ImpedanceController,
+        KnownStiffness,
+        NullspacePosture,
+        RecursiveStiffnessEstimator,
+        StiffnessAdaptiveDutyCycle,
+        TorqueLimits,
+    )
+    from unified_ic.exceptions import (
+        DimensionError,
+        InvalidParameterError,
+        UnifiedICError,
+        UnknownNameError,
+    )
+    from unified_ic.gains import PositionLoopGains, TargetImpedance
     from unified_ic.models.robot import RobotModel
+    from unified_ic.plants import MassSpringPlant, WrenchSensor
     from unified_ic.plants.arm_world import ArmTableWorld
     from unified_ic.plants.table import SurfacePatch, Table
+    from unified_ic.references import ConstantReference, StepReference
     from unified_ic.robots import load_robot
     from unified_ic.scenarios import ScenarioResult, ScenarioSpec, load_scenario, run_scenario
+    from unified_ic.simulation import SimulationLog, simulate
+    from unified_ic.spaces import EuclideanSpace, PoseSpace
+    from unified_ic.task import TaskReference, TaskState, WrenchMeasurement
     from unified_ic.viewer import ScenarioViewer
 
 __version__ = "0.1.0"
 
 _LAZY = {
-    "RobotModel": "unified_ic.models.robot",
+    "ADMITTANCE": "unified_ic.controllers",
+    "AdmittanceController": "unified_ic.controllers",
+    "ArmController": "unified_ic.controllers",
     "ArmTableWorld": "unified_ic.plants.arm_world",
-    "SurfacePatch": "unified_ic.plants.table",
-    "Table": "unified_ic.plants.table",
-    "load_robot": "unified_ic.robots",
+    "ConstantDutyCycle": "unified_ic.controllers",
+    "ConstantReference": "unified_ic.references",
+    "ContactStiffnessEstimator": "unified_ic.controllers",
+    "DimensionError": "unified_ic.exceptions",
+    "EuclideanSpace": "unified_ic.spaces",
+    "HybridController": "unified_ic.controllers",
+    "IMPEDANCE": "unified_ic.controllers",
+    "ImpedanceController": "unified_ic.controllers",
+    "InvalidParameterError": "unified_ic.exceptions",
+    "KnownStiffness": "unified_ic.controllers",
+    "LinearHybridSystem": "unified_ic.analysis",
+    "MassSpringPlant": "unified_ic.plants",
+    "NullspacePosture": "unified_ic.controllers",
+    "PoseSpace": "unified_ic.spaces",
+    "PositionLoopGains": "unified_ic.gains",
+    "RecursiveStiffnessEstimator": "unified_ic.controllers",
+    "RobotModel": "unified_ic.models.robot",
     "ScenarioResult": "unified_ic.scenarios",
     "ScenarioSpec": "unified_ic.scenarios",
+    "ScenarioViewer": "unified_ic.viewer",
+    "SimulationLog": "unified_ic.simulation",
+    "StabilityMap": "unified_ic.analysis",
+    "StepReference": "unified_ic.references",
+    "StiffnessAdaptiveDutyCycle": "unified_ic.controllers",
+    "SurfacePatch": "unified_ic.plants.table",
+    "Table": "unified_ic.plants.table",
+    "TargetImpedance": "unified_ic.gains",
+    "TaskReference": "unified_ic.task",
+    "TaskState": "unified_ic.task",
+    "TorqueLimits": "unified_ic.controllers",
+    "UnifiedICError": "unified_ic.exceptions",
+    "UnknownNameError": "unified_ic.exceptions",
+    "WrenchMeasurement": "unified_ic.task",
+    "WrenchSensor": "unified_ic.plants",
+    "load_robot": "unified_ic.robots",
     "load_scenario": "unified_ic.scenarios",
     "run_scenario": "unified_ic.scenarios",
-    "ScenarioViewer": "unified_ic.viewer",
+    "simulate": "unified_ic.simulation",
+    "stability_map": "unified_ic.analysis",
 }
 
 

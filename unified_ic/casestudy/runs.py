@@ -7,7 +7,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from unified_ic.casestudy.parameters import NOMINAL, CaseStudyParameters
+from unified_ic.casestudy.parameters import (
+    CONTROLLER_KINDS,
+    NOMINAL,
+    SETTLE_TOLERANCE,
+    CaseStudyParameters,
+)
 from unified_ic.controllers import (
     AdmittanceController,
     DutyCycleSchedule,
@@ -36,13 +41,6 @@ __all__ = [
     "run_step_response",
 ]
 
-#: Controllers of the case study. ``adaptive`` is the hybrid with n = 1 - k_e / 2500
-#: (known k_e, Fig. 15); ``adaptive-estimated`` uses the online stiffness estimate instead.
-CONTROLLER_KINDS = ("impedance", "admittance", "hybrid", "adaptive", "adaptive-estimated")
-
-#: A run counts as settled when its normalized deviation varies by at most this much
-#: (peak to peak) over the last 0.5 s.
-SETTLE_TOLERANCE = 0.05
 _SETTLE_WINDOW = 0.5
 
 Stiffness = float | Callable[[float], float]

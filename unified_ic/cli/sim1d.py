@@ -122,7 +122,7 @@ def _sim1d(args: argparse.Namespace) -> int:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``sim1d``."""
-    from unified_ic.casestudy.runs import CONTROLLER_KINDS, SETTLE_TOLERANCE
+    from unified_ic.casestudy.parameters import CONTROLLER_KINDS, SETTLE_TOLERANCE
 
     p = subparsers.add_parser(
         "sim1d",

@@ -2,18 +2,28 @@
 
 from __future__ import annotations
 
-import pinocchio as pin
+from typing import TYPE_CHECKING
 
+from unified_ic._lazy import lazy_attributes
 from unified_ic.data import data_folder
 from unified_ic.exceptions import UnknownNameError
-from unified_ic.models.robot import RobotModel
 from unified_ic.robots.settings import (
     RobotSettings,
     SettingsFileError,
     ToolSettings,
     parse_robot_settings,
 )
-from unified_ic.robots.urdf import derived_urdf, source_urdf
+
+if TYPE_CHECKING:
+    from unified_ic.models.robot import RobotModel
+    from unified_ic.robots.urdf import derived_urdf, source_urdf
+
+# Pinocchio loads on first use (the settings files are read without it)
+_LAZY = {
+    "RobotModel": "unified_ic.models.robot",
+    "derived_urdf": "unified_ic.robots.urdf",
+    "source_urdf": "unified_ic.robots.urdf",
+}
 
 __all__ = [
     "RobotModel",
@@ -59,6 +69,11 @@ def load_robot(
             :class:`RobotModel`).
         max_task_inertia: Largest apparent rotational inertia [kg m^2] (default likewise).
     """
+    import pinocchio as pin
+
+    from unified_ic.models.robot import RobotModel
+    from unified_ic.robots.urdf import derived_urdf
+
     settings = robot_settings(name)
     path = derived_urdf(settings)
     model = pin.buildModelFromUrdf(str(path))
@@ -66,3 +81,10 @@ def load_robot(
         settings, model, path, inertia_scale=inertia_scale, max_task_mass=max_task_mass,
         max_task_inertia=max_task_inertia,
     )  # fmt: skip
+
+
+_lazy_attribute, _ = lazy_attributes(__name__, _LAZY, __all__)
+
+
+def __getattr__(name: str) -> object:
+    return _lazy_attribute(name)

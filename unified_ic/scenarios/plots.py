@@ -63,7 +63,9 @@ def plot_run(result: ScenarioResult, folder: Path) -> list[Path]:
         ax.set_xlabel("time t [s]")
         ax.set_title(_title(result), fontsize=9)
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=7, ncol=2)
+        # a fixed place: matplotlib's "best" searches every vertex and shading rectangle
+        # against each candidate place, which cost more than the rest of the plot
+        ax.legend(fontsize=7, ncol=2, loc="upper right", framealpha=0.9)
         fig.tight_layout()
         fig.savefig(folder / name, dpi=110)
         written.append(folder / name)
@@ -91,7 +93,7 @@ def plot_comparison(results: Sequence[tuple[str, ScenarioResult]], path: Path) -
         f"{spec.name}: controllers compared (green: free-motion window, red: contact window)",
         fontsize=9,
     )
-    force_ax.legend(fontsize=7, ncol=2)
+    force_ax.legend(fontsize=7, ncol=2, loc="upper right", framealpha=0.9)
     error_ax.set_ylabel("|x - x_0| [mm]")
     error_ax.set_yscale("symlog", linthresh=1.0)
     error_ax.set_xlabel("time t [s]")
