@@ -4,7 +4,8 @@
   samples of a table_press run, for impedance, admittance and hybrid (n = 0.5), against the
   physics step of the same run (PyBullet's stepSimulation alone), in the same process; for
   the hybrid also the mean step and the median of its reset samples (the real-time factor
-  sees the mean);
+  sees the mean), and the 99th percentile of the step (a real 1 kHz loop cares about its
+  tail) against the median physics step;
 - the wrist sensor's cost per sample (tare and rotation of the mount's reaction to the world
   frame, then the sensor model: delay, noise), apart from the simulator queries that read the
   joint state, the reaction and the probe's pose (``getJointStates``, ``getLinkState``); the
@@ -102,6 +103,7 @@ def step_latencies(kind: str, samples: int = 5000) -> dict[str, float]:
         "samples": float(len(control)),
         "controller_step_us": float(np.median(control)) * 1e6,
         "controller_step_mean_us": float(np.mean(control)) * 1e6,
+        "controller_step_p99_us": float(np.percentile(control, 99)) * 1e6,
         "physics_step_us": float(np.median(physics)) * 1e6,
         "sensor_us": float(np.median(sensing)) * 1e6,
         "simulator_queries_us": float(np.median(querying)) * 1e6,
@@ -112,6 +114,11 @@ def step_latencies(kind: str, samples: int = 5000) -> dict[str, float]:
     if any(resets):
         row["reset_sample_us"] = float(np.median(np.array(control)[np.array(resets)])) * 1e6
     row["controller_plus_sensor_over_physics"] = float(np.median(ratio))
+    # the tail a real 1 kHz loop cares about: the 99th percentile of the controller step
+    # against the median physics step
+    row["controller_p99_over_physics_median"] = (
+        row["controller_step_p99_us"] / row["physics_step_us"]
+    )
     # the same with the simulator queries counted as well (they also read the sensor's reaction)
     ratio = (np.array(control) + np.array(sensing) + np.array(querying)) / np.array(physics)
     row["with_simulator_queries_over_physics"] = float(np.median(ratio))
@@ -166,6 +173,8 @@ def main() -> None:
             f"physics step {row['physics_step_us']:.1f} us: (controller + sensor) / physics "
             f"{row['controller_plus_sensor_over_physics']:.2f} (over {args.passes} passes "
             f"{row['ratio_lowest_over_passes']:.2f}-{row['ratio_highest_over_passes']:.2f}); "
+            f"controller step's 99th percentile {row['controller_step_p99_us']:.1f} us "
+            f"({row['controller_p99_over_physics_median']:.2f} x the median physics step); "
             f"simulator queries "
             f"{row['simulator_queries_us']:.1f} us (with them "
             f"{row['with_simulator_queries_over_physics']:.2f})"

@@ -25,6 +25,15 @@ def pytest_configure(config: pytest.Config) -> None:
         os.environ.setdefault(name, os.path.join(scratch, name.lower()))
 
 
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """The executed notebooks and the real-browser tests are ``slow`` (the full suite runs
+    them, ``-m "not slow"`` leaves them out), besides the tests marked so themselves."""
+    slow = pytest.mark.slow
+    for item in items:
+        if item.path.suffix == ".ipynb" or "browser" in getattr(item, "fixturenames", ()):
+            item.add_marker(slow)
+
+
 @pytest.fixture
 def nominal() -> CaseStudyParameters:
     """The ideal model of the stability analysis (m_hat = m = 1 kg, M_d = m_hat)."""

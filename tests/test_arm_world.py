@@ -109,6 +109,7 @@ def test_probe_feels_the_stiffness_that_is_set(panda, stiffness, forces):
     world.close()
 
 
+@pytest.mark.slow
 def test_patch_has_its_own_stiffness(panda):
     table = Table(
         height=TABLE_HEIGHT, stiffness=5e4,

@@ -60,6 +60,7 @@ def test_sampled_implementation_converges_to_the_monodromy_matrix(nominal):
     assert errors[0] / errors[1] == pytest.approx(2.0, rel=0.1)
 
 
+@pytest.mark.slow
 def test_paper_triple_in_the_time_domain():
     """n = 0.4, delta = 20 ms, controllers sampled at 0.1 ms: the simulated state decays at
     2e4 N/m, grows at 2.5e4 and decays again at 3e4, at the rate of the sampled analysis."""

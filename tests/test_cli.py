@@ -408,6 +408,7 @@ assert "matplotlib.pyplot" not in sys.modules
     assert figure.read_bytes()[:4] == b"\x89PNG"
 
 
+@pytest.mark.slow
 def test_paper_command_writes_every_figure_and_metrics(tmp_path):
     out = tmp_path / "new" / "paper"
     result = run_cli("paper", "--out", str(out), "--quiet", "--jobs", "2")

@@ -62,14 +62,12 @@ def test_a_run_that_diverges_at_once_keeps_its_short_log(tmp_path, capsys):
     assert summary["diverged_at_s"] == pytest.approx(log["t"][-1])
 
 
-def test_empty_or_enclosing_output_folders_are_refused(tmp_path):
+def test_empty_or_enclosing_output_folders_are_refused(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
     for out in ("", ".", ".."):
-        result = subprocess.run(
-            [sys.executable, "-m", "unified_ic", "run", "--out", out],
-            capture_output=True, text=True, cwd=tmp_path, timeout=120,
-        )  # fmt: skip
-        assert result.returncode == 2, (out, result.stderr)
-        assert len(result.stderr.splitlines()) == 1 and "--out" in result.stderr
+        assert main(["run", "--out", out]) == 2, out
+        error = capsys.readouterr().err
+        assert len(error.splitlines()) == 1 and "--out" in error
     assert list(tmp_path.iterdir()) == []
 
 
@@ -102,10 +100,30 @@ def test_empty_or_enclosing_output_folders_are_refused(tmp_path):
         (["run", "folder.toml"], "a folder, not a scenario file"),
     ],
 )
-def test_bad_input_exits_2_with_one_line_and_no_output(tmp_path, args, fragment):
+def test_bad_input_exits_2_with_one_line_and_no_output(tmp_path, monkeypatch, capsys, args,
+                                                      fragment):  # fmt: skip
+    """In-process (the command line's own entry point, as the console script calls it);
+    the test below runs a few of the same cases in a real process."""
     (tmp_path / "broken.toml").write_text("duration = [")
     (tmp_path / "folder.toml").mkdir()
+    monkeypatch.chdir(tmp_path)
     before = sorted(p.name for p in tmp_path.iterdir())
+    assert main([*args, "--out", str(tmp_path / "out")]) == 2
+    captured = capsys.readouterr()
+    lines = captured.err.splitlines()
+    assert len(lines) == 1 and fragment in lines[0], captured.err
+    assert captured.out == ""
+    assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+@pytest.mark.parametrize(
+    ("args", "fragment"),
+    [
+        (["run", "--set", "world.table.stiffness=-5"], "world.table.stiffness"),
+        (["compare", "--controllers", "admittance", "--delta", "0.01"], "--delta: not allowed"),
+    ],
+)
+def test_bad_input_in_a_real_process_exits_2_with_one_line(tmp_path, args, fragment):
     result = subprocess.run(
         [sys.executable, "-m", "unified_ic", *args, "--out", str(tmp_path / "out")],
         capture_output=True, text=True, cwd=tmp_path, timeout=120,
@@ -113,8 +131,7 @@ def test_bad_input_exits_2_with_one_line_and_no_output(tmp_path, args, fragment)
     assert result.returncode == 2, result.stderr
     lines = result.stderr.splitlines()
     assert len(lines) == 1 and fragment in lines[0] and "Traceback" not in result.stderr
-    assert result.stdout == ""
-    assert sorted(p.name for p in tmp_path.iterdir()) == before
+    assert result.stdout == "" and list(tmp_path.iterdir()) == []
 
 
 def test_summary_line_says_n_a_for_missing_and_non_finite_metrics():
@@ -137,6 +154,7 @@ def test_an_output_path_through_a_new_folder_and_back_is_written_where_it_points
     assert (tmp_path / "run" / "summary.json").is_file()
 
 
+@pytest.mark.slow
 def test_compare_tabulates_the_controllers(tmp_path, capsys):
     out = tmp_path / "cmp"
     args = ["compare", "soft_pad", "--controllers", "impedance", "hybrid", "--n", "0.9", "0.9",

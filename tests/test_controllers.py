@@ -276,6 +276,7 @@ def _commanded_force_slopes(dt, reset_map="continuous"):
     return np.abs(after - before), np.abs(before)
 
 
+@pytest.mark.slow
 def test_force_slope_is_continuous_across_switches_in_the_limit():
     """Finite differences of the commanded force itself (not of the reset formula): the slope
     mismatch across a switch shrinks with the sampling period, the naive reset's does not."""

@@ -106,6 +106,7 @@ def _varying_run(substeps, coulomb=3.0):
     return plant.read_state()[0][0]
 
 
+@pytest.mark.slow
 def test_time_varying_stiffness_converges_at_second_order():
     """k_e frozen at each piece's midpoint: halving the piece divides the error by about 4."""
     reference = _varying_run(128, coulomb=0.0)

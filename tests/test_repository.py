@@ -5,6 +5,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -113,3 +115,27 @@ def test_help_and_list_import_none_of_the_heavy_dependencies():
     )
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
+
+
+def test_the_readme_python_example_runs_and_presses_with_the_force_hookes_law_predicts(
+    tmp_path,
+):
+    """The README's example, executed as a user would paste it: the controller in one's own
+    loop presses the probe into the table; the printed force and depth obey the contact's
+    spring (k = 5e4 N/m at rest, so force = k * depth) and the impedance's K_d z-stiffness
+    bounds the force (800 N/m times the 1.5 cm commanded penetration)."""
+    import subprocess
+    import sys
+
+    readme = (ROOT / "README.md").read_text()
+    (example,) = re.findall(r"```python\n(.+?)\n```", readme, re.S)
+    result = subprocess.run(
+        [sys.executable, "-c", example], capture_output=True, text=True, cwd=tmp_path,
+        timeout=300,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    match = re.search(r"contact force ([\d.]+) N at ([\d.]+) mm depth", result.stdout)
+    assert match, result.stdout
+    force, depth = float(match[1]), float(match[2]) * 1e-3
+    assert 0.0 < force < 800.0 * 0.015
+    assert force == pytest.approx(5e4 * depth, rel=0.05)

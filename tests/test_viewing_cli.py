@@ -91,6 +91,7 @@ def test_run_html_saves_a_self_contained_replay_of_the_run(saved_run):
     np.testing.assert_allclose([key["value"] for key in position["keys"]], log["x0"][::33])
 
 
+@pytest.mark.slow
 def test_run_meshcat_json_keeps_stdout_pure_json(tmp_path):
     """In a real process: Meshcat's own messages and the URL go to stderr."""
     result = run_cli("run", *SHORT, "--meshcat", "--json", "--out", str(tmp_path / "run"))
@@ -154,6 +155,7 @@ def test_replay_html_reproduces_the_runs_animation(saved_run, tmp_path, capsys):
     assert animation(target.read_text()) == animation(html.read_text())
 
 
+@pytest.mark.slow
 def test_replay_serves_the_run_until_interrupted(saved_run):
     out, _, _ = saved_run
     command = [sys.executable, "-m", "unified_ic", "replay", str(out)]

@@ -19,7 +19,6 @@ from unified_ic.scenarios.metrics import verdict
 __all__ = ["register"]
 
 _DEFAULT_NS = (0.2, 0.5, 0.65, 0.9)
-_CONTROLLERS = ("impedance", "admittance", "hybrid", "adaptive")
 _COLUMNS = (
     ("verdict", "verdict", None),
     ("free-motion error [mm]", "free_steady_state_error_m", 1e3),
@@ -36,10 +35,12 @@ _COLUMNS = (
 
 
 def _runs(args: argparse.Namespace) -> list[tuple[str, list[str]]]:
+    from unified_ic.scenarios.kinds import controller_kind
+
     runs = []
     for kind in args.controllers:
-        if kind == "hybrid":
-            runs += [(f"hybrid n = {n:g}", ["controller.kind=hybrid", f"controller.n={n!r}"])
+        if controller_kind(kind).fixed_duty_cycle:  # one run for each --n
+            runs += [(f"{kind} n = {n:g}", [f"controller.kind={kind}", f"controller.n={n!r}"])
                      for n in dict.fromkeys(args.n or _DEFAULT_NS)]  # fmt: skip
         else:
             runs.append((kind, [f"controller.kind={kind}"]))
@@ -75,19 +76,23 @@ def _compare(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from unified_ic.scenarios.build import build_scenario
+    from unified_ic.scenarios.kinds import controller_kind, controller_kinds
     from unified_ic.scenarios.plots import plot_comparison
 
-    if args.n is not None and "hybrid" not in args.controllers:
-        fail(args.prog, "argument --n: not allowed without hybrid in --controllers (only the "
-             "hybrid runs take a duty cycle)")  # fmt: skip
-    if args.delta is not None and not {"hybrid", "adaptive"} & set(args.controllers):
-        fail(args.prog, "argument --delta: not allowed without hybrid or adaptive in "
+    kinds = [controller_kind(name) for name in controller_kinds()]
+    with_n = [kind.name for kind in kinds if kind.fixed_duty_cycle]
+    switching = [kind.name for kind in kinds if kind.switches]
+    if args.n is not None and not set(with_n) & set(args.controllers):
+        fail(args.prog, f"argument --n: not allowed without {' or '.join(with_n)} in "
+             "--controllers (only they take a fixed duty cycle)")  # fmt: skip
+    if args.delta is not None and not set(switching) & set(args.controllers):
+        fail(args.prog, f"argument --delta: not allowed without {' or '.join(switching)} in "
              "--controllers (only they switch)")  # fmt: skip
     base = scenario_overrides(args)
     runs = [(label, base + extra) for label, extra in _runs(args)]
     for _, overrides in runs:  # validate (and build) every run before any work starts
         _, spec = load_run_spec(args, overrides)
-        if spec.controller.kind in ("hybrid", "adaptive"):  # --delta is for those only
+        if controller_kind(spec.controller.kind).switches:  # --delta is for those only
             check_switching_options(args, spec.controller.kind, spec.dt)
         build_scenario(spec).world.close()
     out = args.out if args.out is not None else f"results/compare-{spec.name}"
@@ -115,15 +120,18 @@ def _compare(args: argparse.Namespace) -> int:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``compare``."""
+    from unified_ic.scenarios.kinds import controller_kinds
+
     p = subparsers.add_parser(
         "compare",
         help="run one scenario with several controllers and tabulate the metrics",
-        description="Runs impedance, admittance, the hybrid for each --n and the adaptive "
-        "controller on a scenario, in parallel, and writes comparison.json, comparison.md and "
-        "comparison.png.",
+        description="Runs every registered controller kind on a scenario (those with a fixed "
+        "duty cycle, the hybrid, once for each --n), in parallel, and writes comparison.json, "
+        "comparison.md and comparison.png.",
     )
     add_scenario_options(p, json_help="print the comparison as JSON")
-    p.add_argument("--controllers", nargs="+", choices=_CONTROLLERS, default=list(_CONTROLLERS),
+    kinds = controller_kinds()
+    p.add_argument("--controllers", nargs="+", choices=kinds, default=list(kinds),
                    help="controllers to run (default all)")  # fmt: skip
     p.add_argument("--n", nargs="+", type=bounded("n"), default=None,
                    help="duty cycles of the hybrid runs (default 0.2 0.5 0.65 0.9)")  # fmt: skip

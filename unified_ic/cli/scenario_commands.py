@@ -24,8 +24,6 @@ __all__ = [
     "summary_line",
 ]
 
-RUN_CONTROLLERS = ("impedance", "admittance", "hybrid", "adaptive")
-
 
 def scenario_overrides(args: argparse.Namespace) -> list[str]:
     """``--set`` items plus the ``--controller``, ``--n`` and ``--delta`` shortcuts."""
@@ -59,14 +57,18 @@ def load_run_spec(args: argparse.Namespace, overrides: list[str]) -> tuple[dict[
 def check_switching_options(args: argparse.Namespace, kind: str, dt: float) -> None:
     """``--n`` only for the hybrid, ``--delta`` only for the switching controllers, and
     ``--delta`` a whole number of samples."""
+    from unified_ic.scenarios.kinds import controller_kind, controller_kinds
+
     n = getattr(args, "n", None)
-    if n is not None and not isinstance(n, list) and kind != "hybrid":
+    if n is not None and not isinstance(n, list) and not controller_kind(kind).fixed_duty_cycle:
+        takers = [k for k in controller_kinds() if controller_kind(k).fixed_duty_cycle]
         fail(args.prog, f"argument --n: {format_number(n)} is not allowed: --n applies only "
-             f"to the hybrid controller (this run: {kind})")  # fmt: skip
+             f"to {' and '.join(takers)} (this run: {kind})")  # fmt: skip
     if args.delta is not None:
-        if kind not in ("hybrid", "adaptive"):
+        if not controller_kind(kind).switches:
+            takers = [k for k in controller_kinds() if controller_kind(k).switches]
             fail(args.prog, f"argument --delta: {format_number(args.delta)} is not allowed: "
-                 f"--delta applies only to hybrid and adaptive (this run: {kind})")  # fmt: skip
+                 f"--delta applies only to {' and '.join(takers)} (this run: {kind})")  # fmt: skip
         check_whole_samples(args, "delta", args.delta, dt, given=True, period="world.dt")
 
 
@@ -176,6 +178,8 @@ def add_scenario_options(
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``list`` and ``run``."""
+    from unified_ic.scenarios.kinds import controller_kinds
+
     p = subparsers.add_parser(
         "list",
         help="list the table-contact scenarios",
@@ -190,7 +194,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "diverges is stopped and reported as unstable; its log up to then is kept.",
     )
     add_scenario_options(p)
-    p.add_argument("--controller", choices=RUN_CONTROLLERS, default=None,
+    p.add_argument("--controller", choices=controller_kinds(), default=None,
                    help="the controller (default: the scenario's)")  # fmt: skip
     p.add_argument("--n", type=bounded("n"), default=None,
                    help=flag_help("n", "duty cycle of the hybrid", "the scenario's"))  # fmt: skip

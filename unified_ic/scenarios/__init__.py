@@ -14,6 +14,13 @@ from unified_ic._lazy import lazy_attributes
 
 if TYPE_CHECKING:
     from unified_ic.scenarios.build import ScenarioSetup, build_scenario
+    from unified_ic.scenarios.kinds import (
+        ControllerKind,
+        LawParts,
+        controller_kind,
+        controller_kinds,
+        register_controller_kind,
+    )
     from unified_ic.scenarios.library import (
         available_scenarios,
         load_scenario,
@@ -23,7 +30,7 @@ if TYPE_CHECKING:
     from unified_ic.scenarios.metrics import summarize, verdict
     from unified_ic.scenarios.plots import plot_comparison, plot_run
     from unified_ic.scenarios.runner import ScenarioResult, run_scenario
-    from unified_ic.scenarios.spec import CONTROLLER_KINDS, ScenarioSpec, parse_scenario
+    from unified_ic.scenarios.spec import ScenarioSpec, parse_scenario
 
 # Imported on first use: the light modules (spec, metrics) must not pull in PyBullet,
 # Pinocchio and matplotlib, which the command line loads only for the commands that run.
@@ -40,24 +47,32 @@ _LAZY = {
     "plot_run": "unified_ic.scenarios.plots",
     "ScenarioResult": "unified_ic.scenarios.runner",
     "run_scenario": "unified_ic.scenarios.runner",
-    "CONTROLLER_KINDS": "unified_ic.scenarios.spec",
+    "ControllerKind": "unified_ic.scenarios.kinds",
+    "LawParts": "unified_ic.scenarios.kinds",
+    "controller_kind": "unified_ic.scenarios.kinds",
+    "controller_kinds": "unified_ic.scenarios.kinds",
+    "register_controller_kind": "unified_ic.scenarios.kinds",
     "ScenarioSpec": "unified_ic.scenarios.spec",
     "parse_scenario": "unified_ic.scenarios.spec",
 }
 
 
 __all__ = [
-    "CONTROLLER_KINDS",
+    "ControllerKind",
+    "LawParts",
     "ScenarioResult",
     "ScenarioSetup",
     "ScenarioSpec",
     "available_scenarios",
     "build_scenario",
+    "controller_kind",
+    "controller_kinds",
     "load_scenario",
     "load_scenario_table",
     "parse_scenario",
     "plot_comparison",
     "plot_run",
+    "register_controller_kind",
     "run_scenario",
     "scenario_path",
     "summarize",

@@ -9,10 +9,8 @@ import numpy as np
 from unified_ic.controllers import (
     AdmittanceController,
     ContactStiffnessEstimator,
-    HybridController,
     ImpedanceController,
     InteractionController,
-    StiffnessAdaptiveDutyCycle,
 )
 from unified_ic.controllers.arm import ArmController, NullspacePosture, TorqueLimits
 from unified_ic.gains import InertiaShapedGains, TargetImpedance, damping_for_ratio
@@ -20,6 +18,7 @@ from unified_ic.models.robot import RobotModel
 from unified_ic.plants import SurfacePatch, Table, WrenchSensor
 from unified_ic.plants.arm_world import ArmTableWorld
 from unified_ic.robots import load_robot
+from unified_ic.scenarios.kinds import LawParts, controller_kind
 from unified_ic.scenarios.motion import Waypoint, WaypointMotion
 from unified_ic.scenarios.spec import ScenarioSpec
 from unified_ic.spaces import PoseSpace
@@ -54,6 +53,8 @@ class ScenarioSetup:
 def _interaction_controller(
     spec: ScenarioSpec, model: RobotModel
 ) -> tuple[InteractionController, ContactStiffnessEstimator | None]:
+    """The scenario's impedance and admittance laws on the pose space, and the registered
+    kind built from them (:mod:`unified_ic.scenarios.kinds`)."""
     c = spec.controller
     dt = spec.dt
     start = model.compute(model.home, np.zeros(model.nv))
@@ -68,22 +69,8 @@ def _interaction_controller(
     admittance = AdmittanceController(
         target, InertiaShapedGains(c.position_bandwidth, c.position_damping_ratio), dt, space
     )
-    if c.kind == "impedance":
-        return impedance, None
-    if c.kind == "admittance":
-        return admittance, None
-    if c.kind == "hybrid":
-        return HybridController(impedance, admittance, c.delta, c.n, reset_map=c.reset_map), None
-    estimator = ContactStiffnessEstimator(
-        dt, CONTACT_NORMAL, time_constant=c.adaptive_time_constant, prior=c.adaptive_prior,
-        contact_force=c.adaptive_contact_force, space=space,
-    )  # fmt: skip
-    schedule = StiffnessAdaptiveDutyCycle(
-        estimator, c.adaptive_reference_stiffness, n_min=c.adaptive_n_min, n_max=c.adaptive_n_max
-    )
-    return HybridController(
-        impedance, admittance, c.delta, schedule, reset_map=c.reset_map
-    ), estimator
+    parts = LawParts(impedance, admittance, dt, CONTACT_NORMAL)
+    return controller_kind(c.kind).build(c, parts)
 
 
 def build_scenario(spec: ScenarioSpec, *, gui: bool = False) -> ScenarioSetup:

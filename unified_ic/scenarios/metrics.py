@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from unified_ic.scenarios.kinds import controller_kind
 from unified_ic.scenarios.spec import ScenarioSpec
 
 __all__ = ["CONTACT_FORCE_MIN_N", "OSCILLATION_FRACTION", "summarize", "verdict"]
@@ -115,13 +116,12 @@ def summarize(
         0.5, OSCILLATION_FRACTION * abs(force_mean)
     )
     simulated = float(t[-1]) if len(t) else 0.0
+    kind = controller_kind(spec.controller.kind)
     return {
         "scenario": spec.name,
         "controller": spec.controller.kind,
-        "n": spec.controller.n if spec.controller.kind == "hybrid" else None,
-        "delta_s": spec.controller.delta
-        if spec.controller.kind in ("hybrid", "adaptive")
-        else None,
+        "n": spec.controller.n if kind.fixed_duty_cycle else None,
+        "delta_s": spec.controller.delta if kind.switches else None,
         "stable": bool(complete and not oscillating),
         "in_contact": bool(in_contact),
         "diverged": bool(diverged),

@@ -9,6 +9,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from unified_ic.plotting import shade_admittance
+from unified_ic.scenarios.kinds import controller_kind
 from unified_ic.scenarios.metrics import verdict
 from unified_ic.scenarios.runner import ScenarioResult
 
@@ -21,9 +22,12 @@ RUN_FIGURES = ("position_error.png", "contact_force.png", "torques.png")
 def _title(result: ScenarioResult) -> str:
     summary = result.summary
     state = verdict(summary)
-    kind = result.spec.controller.kind
-    if kind == "hybrid":
-        kind += f" n = {result.spec.controller.n:g}, δ = {result.spec.controller.delta * 1e3:g} ms"
+    c = result.spec.controller
+    kind, registered = c.kind, controller_kind(c.kind)
+    if registered.fixed_duty_cycle:
+        kind += f" n = {c.n:g}"
+    if registered.switches:
+        kind += f"{',' if registered.fixed_duty_cycle else ''} δ = {c.delta * 1e3:g} ms"
     return f"{result.spec.name}, {kind}: {state} (admittance samples shaded)"
 
 

@@ -10,8 +10,6 @@ overrides are applied to the raw table before validation, so they are checked th
 from __future__ import annotations
 
 import copy
-import itertools
-import math
 import tomllib
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
@@ -20,9 +18,10 @@ from typing import Any
 
 from unified_ic.exceptions import InvalidParameterError, UnknownNameError
 from unified_ic.robots.settings import SettingsFileError
+from unified_ic.scenarios.kinds import controller_kind, controller_kinds
+from unified_ic.scenarios.schema import PatchSpec, parse_value, section
 
 __all__ = [
-    "CONTROLLER_KINDS",
     "DT_RANGE",
     "MAX_SAMPLES",
     "ControllerSpec",
@@ -39,12 +38,9 @@ DT_RANGE = (1e-5, 0.01)
 #: Most samples (duration / world.dt) of a run: the log holds about 100 numbers a sample.
 MAX_SAMPLES = 2_000_000
 
-#: Controllers a scenario can run; ``adaptive`` is the hybrid with the stiffness-adaptive n.
-CONTROLLER_KINDS = ("impedance", "admittance", "hybrid", "adaptive")
-
-# key -> (kind, default); kind is one of: float, nonneg, positive, fraction, int, bool, str,
-# vec2, vec3, vec6, floats, window, table (nested), patches, waypoints, inertia
-_SCHEMA: dict[str, Any] = {
+# key -> (type, default), the types of unified_ic.scenarios.schema; each registered controller
+# kind with settings adds its table [controller.<kind>] (see _schema)
+_BASE_SCHEMA: dict[str, Any] = {
     "name": ("str", ""),
     "description": ("str", ""),
     "duration": ("positive", None),
@@ -89,14 +85,6 @@ _SCHEMA: dict[str, Any] = {
             "bandwidth": ("positive", 100.0),
             "damping_ratio": ("positive", 0.7),
         },
-        "adaptive": {
-            "reference_stiffness": ("positive", 1.5e5),
-            "n_min": ("fraction", 0.0),
-            "n_max": ("fraction", 1.0),
-            "time_constant": ("positive", 0.05),
-            "prior": ("nonneg", 5e4),
-            "contact_force": ("positive", 2.0),
-        },
         "nullspace": {
             "stiffness": ("nonneg", 10.0),
             "damping": ("nonneg", 1.0),
@@ -116,20 +104,6 @@ _SCHEMA: dict[str, Any] = {
     },
 }
 
-_PATCH_KEYS = ("name", "center", "size", "stiffness", "damping", "lateral_friction")
-
-
-@dataclass(frozen=True)
-class PatchSpec:
-    """A flush surface patch (see :class:`~unified_ic.plants.SurfacePatch`)."""
-
-    name: str
-    center: tuple[float, float]
-    size: tuple[float, float]
-    stiffness: float
-    damping: float | None
-    lateral_friction: float | None
-
 
 @dataclass(frozen=True)
 class ControllerSpec:
@@ -144,16 +118,12 @@ class ControllerSpec:
     impedance_inertia: str | tuple[float, ...]
     position_bandwidth: float
     position_damping_ratio: float
-    adaptive_reference_stiffness: float
-    adaptive_n_min: float
-    adaptive_n_max: float
-    adaptive_time_constant: float
-    adaptive_prior: float
-    adaptive_contact_force: float
     nullspace_stiffness: float
     nullspace_damping: float
     torque_limits: bool
     torque_rate_limits: bool
+    #: each registered kind's own table ``[controller.<kind>]`` (for the kinds that have one)
+    settings: Mapping[str, Mapping[str, Any]]
 
 
 @dataclass(frozen=True)
@@ -209,8 +179,24 @@ def read_scenario_table(path: Path) -> dict[str, Any]:
         raise SettingsFileError(path, "is not a text (UTF-8) file") from None
 
 
+def _schema() -> dict[str, Any]:
+    """The scenario schema with the table of every registered kind that has settings."""
+    schema = dict(_BASE_SCHEMA)
+    controller = dict(schema["controller"])
+    for name in controller_kinds():
+        kind = controller_kind(name)
+        if kind.settings:
+            if name in controller:
+                raise InvalidParameterError(
+                    "controller kind", name, "a name that no controller setting has"
+                )
+            controller[name] = dict(kind.settings)
+    schema["controller"] = controller
+    return schema
+
+
 def _schema_at(keys: list[str]) -> Any:
-    node: Any = _SCHEMA
+    node: Any = _schema()
     for depth, key in enumerate(keys):
         if not isinstance(node, dict) or key not in node:
             where = ".".join(keys[:depth]) or "the top level"
@@ -218,13 +204,6 @@ def _schema_at(keys: list[str]) -> Any:
             raise UnknownNameError(f"scenario key in {where}", ".".join(keys), allowed)
         node = node[key]
     return node
-
-
-def _parse_value(text: str) -> Any:
-    try:
-        return tomllib.loads(f"value = {text}")["value"]
-    except tomllib.TOMLDecodeError:
-        return text  # a bare word, e.g. kind=impedance
 
 
 def apply_overrides(table: Mapping[str, Any], overrides: Iterable[str]) -> dict[str, Any]:
@@ -251,146 +230,8 @@ def apply_overrides(table: Mapping[str, Any], overrides: Iterable[str]) -> dict[
             if not isinstance(child, dict):
                 raise InvalidParameterError("--set", item, f"{part} to be a table in the file")
             node = child
-        node[keys[-1]] = _parse_value(text.strip())
+        node[keys[-1]] = parse_value(text.strip())
     return result
-
-
-def _number(where: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise InvalidParameterError(where, value, "a finite number")
-    return float(value)
-
-
-def _vector(
-    where: str, value: Any, size: int, *, minimum: float | None = None
-) -> tuple[float, ...]:
-    if not isinstance(value, list | tuple) or len(value) != size:
-        raise InvalidParameterError(where, value, f"a list of {size} numbers")
-    numbers = tuple(_number(where, v) for v in value)
-    if minimum is not None and any(v < minimum for v in numbers):
-        raise InvalidParameterError(where, value, f"numbers >= {minimum:g}")
-    return numbers
-
-
-def _check(kind: str, where: str, value: Any) -> Any:
-    if kind == "str":
-        if not isinstance(value, str):
-            raise InvalidParameterError(where, value, "a string")
-        return value
-    if kind == "bool":
-        if not isinstance(value, bool):
-            raise InvalidParameterError(where, value, "true or false")
-        return value
-    if kind == "seed":
-        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-            raise InvalidParameterError(where, value, "an integer >= 0")
-        return value
-    if kind == "float":
-        return _number(where, value)
-    if kind in ("positive", "nonneg", "fraction"):
-        number = _number(where, value)
-        if kind == "positive" and number <= 0.0:
-            raise InvalidParameterError(where, value, "a number > 0")
-        if kind == "nonneg" and number < 0.0:
-            raise InvalidParameterError(where, value, "a number >= 0")
-        if kind == "fraction" and not 0.0 <= number <= 1.0:
-            raise InvalidParameterError(where, value, "0 <= value <= 1")
-        return number
-    if kind == "nonneg_or_none":
-        return None if value is None else _check("nonneg", where, value)
-    if kind == "float_or_none":
-        return None if value is None else _check("float", where, value)
-    if kind == "vec2":
-        return _vector(where, value, 2)
-    if kind == "vec6_nonneg":
-        return _vector(where, value, 6, minimum=0.0)
-    if kind == "inertia":
-        if value == "model":
-            return "model"
-        vector = _vector(where, value, 6)
-        if any(v <= 0.0 for v in vector):
-            raise InvalidParameterError(where, value, '"model" or 6 numbers > 0')
-        return vector
-    if kind == "window":
-        pair = _vector(where, value, 2)
-        if not 0.0 <= pair[0] < pair[1]:
-            raise InvalidParameterError(where, value, "[start, end] with 0 <= start < end")
-        return pair
-    raise AssertionError(kind)  # pragma: no cover - schema typo
-
-
-def _section(data: Any, schema: dict[str, Any], where: str) -> dict[str, Any]:
-    if data is None:
-        data = {}
-    if not isinstance(data, dict):
-        raise InvalidParameterError(where or "scenario", data, "a table")
-    for key in data:
-        if key not in schema:
-            raise UnknownNameError(f"scenario key in {where or 'the top level'}", key, schema)
-    values: dict[str, Any] = {}
-    for key, entry in schema.items():
-        name = f"{where}.{key}" if where else key
-        if isinstance(entry, dict):
-            values[key] = _section(data.get(key), entry, name)
-            continue
-        kind, default = entry
-        if key not in data:
-            if default is None and kind in ("positive", "waypoints", "window"):
-                raise InvalidParameterError(name, "(missing)", "a value: this key is required")
-            values[key] = default
-        elif kind == "patches":
-            values[key] = _patches(data[key], name)
-        elif kind == "waypoints":
-            values[key] = _waypoints(data[key], name)
-        else:
-            values[key] = _check(kind, name, data[key])
-    return values
-
-
-def _patches(value: Any, where: str) -> tuple[PatchSpec, ...]:
-    if not isinstance(value, list):
-        raise InvalidParameterError(where, value, "a list of tables")
-    patches = []
-    for index, item in enumerate(value):
-        name = f"{where}[{index}]"
-        if not isinstance(item, dict):
-            raise InvalidParameterError(name, item, "a table")
-        for key in item:
-            if key not in _PATCH_KEYS:
-                raise UnknownNameError(f"key of {name}", key, _PATCH_KEYS)
-        for key in ("name", "center", "size", "stiffness"):
-            if key not in item:
-                raise InvalidParameterError(f"{name}.{key}", "(missing)", "a value")
-        patches.append(
-            PatchSpec(
-                name=_check("str", f"{name}.name", item["name"]),
-                center=_vector(f"{name}.center", item["center"], 2),  # type: ignore[arg-type]
-                size=_vector(f"{name}.size", item["size"], 2),  # type: ignore[arg-type]
-                stiffness=_check("positive", f"{name}.stiffness", item["stiffness"]),
-                damping=_check("nonneg_or_none", f"{name}.damping", item.get("damping")),
-                lateral_friction=_check(
-                    "nonneg_or_none", f"{name}.lateral_friction", item.get("lateral_friction")
-                ),
-            )
-        )
-    return tuple(patches)
-
-
-def _waypoints(value: Any, where: str) -> tuple[tuple[float, tuple[float, float, float]], ...]:
-    if not isinstance(value, list) or not value:
-        raise InvalidParameterError(where, value, "a non-empty list of {time, position}")
-    points = []
-    for index, item in enumerate(value):
-        name = f"{where}[{index}]"
-        if not isinstance(item, dict) or set(item) != {"time", "position"}:
-            raise InvalidParameterError(name, item, "a table {time = t, position = [x, y, z]}")
-        time = _check("nonneg", f"{name}.time", item["time"])
-        position = _vector(f"{name}.position", item["position"], 3)
-        points.append((time, (position[0], position[1], position[2])))
-    times = [t for t, _ in points]
-    if any(b <= a for a, b in itertools.pairwise(times)):
-        raise InvalidParameterError(f"{where}.time", times, "strictly increasing times")
-    return tuple(points)
 
 
 def _wrench_axes(force: float, torque: float | None) -> tuple[float, ...]:
@@ -412,7 +253,7 @@ def _check_timing(duration: float, dt: float, delay: float, controller: dict[str
             f"(duration <= {MAX_SAMPLES * dt:g} s)",
         )  # fmt: skip
     periods = [("sensor.delay", delay)] if delay > 0.0 else []
-    if controller["kind"] in ("hybrid", "adaptive"):
+    if controller_kind(controller["kind"]).switches:
         periods.append(("controller.delta", controller["delta"]))
     for key, value in periods:
         count = round(value / dt)
@@ -424,18 +265,17 @@ def _check_timing(duration: float, dt: float, delay: float, controller: dict[str
 
 def parse_scenario(table: Mapping[str, Any], source: str = "") -> ScenarioSpec:
     """Validate a raw scenario table (after overrides) into a :class:`ScenarioSpec`."""
-    v = _section(dict(table), _SCHEMA, "")
+    v = section(dict(table), _schema(), "")
     controller, robot, world, sensor = v["controller"], v["robot"], v["world"], v["sensor"]
     table_values, motion, metrics = world["table"], v["motion"], v["metrics"]
-    if controller["kind"] not in CONTROLLER_KINDS:
-        raise UnknownNameError("controller", controller["kind"], CONTROLLER_KINDS)
+    controller_kind(controller["kind"])  # an unknown kind lists the registered ones
     if motion["frame"] not in ("start", "world"):
         raise UnknownNameError("motion.frame", motion["frame"], ("start", "world"))
-    adaptive = controller["adaptive"]
-    if adaptive["n_min"] > adaptive["n_max"]:
-        raise InvalidParameterError(
-            "controller.adaptive.n_min", adaptive["n_min"], f"<= n_max = {adaptive['n_max']:g}"
-        )
+    kinds = [controller_kind(name) for name in controller_kinds()]
+    settings = {kind.name: controller[kind.name] for kind in kinds if kind.settings}
+    for kind in kinds:
+        if kind.check is not None and kind.name in settings:
+            kind.check(settings[kind.name])
     duration, dt = v["duration"], world["dt"]
     _check_timing(duration, dt, sensor["delay"], controller)
     for key in ("free_window", "contact_window"):
@@ -485,16 +325,11 @@ def parse_scenario(table: Mapping[str, Any], source: str = "") -> ScenarioSpec:
             impedance_inertia=impedance["inertia"],
             position_bandwidth=loop["bandwidth"],
             position_damping_ratio=loop["damping_ratio"],
-            adaptive_reference_stiffness=adaptive["reference_stiffness"],
-            adaptive_n_min=adaptive["n_min"],
-            adaptive_n_max=adaptive["n_max"],
-            adaptive_time_constant=adaptive["time_constant"],
-            adaptive_prior=adaptive["prior"],
-            adaptive_contact_force=adaptive["contact_force"],
             nullspace_stiffness=nullspace["stiffness"],
             nullspace_damping=nullspace["damping"],
             torque_limits=limits["torque"],
             torque_rate_limits=limits["torque_rate"],
+            settings=settings,
         ),
         motion_frame=motion["frame"],
         waypoints=motion["waypoints"],

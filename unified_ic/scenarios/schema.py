@@ -1,0 +1,181 @@
+"""The value types of scenario files and their strict validation.
+
+A schema is a nested dictionary: a key maps either to a sub-table (a dictionary) or to
+``(type, default)``, with the types ``float``, ``nonneg``, ``positive``, ``fraction``,
+``bool``, ``str``, ``seed``, ``vec2``, ``vec6_nonneg``, ``window``, ``inertia``,
+``nonneg_or_none``, ``float_or_none``, ``patches`` and ``waypoints``. A default of ``None``
+for ``positive``, ``waypoints`` and ``window`` makes the key required. Every error names the
+dotted key, the value and what is allowed, in one line.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import tomllib
+from dataclasses import dataclass
+from typing import Any
+
+from unified_ic.exceptions import InvalidParameterError, UnknownNameError
+
+__all__ = ["PatchSpec", "parse_value", "section"]
+
+
+@dataclass(frozen=True)
+class PatchSpec:
+    """A flush surface patch (see :class:`~unified_ic.plants.SurfacePatch`)."""
+
+    name: str
+    center: tuple[float, float]
+    size: tuple[float, float]
+    stiffness: float
+    damping: float | None
+    lateral_friction: float | None
+
+
+_PATCH_KEYS = ("name", "center", "size", "stiffness", "damping", "lateral_friction")
+
+
+def parse_value(text: str) -> Any:
+    try:
+        return tomllib.loads(f"value = {text}")["value"]
+    except tomllib.TOMLDecodeError:
+        return text  # a bare word, e.g. kind=impedance
+
+
+def _number(where: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise InvalidParameterError(where, value, "a finite number")
+    return float(value)
+
+
+def _vector(
+    where: str, value: Any, size: int, *, minimum: float | None = None
+) -> tuple[float, ...]:
+    if not isinstance(value, list | tuple) or len(value) != size:
+        raise InvalidParameterError(where, value, f"a list of {size} numbers")
+    numbers = tuple(_number(where, v) for v in value)
+    if minimum is not None and any(v < minimum for v in numbers):
+        raise InvalidParameterError(where, value, f"numbers >= {minimum:g}")
+    return numbers
+
+
+def _check(kind: str, where: str, value: Any) -> Any:
+    if kind == "str":
+        if not isinstance(value, str):
+            raise InvalidParameterError(where, value, "a string")
+        return value
+    if kind == "bool":
+        if not isinstance(value, bool):
+            raise InvalidParameterError(where, value, "true or false")
+        return value
+    if kind == "seed":
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise InvalidParameterError(where, value, "an integer >= 0")
+        return value
+    if kind == "float":
+        return _number(where, value)
+    if kind in ("positive", "nonneg", "fraction"):
+        number = _number(where, value)
+        if kind == "positive" and number <= 0.0:
+            raise InvalidParameterError(where, value, "a number > 0")
+        if kind == "nonneg" and number < 0.0:
+            raise InvalidParameterError(where, value, "a number >= 0")
+        if kind == "fraction" and not 0.0 <= number <= 1.0:
+            raise InvalidParameterError(where, value, "0 <= value <= 1")
+        return number
+    if kind == "nonneg_or_none":
+        return None if value is None else _check("nonneg", where, value)
+    if kind == "float_or_none":
+        return None if value is None else _check("float", where, value)
+    if kind == "vec2":
+        return _vector(where, value, 2)
+    if kind == "vec6_nonneg":
+        return _vector(where, value, 6, minimum=0.0)
+    if kind == "inertia":
+        if value == "model":
+            return "model"
+        vector = _vector(where, value, 6)
+        if any(v <= 0.0 for v in vector):
+            raise InvalidParameterError(where, value, '"model" or 6 numbers > 0')
+        return vector
+    if kind == "window":
+        pair = _vector(where, value, 2)
+        if not 0.0 <= pair[0] < pair[1]:
+            raise InvalidParameterError(where, value, "[start, end] with 0 <= start < end")
+        return pair
+    raise AssertionError(kind)  # pragma: no cover - schema typo
+
+
+def section(data: Any, schema: dict[str, Any], where: str) -> dict[str, Any]:
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise InvalidParameterError(where or "scenario", data, "a table")
+    for key in data:
+        if key not in schema:
+            raise UnknownNameError(f"scenario key in {where or 'the top level'}", key, schema)
+    values: dict[str, Any] = {}
+    for key, entry in schema.items():
+        name = f"{where}.{key}" if where else key
+        if isinstance(entry, dict):
+            values[key] = section(data.get(key), entry, name)
+            continue
+        kind, default = entry
+        if key not in data:
+            if default is None and kind in ("positive", "waypoints", "window"):
+                raise InvalidParameterError(name, "(missing)", "a value: this key is required")
+            values[key] = default
+        elif kind == "patches":
+            values[key] = _patches(data[key], name)
+        elif kind == "waypoints":
+            values[key] = _waypoints(data[key], name)
+        else:
+            values[key] = _check(kind, name, data[key])
+    return values
+
+
+def _patches(value: Any, where: str) -> tuple[PatchSpec, ...]:
+    if not isinstance(value, list):
+        raise InvalidParameterError(where, value, "a list of tables")
+    patches = []
+    for index, item in enumerate(value):
+        name = f"{where}[{index}]"
+        if not isinstance(item, dict):
+            raise InvalidParameterError(name, item, "a table")
+        for key in item:
+            if key not in _PATCH_KEYS:
+                raise UnknownNameError(f"key of {name}", key, _PATCH_KEYS)
+        for key in ("name", "center", "size", "stiffness"):
+            if key not in item:
+                raise InvalidParameterError(f"{name}.{key}", "(missing)", "a value")
+        patches.append(
+            PatchSpec(
+                name=_check("str", f"{name}.name", item["name"]),
+                center=_vector(f"{name}.center", item["center"], 2),  # type: ignore[arg-type]
+                size=_vector(f"{name}.size", item["size"], 2),  # type: ignore[arg-type]
+                stiffness=_check("positive", f"{name}.stiffness", item["stiffness"]),
+                damping=_check("nonneg_or_none", f"{name}.damping", item.get("damping")),
+                lateral_friction=_check(
+                    "nonneg_or_none", f"{name}.lateral_friction", item.get("lateral_friction")
+                ),
+            )
+        )
+    return tuple(patches)
+
+
+def _waypoints(value: Any, where: str) -> tuple[tuple[float, tuple[float, float, float]], ...]:
+    if not isinstance(value, list) or not value:
+        raise InvalidParameterError(where, value, "a non-empty list of {time, position}")
+    points = []
+    for index, item in enumerate(value):
+        name = f"{where}[{index}]"
+        if not isinstance(item, dict) or set(item) != {"time", "position"}:
+            raise InvalidParameterError(name, item, "a table {time = t, position = [x, y, z]}")
+        time = _check("nonneg", f"{name}.time", item["time"])
+        position = _vector(f"{name}.position", item["position"], 3)
+        points.append((time, (position[0], position[1], position[2])))
+    times = [t for t, _ in points]
+    if any(b <= a for a, b in itertools.pairwise(times)):
+        raise InvalidParameterError(f"{where}.time", times, "strictly increasing times")
+    return tuple(points)
