@@ -87,3 +87,36 @@ def test_options_that_the_kind_does_not_take_are_refused(damped, capsys):
     assert status == 2
     error = capsys.readouterr().err.strip()
     assert error.endswith("--delta applies only to hybrid and adaptive (this run: damped)")
+
+
+def test_an_installed_package_adds_a_kind_through_its_entry_point(tmp_path, monkeypatch):
+    """The entry-point group unified_ic.controller_kinds, as a package's pyproject declares
+    it; a broken entry point is one clear error, not a traceback deep in the import."""
+    import importlib.metadata
+    import sys
+
+    (tmp_path / "my_laws.py").write_text(
+        "from unified_ic.scenarios.kinds import ControllerKind\n"
+        "def build(spec, parts):\n"
+        "    return parts.impedance, None\n"
+        "MINE = ControllerKind('mine', 'impedance under another name', build)\n"
+        "NOT_A_KIND = 3\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    entries = [importlib.metadata.EntryPoint("mine", "my_laws:MINE", kinds.ENTRY_POINT_GROUP)]
+    monkeypatch.setattr(
+        kinds.importlib.metadata, "entry_points",
+        lambda group: entries if group == kinds.ENTRY_POINT_GROUP else [],
+    )  # fmt: skip
+    monkeypatch.setattr(kinds, "_plugins_loaded", False)
+    try:
+        assert kinds.controller_kinds()[-1] == "mine"
+        assert load_scenario("table_press", ["controller.kind=mine"]).controller.kind == "mine"
+        del kinds._KINDS["mine"]
+        entries[:] = [importlib.metadata.EntryPoint("bad", "my_laws:NOT_A_KIND", "x")]
+        monkeypatch.setattr(kinds, "_plugins_loaded", False)
+        with pytest.raises(kinds.UnifiedICError, match="names an object of type int, not a unified_ic"):
+            kinds.controller_kinds()
+    finally:
+        kinds._KINDS.pop("mine", None)
+        sys.modules.pop("my_laws", None)

@@ -7,17 +7,25 @@ command line's choices, ``compare``'s list and the summary's metrics all derive 
 registry, so adding a law is its controller module plus one :func:`register_controller_kind`
 (see "Extending" in the README).
 
+A package of one's own adds kinds to the command line through the entry-point group
+``unified_ic.controller_kinds``: each entry point names a :class:`ControllerKind`, which is
+registered the first time the registry is read::
+
+    [project.entry-points."unified_ic.controller_kinds"]
+    mine = "my_package.laws:MINE"
+
 This module imports no controller: builders import what they need when they run, so that the
 command line's ``--help`` stays light.
 """
 
 from __future__ import annotations
 
+import importlib.metadata
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
-from unified_ic.exceptions import InvalidParameterError, UnknownNameError
+from unified_ic.exceptions import InvalidParameterError, UnifiedICError, UnknownNameError
 
 if TYPE_CHECKING:
     from unified_ic.controllers import (
@@ -29,6 +37,7 @@ if TYPE_CHECKING:
     from unified_ic.scenarios.spec import ControllerSpec
 
 __all__ = [
+    "ENTRY_POINT_GROUP",
     "ControllerKind",
     "LawParts",
     "controller_kind",
@@ -82,6 +91,33 @@ class ControllerKind:
 
 
 _KINDS: dict[str, ControllerKind] = {}
+_plugins_loaded = False
+
+#: The entry-point group through which installed packages add controller kinds.
+ENTRY_POINT_GROUP = "unified_ic.controller_kinds"
+
+
+def _load_plugins() -> None:
+    """Register the kinds that installed packages name in :data:`ENTRY_POINT_GROUP` (once)."""
+    global _plugins_loaded
+    if _plugins_loaded:
+        return
+    _plugins_loaded = True
+    for entry in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
+        try:
+            kind = entry.load()
+        except Exception as error:
+            raise UnifiedICError(
+                f"the controller kind {entry.name!r} ({entry.value}) of an installed package "
+                f"cannot be loaded: {type(error).__name__}: {error}"
+            ) from error
+        if not isinstance(kind, ControllerKind):
+            raise UnifiedICError(
+                f"the entry point {entry.name!r} ({entry.value}) names an object of type "
+                f"{type(kind).__name__}, not a unified_ic ControllerKind"
+            )
+        if kind.name not in _KINDS:
+            register_controller_kind(kind)
 
 
 def register_controller_kind(kind: ControllerKind) -> ControllerKind:
@@ -96,6 +132,7 @@ def register_controller_kind(kind: ControllerKind) -> ControllerKind:
 
 def controller_kind(name: str) -> ControllerKind:
     """The registered kind ``name``; an unknown name lists the registered ones."""
+    _load_plugins()
     if name not in _KINDS:
         raise UnknownNameError("controller", name, controller_kinds())
     return _KINDS[name]
@@ -103,6 +140,7 @@ def controller_kind(name: str) -> ControllerKind:
 
 def controller_kinds() -> tuple[str, ...]:
     """The registered kinds' names, in registration order."""
+    _load_plugins()
     return tuple(_KINDS)
 
 
