@@ -13,7 +13,6 @@ import pytest
 
 from unified_ic import kernels
 from unified_ic.controllers import AdmittanceController, HybridController, ImpedanceController
-from unified_ic.controllers.laws import impedance_force, position_loop_force
 from unified_ic.gains import InertiaShapedGains, TargetImpedance
 from unified_ic.spaces import PoseSpace, pose_array
 from unified_ic.task import TaskReference, TaskState, WrenchMeasurement
@@ -108,26 +107,63 @@ def test_arm_torque_is_the_mapping_with_the_nullspace_posture(rng):
     np.testing.assert_allclose(jacobian @ inverse_mass @ with_posture, 0.0, atol=1e-9)
 
 
+def _both_backends(kernel):
+    """The compiled kernel and the same source run by Python (its ``py_func``)."""
+    return (kernel, kernel.py_func)
+
+
 @pytest.mark.parametrize("size", [1, 6])
-def test_inertial_impedance_force_is_eq_3_with_the_model_inertia(rng, size):
-    inertia, damping, stiffness = spd(rng, size), spd(rng, size), spd(rng, size)
+def test_impedance_force_is_eq_3_with_and_without_a_desired_inertia(rng, size):
+    inertia, damping, stiffness, desired = (spd(rng, size) for _ in range(4))
     error, rate, accel, wrench = (rng.normal(size=size) for _ in range(4))
-    expected = impedance_force(
-        error, rate, wrench, np.eye(size), inertia, accel, damping, stiffness
-    )
-    got = kernels.inertial_impedance_force(inertia, accel, damping, rate, stiffness, error)
-    np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12)
+    ratio = inertia @ np.linalg.inv(desired)
+    general = ratio @ (wrench - damping @ rate - stiffness @ error) - wrench + inertia @ accel
+    model = inertia @ accel - damping @ rate - stiffness @ error  # M_d = Lambda
+    for kernel in _both_backends(kernels.impedance_force):
+        got = kernel(error, rate, wrench, ratio, inertia, accel, damping, stiffness)
+        np.testing.assert_allclose(got, general, rtol=1e-12, atol=1e-12)
+        got = kernel(error, rate, wrench, None, inertia, accel, damping, stiffness)
+        np.testing.assert_allclose(got, model, rtol=1e-12, atol=1e-12)
+        # M_d = Lambda reads no force: a failed sensor (nan) leaves the impedance force finite
+        got = kernel(error, rate, np.full(size, np.nan), None, inertia, accel, damping, stiffness)
+        np.testing.assert_allclose(got, model, rtol=1e-12, atol=1e-12)
 
 
-def test_shaped_position_force_is_eq_4_with_inertia_shaped_gains(rng):
-    inertia = spd(rng, 6)
-    error, rate, desired = (rng.normal(size=6) for _ in range(3))
-    omega, zeta = 100.0, 0.7
-    expected = position_loop_force(
-        error, rate, desired, omega**2 * inertia, 2 * zeta * omega * inertia
-    )
-    got = kernels.shaped_position_force(inertia, omega**2, desired - error, 2 * zeta * omega, rate)
-    np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-9)
+@pytest.mark.parametrize("size", [1, 6])
+def test_the_reset_map_continues_the_force_and_its_rate_through_the_position_loop(rng, size):
+    """(11) chooses (e_d, de_d) so that (4), K_p (e_d - e) - K_v de, gives F, and its time
+    derivative K_p (de_d - de) - K_v dde gives dF; and (4) is that formula."""
+    stiffness, damping, inverse_inertia = spd(rng, size), spd(rng, size), spd(rng, size)
+    error, rate, force, force_rate, wrench, accel0 = (rng.normal(size=size) for _ in range(6))
+    for position_loop, reset, acceleration in zip(
+        _both_backends(kernels.position_loop_force),
+        _both_backends(kernels.reset_admittance_state),
+        _both_backends(kernels.error_acceleration),
+        strict=True,
+    ):
+        accel = acceleration(force, wrench, inverse_inertia, accel0)
+        np.testing.assert_allclose(accel, inverse_inertia @ (force + wrench) - accel0, atol=1e-12)
+        desired, desired_rate = reset(
+            error, rate, force, force_rate, accel, np.linalg.inv(stiffness), damping
+        )
+        got = position_loop(error, rate, desired, stiffness, damping)
+        np.testing.assert_allclose(got, stiffness @ (desired - error) - damping @ rate)
+        np.testing.assert_allclose(got, force, rtol=1e-9, atol=1e-9)
+        got_rate = stiffness @ (desired_rate - rate) - damping @ accel
+        np.testing.assert_allclose(got_rate, force_rate, rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.parametrize("size", [1, 6])
+def test_impedance_force_rate_matches_the_derivative_of_eq_3(rng, size):
+    inertia, damping, stiffness, desired = (spd(rng, size) for _ in range(4))
+    rate, accel, wrench_rate = (rng.normal(size=size) for _ in range(3))
+    ratio = inertia @ np.linalg.inv(desired)
+    general = ratio @ (wrench_rate - damping @ accel - stiffness @ rate) - wrench_rate
+    for kernel in _both_backends(kernels.impedance_force_rate):
+        got = kernel(rate, accel, wrench_rate, ratio, damping, stiffness)
+        np.testing.assert_allclose(got, general, rtol=1e-12, atol=1e-12)
+        got = kernel(rate, accel, np.full(size, np.nan), None, damping, stiffness)
+        np.testing.assert_allclose(got, -damping @ accel - stiffness @ rate, atol=1e-12)
 
 
 @pytest.mark.parametrize("positive_definite", [True, False])
@@ -295,10 +331,13 @@ def _shape_cases():
             kernels.arm_torque,
             (v6, np.zeros((6, 7)), m6, v6, m7, v6, v7, v7, posture, v7, True, limits),
         ),
-        "inertial_impedance_force": (
-            kernels.inertial_impedance_force, (np.eye(3), v6, m6, v6, m6, v6),
+        "impedance_force": (kernels.impedance_force, (v6, v6, v6, None, np.eye(3), v6, m6, m6)),
+        "impedance_force_rate": (kernels.impedance_force_rate, (v6, v6, np.zeros(3), m6, m6, m6)),
+        "error_acceleration": (kernels.error_acceleration, (v6, v6, np.eye(3), v6)),
+        "position_loop_force": (kernels.position_loop_force, (v6, v6, v6, m6, np.eye(3))),
+        "reset_admittance_state": (
+            kernels.reset_admittance_state, (v6, v6, v6, v6, np.zeros(3), m6, m6),
         ),
-        "shaped_position_force": (kernels.shaped_position_force, (m6, 1.0, v6, 1.0, np.zeros(3))),
         "trapezoid_step": (kernels.trapezoid_step, (m6, m6, m6, v6, v6, np.zeros(3), 1e-3)),
         "pose_difference": (kernels.pose_difference, (pose, np.zeros((3, 3)))),
         "pose_retract": (kernels.pose_retract, (pose, np.zeros(3))),
@@ -441,7 +480,7 @@ def test_the_compiled_admittance_step_equals_the_step_by_step_one(rng):
 
 def test_the_compiled_impedance_force_on_the_pose_space_equals_eq_3(rng):
     """impedance_pose_force forms the errors in the call: the force equals the one from
-    errors formed apart (bit for bit) and eq. (3) of controllers.laws (to rounding)."""
+    errors formed apart (bit for bit) and eq. (3) with M_d = Lambda (to rounding)."""
     damping, stiffness = spd(rng, 6), spd(rng, 6)
     controller = ImpedanceController(TargetImpedance(None, damping, stiffness), 1e-3, PoseSpace())
     assert controller._compiled_pose_force
@@ -460,10 +499,7 @@ def test_the_compiled_impedance_force_on_the_pose_space_equals_eq_3(rng):
         np.testing.assert_array_equal(
             got, controller.force_from_errors(state, reference, wrench, error, rate)
         )
-        expected = impedance_force(
-            error, rate, wrench.wrench, np.eye(6), inertia, reference.acceleration, damping,
-            stiffness,
-        )  # fmt: skip
+        expected = inertia @ reference.acceleration - damping @ rate - stiffness @ error
         np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-10)
 
 

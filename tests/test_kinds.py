@@ -115,7 +115,9 @@ def test_an_installed_package_adds_a_kind_through_its_entry_point(tmp_path, monk
         del kinds._KINDS["mine"]
         entries[:] = [importlib.metadata.EntryPoint("bad", "my_laws:NOT_A_KIND", "x")]
         monkeypatch.setattr(kinds, "_plugins_loaded", False)
-        with pytest.raises(kinds.UnifiedICError, match="names an object of type int, not a unified_ic"):
+        with pytest.raises(
+            kinds.UnifiedICError, match="names an object of type int, not a unified_ic"
+        ):
             kinds.controller_kinds()
     finally:
         kinds._KINDS.pop("mine", None)

@@ -23,7 +23,8 @@ from unified_ic._lazy import lazy_attributes
 # command line's ``--help`` and ``list``) does not import SciPy, Numba, Pinocchio, PyBullet or
 # Meshcat until they are needed.
 if TYPE_CHECKING:
-    from unified_ic.analysis import LinearHybridSystem, StabilityMap, stability_map
+    from unified_ic.analysis import LinearHybridSystem, StabilityMap
+    from unified_ic.analysis.stability_map import stability_map
     from unified_ic.controllers import (
         ADMITTANCE,
         IMPEDANCE,

@@ -13,7 +13,6 @@ import numpy as np
 import numpy.typing as npt
 
 from unified_ic.exceptions import InvalidParameterError
-from unified_ic.kernels import shaped_position_force as _shaped_position_force
 from unified_ic.validation import FloatArray, as_gain_matrix, check_positive
 
 __all__ = [
@@ -164,12 +163,6 @@ class PositionLoopGains:
         """:math:`K_p^{-1}` (computed once; the task inertia is ignored)."""
         return self._stiffness_inverse
 
-    def force(
-        self, task_inertia: FloatArray, offset: FloatArray, error_rate: FloatArray
-    ) -> FloatArray:
-        r""":math:`K_p\, \mathrm{offset} - K_v \dot e` [N] (eq. (4) with offset :math:`e_d - e`)."""
-        return _dot(self.stiffness, offset) - _dot(self.damping, error_rate)
-
     @classmethod
     def with_damping_ratio(
         cls,
@@ -242,12 +235,3 @@ class InertiaShapedGains:
         if inverse_inertia is None:
             inverse_inertia = np.linalg.inv(task_inertia)
         return inverse_inertia / self._offset_gain
-
-    def force(
-        self, task_inertia: FloatArray, offset: FloatArray, error_rate: FloatArray
-    ) -> FloatArray:
-        r""":math:`\Lambda (\omega^2\, \mathrm{offset} - 2\zeta\omega \dot e)` [N], in one
-        compiled call (:func:`~unified_ic.kernels.shaped_position_force`)."""
-        return _shaped_position_force(
-            task_inertia, self._offset_gain, offset, self._rate_gain, error_rate
-        )

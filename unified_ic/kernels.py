@@ -71,15 +71,18 @@ __all__ = [
     "admittance_pose_step",
     "arm_torque",
     "arm_torque_into",
+    "error_acceleration",
     "hybrid_pose_switch_into",
+    "impedance_force",
+    "impedance_force_rate",
     "impedance_pose_force",
     "impedance_pose_force_into",
-    "inertial_impedance_force",
     "pose_difference",
     "pose_retract",
+    "position_loop_force",
     "regular_task_inertia",
+    "reset_admittance_state",
     "saturate",
-    "shaped_position_force",
     "task_inertia_terms",
     "task_inertia_terms_into",
     "trapezoid_step",
@@ -427,59 +430,220 @@ def arm_torque(
     return raw, limited, changed
 
 
+# -- the laws of the paper: the one source of eqs. (3), (4) and (11) ---------------------------
+# unified_ic.controllers.laws (the NumPy callers and the stability analysis) and the arm's
+# one-call samples below both call these.
 @_compile
-def inertial_impedance_force(
+def _square(name: str, size: int, a: FloatArray, b: FloatArray, c: FloatArray) -> None:
+    if a.shape != (size, size) or b.shape != (size, size) or c.shape != (size, size):
+        raise ValueError(name)
+
+
+@_compile
+def _vectors(name: str, size: int, a: FloatArray, b: FloatArray, c: FloatArray) -> None:
+    if a.shape != (size,) or b.shape != (size,) or c.shape != (size,):
+        raise ValueError(name)
+
+
+@_compile
+def impedance_force(
+    error: FloatArray,
+    error_rate: FloatArray,
+    wrench_ext: FloatArray,
+    inertia_ratio: FloatArray | None,
     task_inertia: FloatArray,
     reference_acceleration: FloatArray,
     damping: FloatArray,
-    error_rate: FloatArray,
     stiffness: FloatArray,
-    error: FloatArray,
 ) -> FloatArray:
-    r"""The impedance law (3) with :math:`M_d = \Lambda`:
-    :math:`F = \Lambda \ddot x_0 - D_d \dot e - K_d e`."""
+    r"""Impedance control, eq. (3) lifted to task space:
+
+    .. math::
+        F = (\Lambda M_d^{-1} - I) F_{ext} + \Lambda \ddot x_0
+            - \Lambda M_d^{-1} (D_d \dot e + K_d e)
+
+    ``inertia_ratio`` is :math:`\Lambda M_d^{-1}`, or ``None`` for :math:`M_d = \Lambda`:
+    then :math:`F = \Lambda \ddot x_0 - D_d \dot e - K_d e` and :math:`F_{ext}` is not read
+    (impedance control with the model's inertia needs no force sensor)."""
     size = error.size
-    matrix = (size, size)
-    if (
-        error.shape != (size,)
-        or task_inertia.shape != matrix
-        or damping.shape != matrix
-        or stiffness.shape != matrix
-        or reference_acceleration.shape != (size,)
-        or error_rate.shape != (size,)
-    ):
-        raise ValueError("inertial_impedance_force: expected (d, d) matrices and (d,) vectors")
+    message = "impedance_force: expected (d,) vectors and (d, d) matrices"
+    _vectors(message, size, error, error_rate, wrench_ext)
+    _vectors(message, size, reference_acceleration, error, error)
+    _square(message, size, task_inertia, damping, stiffness)
     force = np.empty(size)
+    if inertia_ratio is None:
+        for i in range(size):
+            inertial = 0.0
+            damped = 0.0
+            elastic = 0.0
+            for k in range(size):
+                inertial += task_inertia[i, k] * reference_acceleration[k]
+                damped += damping[i, k] * error_rate[k]
+                elastic += stiffness[i, k] * error[k]
+            force[i] = (inertial - damped) - elastic
+        return force
+    _square(message, size, inertia_ratio, inertia_ratio, inertia_ratio)
+    inner = np.empty(size)  # F_ext - D_d de - K_d e
     for i in range(size):
-        inertial = 0.0
         damped = 0.0
         elastic = 0.0
         for k in range(size):
-            inertial += task_inertia[i, k] * reference_acceleration[k]
             damped += damping[i, k] * error_rate[k]
             elastic += stiffness[i, k] * error[k]
-        force[i] = (inertial - damped) - elastic
+        inner[i] = (wrench_ext[i] - damped) - elastic
+    for i in range(size):
+        shaped = 0.0
+        inertial = 0.0
+        for k in range(size):
+            shaped += inertia_ratio[i, k] * inner[k]
+            inertial += task_inertia[i, k] * reference_acceleration[k]
+        force[i] = (shaped - wrench_ext[i]) + inertial
     return force
 
 
 @_compile
-def shaped_position_force(
-    task_inertia: FloatArray,
-    offset_gain: float,
-    offset: FloatArray,
-    rate_gain: float,
+def impedance_force_rate(
     error_rate: FloatArray,
+    error_accel: FloatArray,
+    wrench_rate: FloatArray,
+    inertia_ratio: FloatArray | None,
+    damping: FloatArray,
+    stiffness: FloatArray,
 ) -> FloatArray:
-    r"""The position loop (4) with inertia-shaped gains:
-    :math:`F = \Lambda (\omega^2 (e_d - e) - 2\zeta\omega \dot e)`, ``offset`` :math:`= e_d - e`,
-    ``offset_gain`` :math:`= \omega^2`, ``rate_gain`` :math:`= 2\zeta\omega`."""
-    size = offset.size
-    if offset.shape != (size,) or error_rate.shape != (size,) or task_inertia.shape != (size, size):
-        raise ValueError("shaped_position_force: expected a (d, d) inertia and (d,) vectors")
-    shaped = np.empty(size)
+    r"""The time derivative of (3) along the motion, for constant :math:`\Lambda` and
+    :math:`\dddot x_0 = 0`:
+
+    .. math::
+        \dot F = (\Lambda M_d^{-1} - I) \dot F_{ext} - \Lambda M_d^{-1} (D_d \ddot e + K_d \dot e)
+
+    (``inertia_ratio`` ``None``: :math:`M_d = \Lambda`, and :math:`\dot F_{ext}` drops out)."""
+    size = error_rate.size
+    message = "impedance_force_rate: expected (d,) vectors and (d, d) matrices"
+    _vectors(message, size, error_rate, error_accel, wrench_rate)
+    _square(message, size, damping, stiffness, stiffness)
+    inner = np.empty(size)  # dF_ext - D_d dde - K_d de (without dF_ext for M_d = Lambda)
     for i in range(size):
-        shaped[i] = offset_gain * offset[i] - rate_gain * error_rate[i]
-    return _matvec(task_inertia, shaped)
+        damped = 0.0
+        elastic = 0.0
+        for k in range(size):
+            damped += damping[i, k] * error_accel[k]
+            elastic += stiffness[i, k] * error_rate[k]
+        inner[i] = -damped - elastic if inertia_ratio is None else wrench_rate[i] - damped - elastic
+    if inertia_ratio is None:
+        return inner
+    _square(message, size, inertia_ratio, inertia_ratio, inertia_ratio)
+    rate = np.empty(size)
+    for i in range(size):
+        total = 0.0
+        for k in range(size):
+            total += inertia_ratio[i, k] * inner[k]
+        rate[i] = total - wrench_rate[i]
+    return rate
+
+
+@_compile
+def error_acceleration(
+    force: FloatArray,
+    wrench_ext: FloatArray,
+    inverse_inertia: FloatArray,
+    reference_acceleration: FloatArray,
+) -> FloatArray:
+    r"""The model-predicted error acceleration
+    :math:`\ddot e = \Lambda^{-1}(F + F_{ext}) - \ddot x_0`."""
+    size = force.size
+    _vectors("error_acceleration: expected (d,) vectors", size, force, wrench_ext,
+             reference_acceleration)  # fmt: skip
+    _square("error_acceleration: expected a (d, d) inverse inertia", size, inverse_inertia,
+            inverse_inertia, inverse_inertia)  # fmt: skip
+    accel = np.empty(size)
+    for i in range(size):
+        total = 0.0
+        for k in range(size):
+            total += inverse_inertia[i, k] * (force[k] + wrench_ext[k])
+        accel[i] = total - reference_acceleration[i]
+    return accel
+
+
+@_compile
+def position_loop_force(
+    error: FloatArray,
+    error_rate: FloatArray,
+    desired_error: FloatArray,
+    stiffness: FloatArray,
+    damping: FloatArray,
+) -> FloatArray:
+    r"""The admittance controller's PD position loop, eq. (4), in error coordinates:
+    :math:`F = K_p (e_d - e) - K_v \dot e` (:math:`= K_p (x_d - x) - K_v \dot x` for
+    :math:`\dot x_0 = 0`)."""
+    size = error.size
+    _vectors("position_loop_force: expected (d,) vectors", size, error, error_rate,
+             desired_error)  # fmt: skip
+    _square("position_loop_force: expected (d, d) gains", size, stiffness, damping, damping)
+    force = np.empty(size)
+    for i in range(size):
+        elastic = 0.0
+        damped = 0.0
+        for k in range(size):
+            elastic += stiffness[i, k] * (desired_error[k] - error[k])
+            damped += damping[i, k] * error_rate[k]
+        force[i] = elastic - damped
+    return force
+
+
+@_compile
+def reset_admittance_state(
+    error: FloatArray,
+    error_rate: FloatArray,
+    force: FloatArray,
+    force_rate: FloatArray,
+    error_accel: FloatArray,
+    stiffness_inverse: FloatArray,
+    damping: FloatArray,
+) -> tuple[FloatArray, FloatArray]:
+    r"""The reset map :math:`S_{ai}` of eq. (11) in task space: the admittance filter's
+    state for which the position loop (4) continues ``force`` and ``force_rate``,
+
+    .. math::
+        e_d = e + K_p^{-1} (F + K_v \dot e), \qquad
+        \dot e_d = \dot e + K_p^{-1} (\dot F + K_v \ddot e)
+
+    with :math:`\ddot e` of :func:`error_acceleration`. Returns :math:`(e_d, \dot e_d)`."""
+    size = error.size
+    message = "reset_admittance_state: expected (d,) vectors and (d, d) matrices"
+    _vectors(message, size, error, error_rate, force)
+    _vectors(message, size, force_rate, error_accel, error)
+    _square(message, size, stiffness_inverse, damping, damping)
+    offset = np.empty(size)  # F + K_v de
+    offset_rate = np.empty(size)  # dF + K_v dde
+    for i in range(size):
+        damped = 0.0
+        damped_rate = 0.0
+        for k in range(size):
+            damped += damping[i, k] * error_rate[k]
+            damped_rate += damping[i, k] * error_accel[k]
+        offset[i] = force[i] + damped
+        offset_rate[i] = force_rate[i] + damped_rate
+    desired = np.empty(size)
+    desired_rate = np.empty(size)
+    for i in range(size):
+        total = 0.0
+        total_rate = 0.0
+        for k in range(size):
+            total += stiffness_inverse[i, k] * offset[k]
+            total_rate += stiffness_inverse[i, k] * offset_rate[k]
+        desired[i] = error[i] + total
+        desired_rate[i] = error_rate[i] + total_rate
+    return desired, desired_rate
+
+
+@_compile
+def _scaled(matrix: FloatArray, factor: float) -> FloatArray:
+    r"""``factor * matrix`` (the inertia-shaped gains: :math:`K_p = \omega^2 \Lambda`, ...)."""
+    out = np.empty(matrix.shape)
+    for i in range(matrix.shape[0]):
+        for j in range(matrix.shape[1]):
+            out[i, j] = factor * matrix[i, j]
+    return out
 
 
 @_compile
@@ -663,7 +827,8 @@ def admittance_pose_step(
     1. the filter's error :math:`e_d = x_d \ominus x_0`, :math:`\dot e_d = \dot x_d -
        \dot x_0` (:func:`pose_difference`);
     2. the position loop (4), :math:`F = \Lambda (\omega^2 (e_d - e) - 2\zeta\omega \dot e)`
-       (:func:`shaped_position_force`);
+       (:func:`position_loop_force` with :math:`K_p = \omega^2 \Lambda`,
+       :math:`K_v = 2\zeta\omega\Lambda`);
     3. the filter's trapezoidal step (:func:`trapezoid_step`), then :math:`x_d` placed again
        relative to where :math:`x_0` will be after the sample,
        :math:`x_0 \oplus (\dot x_0 \Delta t + \ddot x_0 \Delta t^2/2)`, with
@@ -682,7 +847,10 @@ def admittance_pose_step(
         raise ValueError("admittance_pose_step: expected (6,) velocities and accelerations")
     desired = pose_difference(filter_position, reference_position)
     desired_rate = filter_velocity - reference_velocity
-    force = shaped_position_force(task_inertia, offset_gain, desired - error, rate_gain, error_rate)
+    force = position_loop_force(
+        error, error_rate, desired, _scaled(task_inertia, offset_gain),
+        _scaled(task_inertia, rate_gain),
+    )  # fmt: skip
     new_error, new_rate = trapezoid_step(
         task_inertia, trapezoid, stiffness, desired, desired_rate, wrench, dt
     )
@@ -796,7 +964,7 @@ def hybrid_pose_switch_into(
 
     1. the errors :math:`e = x \ominus x_0`, :math:`\dot e = \dot x - \dot x_0` and the
        impedance force (3), :math:`F = \Lambda \ddot x_0 - D_d \dot e - K_d e`
-       (:func:`inertial_impedance_force`);
+       (:func:`impedance_force`);
     2. its rate along the motion, :math:`\dot F = -D_d \ddot e - K_d \dot e` with
        :math:`\ddot e = \Lambda^{-1}(F + F_{ext}) - \ddot x_0` (with :math:`M_d = \Lambda`
        the measured force's rate drops out of :math:`\dot F`;
@@ -827,15 +995,15 @@ def hybrid_pose_switch_into(
         )
     error = pose_difference(position, reference_position)
     error_rate = velocity - reference_velocity
-    impedance = inertial_impedance_force(
-        task_inertia, reference_acceleration, damping, error_rate, stiffness, error
+    impedance = impedance_force(
+        error, error_rate, wrench, None, task_inertia, reference_acceleration, damping, stiffness
     )
-    error_accel = _matvec(inverse_inertia, impedance + wrench) - reference_acceleration
-    impedance_rate = -_matvec(damping, error_accel) - _matvec(stiffness, error_rate)
-    offset = impedance + rate_gain * _matvec(task_inertia, error_rate)
-    offset_rate = impedance_rate + rate_gain * _matvec(task_inertia, error_accel)
-    desired = error + _matvec(inverse_inertia, offset) / offset_gain
-    desired_rate = error_rate + _matvec(inverse_inertia, offset_rate) / offset_gain
+    error_accel = error_acceleration(impedance, wrench, inverse_inertia, reference_acceleration)
+    impedance_rate = impedance_force_rate(error_rate, error_accel, wrench, None, damping, stiffness)
+    desired, desired_rate = reset_admittance_state(
+        error, error_rate, impedance, impedance_rate, error_accel,
+        _scaled(inverse_inertia, 1.0 / offset_gain), _scaled(task_inertia, rate_gain),
+    )  # fmt: skip
     filter_position[:, :] = pose_retract(reference_position, desired)
     filter_velocity[:] = reference_velocity + desired_rate
     force[:] = admittance_pose_step(
@@ -871,13 +1039,15 @@ def impedance_pose_force_into(
     """:func:`impedance_pose_force` written into the caller's array ``force`` (6,)."""
     if velocity.shape != reference_velocity.shape or force.shape != velocity.shape:
         raise ValueError("impedance_pose_force: expected (6,) velocities and force")
-    force[:] = inertial_impedance_force(
+    force[:] = impedance_force(
+        pose_difference(position, reference_position),
+        velocity - reference_velocity,
+        velocity,  # not read: M_d = Lambda
+        None,
         task_inertia,
         reference_acceleration,
         damping,
-        velocity - reference_velocity,
         stiffness,
-        pose_difference(position, reference_position),
     )
 
 
@@ -892,7 +1062,7 @@ def impedance_pose_force(
     damping: FloatArray,
     stiffness: FloatArray,
 ) -> FloatArray:
-    r""":func:`inertial_impedance_force` on the pose space from the measured pose
+    r""":func:`impedance_force` with :math:`M_d = \Lambda` on the pose space from the measured pose
     ``[R | p]`` and twist: the errors :math:`e = x \ominus x_0` (:func:`pose_difference`),
     :math:`\dot e = \dot x - \dot x_0` formed first, in the same call."""
     force = np.empty(velocity.size)

@@ -39,6 +39,7 @@ from unified_ic.controllers.laws import (
     error_acceleration,
     impedance_force,
     impedance_force_rate,
+    position_loop_force,
     reset_admittance_state,
 )
 from unified_ic.exceptions import InvalidParameterError
@@ -152,11 +153,13 @@ class SampledHybridSystem:
         plant, plant_input = self._plant
         filter_transition, filter_input = self._filter
         step = np.zeros((size + 2 * d, size + 2 * d))
-        # F = K_p (e_d - e) - K_v de
-        force = np.zeros((d, size + 2 * d))
-        force[:, :d] = -gains.stiffness
-        force[:, d : 2 * d] = -gains.damping
-        force[:, size : size + d] = gains.stiffness
+        # the position loop (4) on the state and the filter's (e_d, de_d), from the law itself
+        force = np.column_stack([
+            position_loop_force(
+                z[:d], z[d : 2 * d], z[size : size + d], gains.stiffness, gains.damping
+            )
+            for z in np.eye(size + 2 * d)
+        ])  # fmt: skip
         step[: 2 * d, : 2 * d] = plant
         step[: 2 * d] += plant_input @ force
         step[2 * d : size, :size] = self._shift()

@@ -193,7 +193,7 @@ class AdmittanceController(InteractionController):
                 self.dt,
             )
         filter_error = self.filter.error(reference)
-        # eq. (4): K_p (e_d - e) - K_v de, in one product for inertia-shaped gains
-        force = self.position_gains.force(state.inertia, filter_error[0] - error, error_rate)
+        stiffness, damping = self.position_gains.matrices(state.inertia)
+        force = position_loop_force(error, error_rate, filter_error[0], stiffness, damping)
         self.filter.advance(measurement.wrench, reference, state.inertia, filter_error)
         return force

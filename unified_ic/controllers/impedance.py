@@ -13,7 +13,6 @@ from unified_ic.controllers.laws import (
 from unified_ic.exceptions import DimensionError
 from unified_ic.gains import TargetImpedance
 from unified_ic.kernels import impedance_pose_force_into as _impedance_pose_force_into
-from unified_ic.kernels import inertial_impedance_force as _inertial_impedance_force
 from unified_ic.spaces import EuclideanSpace, PoseSpace, TaskSpace
 from unified_ic.task import TaskReference, TaskState, WrenchMeasurement
 from unified_ic.validation import FloatArray
@@ -30,9 +29,9 @@ class ImpedanceController(InteractionController):
 
     With :math:`M_d = \Lambda` (``target.inertia is None``, or equal to the model's inertia as
     in the paper's case study, :math:`M_d = \hat m`) the measured force drops out, and the
-    law is evaluated as :math:`\Lambda \ddot x_0 - D_d \dot e - K_d e` in one compiled call
-    (:func:`~unified_ic.kernels.inertial_impedance_force`; the test of the controllers checks
-    it against :func:`~unified_ic.controllers.laws.impedance_force`).
+    law is :math:`\Lambda \ddot x_0 - D_d \dot e - K_d e` (the one implementation of (3) is
+    :func:`~unified_ic.kernels.impedance_force`, which :mod:`~unified_ic.controllers.laws` and
+    the analysis call too).
 
     Args:
         target: Desired impedance (2).
@@ -62,6 +61,10 @@ class ImpedanceController(InteractionController):
         if self._inverse_inertia is None:
             return self._identity.copy()
         return task_inertia @ self._inverse_inertia
+
+    def _ratio(self, task_inertia: FloatArray) -> FloatArray | None:
+        r""":math:`\Lambda M_d^{-1}` for the laws, ``None`` for :math:`M_d = \Lambda`."""
+        return None if self._inverse_inertia is None else task_inertia @ self._inverse_inertia
 
     def force(
         self, state: TaskState, reference: TaskReference, measurement: WrenchMeasurement
@@ -96,21 +99,12 @@ class ImpedanceController(InteractionController):
         r"""The impedance force (3) [N] for errors the caller has formed already:
         ``error`` :math:`= x \ominus x_0` and ``error_rate`` :math:`= \dot x - \dot x_0` on
         this controller's space (the hybrid controller forms them once at a switch)."""
-        if self._inverse_inertia is None:  # M_d = Lambda: (3) needs no measured force
-            target = self.target
-            return _inertial_impedance_force(
-                state.inertia,
-                reference.acceleration,
-                target.damping,
-                error_rate,
-                target.stiffness,
-                error,
-            )
+        # M_d = Lambda (no ratio): (3) reads no measured force
         return impedance_force(
             error,
             error_rate,
             measurement.wrench,
-            self.inertia_ratio(state.inertia),
+            self._ratio(state.inertia),
             state.inertia,
             reference.acceleration,
             self.target.damping,
@@ -135,7 +129,7 @@ class ImpedanceController(InteractionController):
             state.velocity - reference.velocity if error_rate is None else error_rate,
             error_accel,
             wrench_rate,
-            self.inertia_ratio(state.inertia),
+            self._ratio(state.inertia),
             self.target.damping,
             self.target.stiffness,
         )
