@@ -84,7 +84,7 @@ def test_regular_run_then_editable_reinstall_then_uninstall(tmp_path):
     package_files = {path.resolve() for path in (site / "unified_ic").rglob("*") if path.is_file()}
     assert package_files - installed == set(), "the run wrote into the installed package"
     cache = tmp_path / "home" / ".cache" / "unified_ic" / "numba"
-    assert any(cache.rglob("kernels.saturate-*.nbi")), "the kernels' cache is not in ~/.cache"
+    assert any(cache.rglob("arm.saturate-*.nbi")), "the kernels' cache is not in ~/.cache"
 
     _run([*pip, "-e", str(source)], tmp_path, env)
     printed = _run([python, "-c", _COMPILE_ONE], elsewhere, env)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -216,12 +217,13 @@ _SATURATE_ONE = (
     "with warnings.catch_warnings(record=True) as caught:\n"
     "    warnings.simplefilter('always')\n"
     "    from unified_ic import kernels\n"
-    "print(len(caught), kernels._uncached[:1])\n"
+    "    from unified_ic.kernels import _compile\n"
+    "print(len(caught), _compile._uncached[:1])\n"
     "print(kernels.saturate(np.array([3.0]), np.zeros(1), False, np.ones((2, 1)))[0])\n"
 )
 
 
-PACKAGE = Path(kernels.__file__).resolve().parent
+PACKAGE = Path(kernels.__file__).resolve().parents[1]  # unified_ic
 
 
 def _package_cache_files() -> set[Path]:
@@ -244,7 +246,7 @@ def test_kernels_cache_in_the_user_cache_folder_never_in_the_package(tmp_path):
         assert result.returncode == 0, result.stderr
         assert result.stdout.splitlines()[:2] == ["0 []", "[1.]"]
     cached = sorted(path.name for path in (tmp_path / "cache" / "numba").rglob("*.nbi"))
-    assert "kernels.saturate-" in " ".join(cached)
+    assert "arm.saturate-" in " ".join(cached)
     assert _package_cache_files() == before
 
 
@@ -256,7 +258,7 @@ def test_kernels_cache_in_numba_cache_dir_where_the_user_names_one(tmp_path):
         [sys.executable, "-c", _SATURATE_ONE], capture_output=True, text=True, env=env
     )
     assert result.returncode == 0, result.stderr
-    assert any((tmp_path / "numba").rglob("kernels.saturate-*.nbi"))
+    assert any((tmp_path / "numba").rglob("arm.saturate-*.nbi"))
     assert not (tmp_path / "ours").exists()
     assert _package_cache_files() == before
 
@@ -553,3 +555,34 @@ def test_the_compiled_switch_equals_the_numpy_reset_map(rng):
             expected = impedance.step(k * 1e-3, state, reference, wrench)
             np.testing.assert_allclose(forces[0], expected, rtol=1e-9, atol=1e-9)
     assert switches == [5, 15, 25, 35, 45, 55]
+
+
+@pytest.mark.slow
+def test_the_python_backend_runs_the_same_kernels_and_the_summary_names_it(tmp_path):
+    """UNIFIED_IC_KERNELS=python runs the kernels' own source uncompiled: a short table_press
+    run (hybrid: every law, the reset map, the filter, the torque mapping) gives the compiled
+    backend's log to rounding; an unknown backend is a one-line error, exit 2."""
+    runs = {}
+    for backend in ("numba", "python"):
+        out = tmp_path / backend
+        result = subprocess.run(
+            [sys.executable, "-m", "unified_ic", "run", "--quiet", "--json", "--out", str(out),
+             "--set", "duration=0.3", "--set", "metrics.free_window=[0.0, 0.1]",
+             "--set", "metrics.contact_window=[0.1, 0.3]"],
+            capture_output=True, text=True, cwd=tmp_path, timeout=600,
+            env={**os.environ, "UNIFIED_IC_KERNELS": backend},
+        )  # fmt: skip
+        assert result.returncode == 0, result.stderr
+        assert json.loads(result.stdout)["kernels_backend"] == backend
+        runs[backend] = np.load(out / "log.npz")
+    assert runs["numba"]["switched"].sum() >= 10  # the reset map ran
+    for name in ("x_ee", "tau", "tau_raw", "q"):
+        np.testing.assert_allclose(runs["python"][name], runs["numba"][name], rtol=0, atol=1e-9)
+    result = subprocess.run(
+        [sys.executable, "-m", "unified_ic", "run", "--out", str(tmp_path / "x")],
+        capture_output=True, text=True, cwd=tmp_path, timeout=120,
+        env={**os.environ, "UNIFIED_IC_KERNELS": "fortran"},
+    )  # fmt: skip
+    assert result.returncode == 2
+    assert result.stderr.strip().endswith("expected numba or python"), result.stderr
+    assert not (tmp_path / "x").exists()

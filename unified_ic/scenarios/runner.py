@@ -12,6 +12,7 @@ from scipy.spatial.transform import Rotation
 from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
+from unified_ic.kernels import BACKEND as KERNELS_BACKEND
 from unified_ic.scenarios.build import ScenarioSetup, build_scenario
 from unified_ic.scenarios.metrics import summarize
 from unified_ic.scenarios.spec import ScenarioSpec
@@ -159,4 +160,5 @@ def run_scenario(
     log["orientation_error"] = Rotation.from_matrix(relative).as_rotvec()
     result = ScenarioResult(spec, log, diverged=diverged, wall_time=wall)
     result.summary = summarize(spec, log, diverged=diverged, wall_time=wall)
+    result.summary["kernels_backend"] = KERNELS_BACKEND  # which backend ran (see kernels)
     return result
