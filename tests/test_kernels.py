@@ -450,8 +450,8 @@ def test_the_compiled_admittance_step_equals_the_step_by_step_one(rng):
     compiled, from_errors, stepwise = (
         AdmittanceController(target, InertiaShapedGains(100.0), 1e-3, PoseSpace()) for _ in "abc"
     )
-    stepwise._compiled_step = False
-    assert compiled._compiled_step and from_errors._compiled_step
+    stepwise.compiled_step = False
+    assert compiled.compiled_step and from_errors.compiled_step
     space = PoseSpace()
     inertia = spd(rng, 6)
     reference_pose = pose_array(pin.exp3(rng.normal(size=3)), rng.normal(size=3))
@@ -485,7 +485,7 @@ def test_the_compiled_impedance_force_on_the_pose_space_equals_eq_3(rng):
     errors formed apart (bit for bit) and eq. (3) with M_d = Lambda (to rounding)."""
     damping, stiffness = spd(rng, 6), spd(rng, 6)
     controller = ImpedanceController(TargetImpedance(None, damping, stiffness), 1e-3, PoseSpace())
-    assert controller._compiled_pose_force
+    assert controller.compiled_pose_force
     space, inertia = PoseSpace(), spd(rng, 6)
     for _ in range(20):
         reference = TaskReference(
@@ -521,8 +521,8 @@ def test_the_compiled_switch_equals_the_numpy_reset_map(rng):
         )
 
     compiled, stepwise = hybrid(), hybrid()
-    stepwise._compiled_switch = False
-    assert compiled._compiled_switch
+    stepwise.compiled_switch = False
+    assert compiled.compiled_switch
     impedance = ImpedanceController(target, 1e-3, PoseSpace())
     inertia = spd(rng, 6)
     reference_pose = pose_array(pin.exp3(rng.normal(size=3)), rng.normal(size=3))

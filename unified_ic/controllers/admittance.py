@@ -11,10 +11,11 @@ from unified_ic.controllers.laws import (
     position_loop_force,
     reset_admittance_state,
 )
-from unified_ic.exceptions import DimensionError
+from unified_ic.exceptions import DimensionError, InvalidParameterError
 from unified_ic.gains import InertiaShapedGains, PositionLoopGains, TargetImpedance
 from unified_ic.kernels import admittance_pose_sample_into as _admittance_pose_sample_into
 from unified_ic.kernels import admittance_pose_step as _admittance_pose_step
+from unified_ic.kernels import hybrid_pose_switch_into as _hybrid_pose_switch_into
 from unified_ic.spaces import PoseSpace, TaskSpace
 from unified_ic.task import TaskReference, TaskState, WrenchMeasurement
 from unified_ic.validation import FloatArray
@@ -61,7 +62,9 @@ class AdmittanceController(InteractionController):
         self._started = False
         # on a pose space with inertia-shaped gains and M_d = Lambda (the arm's default) one
         # compiled call does the filter error, the position loop and the filter's advance
-        self._compiled_step = (
+        #: one compiled call per sample (a pose space, inertia-shaped gains, M_d = Lambda);
+        #: False runs the same kernels step by step
+        self.compiled_step = (
             isinstance(self.space, PoseSpace)
             and isinstance(position_gains, InertiaShapedGains)
             and target.inertia is None
@@ -115,6 +118,50 @@ class AdmittanceController(InteractionController):
         )
         self._started = True
 
+    def switch_from_impedance(
+        self,
+        state: TaskState,
+        reference: TaskReference,
+        measurement: WrenchMeasurement,
+        impedance: TargetImpedance,
+    ) -> FloatArray:
+        r"""The first sample after a switch from impedance control with ``impedance``
+        (:math:`M_d = \Lambda`), in one compiled call
+        (:func:`~unified_ic.kernels.hybrid_pose_switch_into`): the errors, the impedance force
+        (3) and its rate, the reset map (11), and this sample of (4) and (6). Needs
+        :attr:`compiled_step` and the model's :math:`\Lambda^{-1}` in ``state``."""
+        gains = self.position_gains
+        if not self.compiled_step or state.inverse_inertia is None:
+            raise InvalidParameterError(
+                "switch_from_impedance", type(self.space).__name__,
+                "a pose space, inertia-shaped gains, M_d = Lambda and the model's inverse inertia",
+            )  # fmt: skip
+        assert isinstance(gains, InertiaShapedGains)
+        self.filter.set_state(np.empty((3, 4)), np.empty(self.dimension))
+        position, velocity = self.filter.state_arrays()
+        force = np.empty(self.dimension)
+        _hybrid_pose_switch_into(
+            state.inertia,
+            state.inverse_inertia,
+            state.position,
+            state.velocity,
+            reference.position,
+            reference.velocity,
+            reference.acceleration,
+            measurement.wrench,
+            impedance.damping,
+            impedance.stiffness,
+            self.filter.trapezoid,
+            gains.offset_gain,
+            gains.rate_gain,
+            self.dt,
+            position,
+            velocity,
+            force,
+        )
+        self._started = True
+        return force
+
     def force(self, state: TaskState, reference: TaskReference) -> FloatArray:
         """The position-loop force (4) [N] for the current filter state."""
         stiffness, damping = self.position_gains.matrices(state.inertia)
@@ -135,20 +182,21 @@ class AdmittanceController(InteractionController):
         measurement: WrenchMeasurement,
     ) -> FloatArray:
         """Commanded task force [N]; then the filter advances one sample."""
-        if self._compiled_step and self._started:  # the errors too, in the same call
+        if self.compiled_step and self._started:  # the errors too, in the same call
             gains, flt, force = self.position_gains, self.filter, np.empty(self.dimension)
             assert isinstance(gains, InertiaShapedGains)
+            position, velocity = flt.state_arrays()  # x_d and dx_d: updated in place
             _admittance_pose_sample_into(
                 state.inertia,
                 state.position,
                 state.velocity,
-                flt._position,  # x_d and dx_d: updated in place
-                flt._velocity,
+                position,
+                velocity,
                 reference.position,
                 reference.velocity,
                 reference.acceleration,
                 measurement.wrench,
-                flt._trapezoid,
+                flt.trapezoid,
                 self.target.stiffness,
                 gains.offset_gain,
                 gains.rate_gain,
@@ -173,20 +221,21 @@ class AdmittanceController(InteractionController):
         controller's space (the hybrid controller forms them once at a switch)."""
         if not self._started:
             self.start_at_motion(state)
-        if self._compiled_step:  # the three steps below in one compiled call, same kernels
+        if self.compiled_step:  # the three steps below in one compiled call, same kernels
             gains, flt = self.position_gains, self.filter
             assert isinstance(gains, InertiaShapedGains)
+            position, velocity = flt.state_arrays()  # x_d and dx_d: updated in place
             return _admittance_pose_step(
                 state.inertia,
-                flt._position,  # x_d and dx_d: updated in place
-                flt._velocity,
+                position,
+                velocity,
                 reference.position,
                 reference.velocity,
                 reference.acceleration,
                 error,
                 error_rate,
                 measurement.wrench,
-                flt._trapezoid,
+                flt.trapezoid,
                 self.target.stiffness,
                 gains.offset_gain,
                 gains.rate_gain,

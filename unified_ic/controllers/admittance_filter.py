@@ -95,6 +95,16 @@ class AdmittanceFilter:
         r""":math:`\dot x_d` (a copy)."""
         return self._velocity.copy()
 
+    @property
+    def trapezoid(self) -> FloatArray:
+        r"""The trapezoidal rule's :math:`T = \frac{\Delta t}{2} D_d + \frac{\Delta t^2}{4} K_d`."""
+        return self._trapezoid
+
+    def state_arrays(self) -> tuple[FloatArray, FloatArray]:
+        r"""The state arrays themselves, :math:`x_d` and :math:`\dot x_d` (not copies), for the
+        compiled samples that advance them in place."""
+        return self._position, self._velocity
+
     def set_state(self, position: FloatArray, velocity: FloatArray) -> None:
         r"""Set :math:`(x_d, \dot x_d)`."""
         self._position = np.array(position, dtype=float)

@@ -11,8 +11,7 @@ from unified_ic.controllers.base import ADMITTANCE, IMPEDANCE, InteractionContro
 from unified_ic.controllers.impedance import ImpedanceController
 from unified_ic.controllers.schedules import ConstantDutyCycle, DutyCycleSchedule
 from unified_ic.exceptions import InvalidParameterError, UnknownNameError
-from unified_ic.gains import InertiaShapedGains, TargetImpedance
-from unified_ic.kernels import hybrid_pose_switch_into as _hybrid_pose_switch_into
+from unified_ic.gains import TargetImpedance
 from unified_ic.task import TaskReference, TaskState, WrenchMeasurement
 from unified_ic.validation import FloatArray, samples_in
 
@@ -109,11 +108,12 @@ class HybridController(InteractionController):
         self._shared_space = impedance.space == admittance.space
         # on a pose space with M_d = Lambda and inertia-shaped gains (the arm's default) one
         # compiled call does the switch: errors, impedance force and rate, reset, first sample
-        self._compiled_switch = (
+        #: the switch to admittance in one compiled call (AdmittanceController.switch_from_impedance)
+        self.compiled_switch = (
             reset_map == "continuous"
             and self._shared_space
-            and impedance._compiled_pose_force
-            and admittance._compiled_step
+            and impedance.compiled_pose_force
+            and admittance.compiled_step
         )
         self.reset()
 
@@ -160,7 +160,7 @@ class HybridController(InteractionController):
         # (copied) only where the next sample can be a switch, the last impedance sample of a
         # period or its last sample (the next period's n may be 1)
         previous = self._previous_wrench if self._previous_sample == sample - 1 else None
-        if not self._compiled_switch and phase + 1 in (
+        if not self.compiled_switch and phase + 1 in (
             self._impedance_samples,
             self.samples_per_period,
         ):
@@ -178,7 +178,7 @@ class HybridController(InteractionController):
         # (e = x - x_0 on the space, de = V - V_0) for both laws
         self.switched = True
         if (
-            self._compiled_switch
+            self.compiled_switch
             and self.reset_map == "continuous"  # (the attribute may change after __init__)
             and state.inverse_inertia is not None
         ):
@@ -209,34 +209,11 @@ class HybridController(InteractionController):
     def _compiled_switch_sample(
         self, state: TaskState, reference: TaskReference, measurement: WrenchMeasurement
     ) -> FloatArray:
-        """The switch sample in one compiled call (:func:`kernels.hybrid_pose_switch_into`):
-        with M_d = Lambda the measured force's rate is not needed."""
-        admittance, target = self.admittance, self.impedance.target
-        gains, flt = admittance.position_gains, admittance.filter
-        assert isinstance(gains, InertiaShapedGains) and state.inverse_inertia is not None
-        flt._position, flt._velocity = np.empty((3, 4)), np.empty(self.dimension)
-        force = np.empty(self.dimension)
-        _hybrid_pose_switch_into(
-            state.inertia,
-            state.inverse_inertia,
-            state.position,
-            state.velocity,
-            reference.position,
-            reference.velocity,
-            reference.acceleration,
-            measurement.wrench,
-            target.damping,
-            target.stiffness,
-            flt._trapezoid,
-            gains.offset_gain,
-            gains.rate_gain,
-            self.dt,
-            flt._position,
-            flt._velocity,
-            force,
+        """The switch sample in one compiled call (with M_d = Lambda the measured force's rate
+        is not needed)."""
+        return self.admittance.switch_from_impedance(
+            state, reference, measurement, self.impedance.target
         )
-        admittance._started = True
-        return force
 
 
 def _same_target(first: TargetImpedance, second: TargetImpedance) -> bool:

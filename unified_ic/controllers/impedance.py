@@ -49,7 +49,8 @@ class ImpedanceController(InteractionController):
         self._identity = np.eye(self.dimension)
         # on a pose space with M_d = Lambda (the arm's default) one compiled call forms the
         # errors and evaluates the law
-        self._compiled_pose_force = isinstance(self.space, PoseSpace) and target.inertia is None
+        #: one compiled call per sample, errors included (a pose space and M_d = Lambda)
+        self.compiled_pose_force = isinstance(self.space, PoseSpace) and target.inertia is None
         self.mode = IMPEDANCE
         self.duty_cycle = 0.0
 
@@ -70,7 +71,7 @@ class ImpedanceController(InteractionController):
         self, state: TaskState, reference: TaskReference, measurement: WrenchMeasurement
     ) -> FloatArray:
         """The impedance force (3) [N] for this sample."""
-        if self._compiled_pose_force:
+        if self.compiled_pose_force:
             target, force = self.target, np.empty(self.dimension)
             _impedance_pose_force_into(
                 state.inertia,
