@@ -108,7 +108,7 @@ class HybridController(InteractionController):
         self._shared_space = impedance.space == admittance.space
         # on a pose space with M_d = Lambda and inertia-shaped gains (the arm's default) one
         # compiled call does the switch: errors, impedance force and rate, reset, first sample
-        #: the switch to admittance in one compiled call (AdmittanceController.switch_from_impedance)
+        #: the switch in one call (AdmittanceController.switch_from_impedance)
         self.compiled_switch = (
             reset_map == "continuous"
             and self._shared_space
