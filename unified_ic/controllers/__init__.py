@@ -2,7 +2,7 @@
 
 from unified_ic.controllers.admittance import AdmittanceController
 from unified_ic.controllers.admittance_filter import AdmittanceFilter
-from unified_ic.controllers.arm import ArmController, NullspacePosture, TorqueLimits
+from unified_ic.controllers.arm import ArmController, ArmSample, NullspacePosture, TorqueLimits
 from unified_ic.controllers.base import (
     ADMITTANCE,
     IMPEDANCE,
@@ -31,6 +31,7 @@ __all__ = [
     "AdmittanceController",
     "AdmittanceFilter",
     "ArmController",
+    "ArmSample",
     "ConstantDutyCycle",
     "ContactStiffnessEstimator",
     "ControlMode",

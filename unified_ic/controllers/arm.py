@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from unified_ic.controllers.base import InteractionController
+from unified_ic.controllers.base import ControlMode, InteractionController
 from unified_ic.exceptions import DimensionError, InvalidParameterError
 from unified_ic.kernels import arm_torque_into as _arm_torque_into
 from unified_ic.kernels import saturate as _saturate
@@ -40,7 +40,37 @@ from unified_ic.spaces import pose_array
 from unified_ic.task import TaskReference, TaskState, WrenchMeasurement
 from unified_ic.validation import FloatArray, as_vector
 
-__all__ = ["ArmController", "NullspacePosture", "TorqueLimits"]
+__all__ = [
+    "ArmController",
+    "ArmSample",
+    "NullspacePosture",
+    "TorqueLimits",
+]
+
+
+@dataclass(frozen=True, eq=False, slots=True)
+class ArmSample:
+    """What one sample of :class:`ArmController` produced (:meth:`ArmController.sample`).
+
+    Attributes:
+        torque: The commanded joint torques [N m], after the limits.
+        raw_torque: The torques before the limits.
+        task_force: The interaction controller's task force [N, N m].
+        dynamics: The model's terms at this sample (pose, J, Lambda, ...).
+        saturated: Whether a limit changed the torques.
+        mode: The interaction controller's causality (impedance 0, admittance 1).
+        duty_cycle: Its admittance fraction n of the current period.
+        switched: Whether the admittance filter was reset at this sample.
+    """
+
+    torque: FloatArray
+    raw_torque: FloatArray
+    task_force: FloatArray
+    dynamics: TaskSpaceDynamics
+    saturated: bool
+    mode: ControlMode
+    duty_cycle: float
+    switched: bool
 
 
 @dataclass(frozen=True, eq=False, init=False)
@@ -210,7 +240,19 @@ class ArmController:
         reference: TaskReference,
         measurement: WrenchMeasurement,
     ) -> FloatArray:
-        """Joint torques [N m] for the sample at time ``t`` [s]."""
+        """Joint torques [N m] for the sample at time ``t`` [s] (:meth:`sample` has the rest
+        of the sample's record)."""
+        return self.sample(t, q, v, reference, measurement).torque
+
+    def sample(
+        self,
+        t: float,
+        q: FloatArray,
+        v: FloatArray,
+        reference: TaskReference,
+        measurement: WrenchMeasurement,
+    ) -> ArmSample:
+        """One sample at time ``t`` [s]: the torques and everything a log needs of it."""
         q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
         state, dynamics = self.task_state(q, v)
         force = self.controller.step(t, state, reference, measurement)
@@ -239,4 +281,7 @@ class ArmController:
         self.last_raw_torque = raw
         self.saturated = saturated and self.limits is not None
         self._previous = torque
-        return torque
+        law = self.controller
+        return ArmSample(
+            torque, raw, force, dynamics, self.saturated, law.mode, law.duty_cycle, law.switched
+        )

@@ -96,7 +96,6 @@ def run_scenario(
     velocity_limit = (
         DIVERGENCE_VELOCITY_FACTOR * np.array(setup.model.settings.velocity_limit)
     ).tolist()
-    interaction = controller.controller
     estimator = setup.estimator
     with threadpool_limits(limits=1, user_api="blas"):
         _warm_up(setup, spec.dt, steps)
@@ -120,21 +119,21 @@ def run_scenario(
             q, v = world.read_state()
             reference = motion(t)
             measurement = world.read_sensor()
-            torque = controller.step(t, q, v, reference, measurement)
-            dynamics = controller.last_dynamics
-            assert dynamics is not None and dynamics.rotation is not None
+            sample = controller.sample(t, q, v, reference, measurement)
+            torque, dynamics = sample.torque, sample.dynamics
+            assert dynamics.rotation is not None
             target = reference.position[:, 3]
             q_log[k], dq_log[k] = q, v
-            tau_log[k], raw_log[k] = torque, controller.last_raw_torque
+            tau_log[k], raw_log[k] = torque, sample.raw_torque
             x_log[k], x0_log[k], rotations[k] = dynamics.position, target, dynamics.rotation
             wrench_log[k] = measurement.wrench
             true_log[k], depth_log[k] = world.probe_contact()
-            n_log[k], mode_log[k] = interaction.duty_cycle, interaction.mode
-            switched_log[k], saturated_log[k] = interaction.switched, controller.saturated
+            n_log[k], mode_log[k] = sample.duty_cycle, sample.mode
+            switched_log[k], saturated_log[k] = sample.switched, sample.saturated
             if estimator is not None:
                 k_log[k] = estimator.estimate(t)
             if observer is not None:
-                observer(q, target, measurement.wrench[:3], int(interaction.mode))
+                observer(q, target, measurement.wrench[:3], int(sample.mode))
             # on lists: a fraction of the cost of numpy on arrays this small
             error = math.dist(dynamics.position.tolist(), target.tolist())
             speeds = zip(v.tolist(), velocity_limit, strict=True)
