@@ -35,109 +35,24 @@ from typing import Any
 
 import numpy as np
 
-from unified_ic.exceptions import DimensionError, UnifiedICError
 from unified_ic.models.robot import RobotModel
 from unified_ic.outputs import atomic_file
+from unified_ic.replay_log import REPLAY_ARRAYS, ViewerError, check_replay_log
 from unified_ic.scenarios.spec import ScenarioSpec
 from unified_ic.validation import FloatArray, check_positive
+from unified_ic.viewer_shapes import (
+    arrow_transform,
+    place_arrow,
+    stiffness_color,
+    translation,
+)
 
 __all__ = ["MODE_COLORS", "REPLAY_ARRAYS", "ScenarioViewer", "ViewerError", "check_replay_log"]
 
 #: Colour (r, g, b) of the probe's mode marker: impedance, admittance.
 MODE_COLORS = ((0.15, 0.35, 1.0), (1.0, 0.55, 0.05))
-#: Length of the force arrow per newton [m/N].
-FORCE_SCALE = 0.01
-#: The arrays of a run's log that a replay draws (see :func:`check_replay_log`).
-REPLAY_ARRAYS = ("t", "q", "x0", "f_contact", "mode")
 _ROOT = "unified_ic"
 _HIDDEN = (0.0, 0.0, -50.0)
-
-
-class ViewerError(UnifiedICError, RuntimeError):
-    """Meshcat could not be started or used, or a log cannot be replayed."""
-
-
-def check_replay_log(log: Mapping[str, np.ndarray], nq: int, *, source: str = "the log") -> int:
-    """Check that ``log`` can be replayed on a robot with ``nq`` joint coordinates; returns
-    its number of samples. ``source`` names the log in the messages.
-
-    It needs the arrays :data:`REPLAY_ARRAYS`, numeric, with one row per sample: ``t`` [s]
-    (strictly increasing), ``q`` (samples, nq) [rad], ``x0`` (samples, 3) [m],
-    ``f_contact`` (samples, 3) [N] and ``mode`` (samples,).
-
-    Raises:
-        ViewerError: An array is missing or not numeric, there are no samples, or ``t`` does
-            not increase.
-        DimensionError: An array has the wrong shape.
-    """
-    missing = [name for name in REPLAY_ARRAYS if name not in log]
-    if missing:
-        raise ViewerError(
-            f"{source} has no array {', '.join(missing)} (a replay needs "
-            f"{', '.join(REPLAY_ARRAYS)})"
-        )
-    arrays = {name: np.asarray(log[name]) for name in REPLAY_ARRAYS}
-    for name, array in arrays.items():
-        if not (np.issubdtype(array.dtype, np.number) or array.dtype == bool):
-            raise ViewerError(f"the array {name} of {source} is not numeric ({array.dtype})")
-    t = arrays["t"]
-    if t.ndim != 1:
-        raise DimensionError(f"t of {source}", t.shape, "(samples,)")
-    samples = len(t)
-    if samples == 0:
-        raise ViewerError(f"{source} has no samples to replay")
-    expected = {"q": (samples, nq), "x0": (samples, 3), "f_contact": (samples, 3),
-                "mode": (samples,)}  # fmt: skip
-    for name, shape in expected.items():
-        if arrays[name].shape != shape:
-            raise DimensionError(f"{name} of {source}", arrays[name].shape, str(shape))
-    if not np.all(np.diff(t) > 0):
-        raise ViewerError(f"the time t of {source} is not strictly increasing")
-    return samples
-
-
-def _stiffness_color(stiffness: float) -> int:
-    """A colour for a contact stiffness: red (100 N/m) to blue (1e5 N/m), log scale."""
-    fraction = min(max((math.log10(max(stiffness, 1e-9)) - 2.0) / 3.0, 0.0), 1.0)
-    red, green, blue = 0.85 - 0.6 * fraction, 0.3 + 0.15 * fraction, 0.25 + 0.6 * fraction
-    return (int(red * 255) << 16) | (int(green * 255) << 8) | int(blue * 255)
-
-
-def _arrow_transform(origin: FloatArray, force: FloatArray) -> tuple[FloatArray, float]:
-    """The rigid transform of meshcat's unit cylinder (along y, centred) onto the force
-    arrow, and the arrow's length (applied as the cylinder's y scale) [m]."""
-    length = float(np.linalg.norm(force)) * FORCE_SCALE
-    transform = np.eye(4)
-    if length < 1e-6:
-        transform[:3, 3] = origin
-        return transform, 1e-6
-    direction = force / np.linalg.norm(force)
-    y_axis = np.array([0.0, 1.0, 0.0])
-    axis = np.cross(y_axis, direction)
-    sine, cosine = float(np.linalg.norm(axis)), float(y_axis @ direction)
-    if sine < 1e-9:
-        rotation = np.eye(3) if cosine > 0 else np.diag([1.0, -1.0, -1.0])
-    else:
-        k = axis / sine
-        skew = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-        angle = math.atan2(sine, cosine)
-        rotation = np.eye(3) + math.sin(angle) * skew + (1 - math.cos(angle)) * skew @ skew
-    transform[:3, :3] = rotation
-    transform[:3, 3] = origin + 0.5 * length * direction
-    return transform, length
-
-
-def _place_arrow(target: Any, transform: FloatArray, length: float) -> None:
-    """Put the unit cylinder onto the arrow. Live, the length goes into the transform matrix
-    (the server keeps transforms for clients that connect later, not scale properties); in
-    an animation frame, which records only position and rotation, into a scale track."""
-    if hasattr(target, "current_frame"):
-        target.set_transform(transform)
-        target.set_property("scale", "vector3", [1.0, length, 1.0])
-    else:
-        scaled = transform.copy()
-        scaled[:3, :3] = transform[:3, :3] @ np.diag([1.0, length, 1.0])
-        target.set_transform(scaled)
 
 
 class ScenarioViewer:
@@ -202,27 +117,27 @@ class ScenarioViewer:
         table = root["table"]
         table.set_object(
             g.Box([spec.table_size[0], spec.table_size[1], spec.table_thickness]),
-            g.MeshLambertMaterial(color=_stiffness_color(spec.table_stiffness)),
+            g.MeshLambertMaterial(color=stiffness_color(spec.table_stiffness)),
         )
         center_z = spec.table_height - 0.5 * spec.table_thickness
-        table.set_transform(_translation(spec.table_center[0], spec.table_center[1], center_z))
+        table.set_transform(translation(spec.table_center[0], spec.table_center[1], center_z))
         for index, patch in enumerate(spec.patches):
             node = root["patches"][f"{index}"]
             node.set_object(
                 g.Box([patch.size[0], patch.size[1], 0.002]),
-                g.MeshLambertMaterial(color=_stiffness_color(patch.stiffness)),
+                g.MeshLambertMaterial(color=stiffness_color(patch.stiffness)),
             )
-            node.set_transform(_translation(patch.center[0], patch.center[1], spec.table_height))
+            node.set_transform(translation(patch.center[0], patch.center[1], spec.table_height))
         root["x0"].set_object(g.triad(0.08))
         root["force"].set_object(g.Cylinder(1.0, 0.004), g.MeshLambertMaterial(color=0x10B010))
-        _place_arrow(root["force"], *_arrow_transform(np.zeros(3), np.zeros(3)))
+        place_arrow(root["force"], *arrow_transform(np.zeros(3), np.zeros(3)))
         for name, color in zip(("impedance", "admittance"), MODE_COLORS, strict=True):
             rgb = (int(color[0] * 255) << 16) | (int(color[1] * 255) << 8) | int(color[2] * 255)
             root["mode"][name].set_object(
                 g.Sphere(0.03), g.MeshLambertMaterial(color=rgb, opacity=0.5, transparent=True)
             )
-            root["mode"][name].set_transform(_translation(*_HIDDEN))
-        self.viewer["/Cameras/default"].set_transform(_translation(0.4, 0.0, 0.25))
+            root["mode"][name].set_transform(translation(*_HIDDEN))
+        self.viewer["/Cameras/default"].set_transform(translation(0.4, 0.0, 0.25))
         self.viewer["/Cameras/default/rotated/<object>"].set_property("position", [0.85, 0.45, 0.5])
 
     # -- frames ------------------------------------------------------------------------------
@@ -237,14 +152,14 @@ class ScenarioViewer:
         finally:
             visualizer.viewer = previous
         probe = self.robot.frame_pose(np.asarray(q, dtype=float)).translation
-        target[_ROOT]["x0"].set_transform(_translation(*x0))
+        target[_ROOT]["x0"].set_transform(translation(*x0))
         contact = probe - np.array([0.0, 0.0, self._probe])
-        transform, length = _arrow_transform(contact, np.asarray(force))
-        _place_arrow(target[_ROOT]["force"], transform, length)
+        transform, length = arrow_transform(contact, np.asarray(force))
+        place_arrow(target[_ROOT]["force"], transform, length)
         # the marker of the current mode sits on the probe, the other one out of view
         active, hidden = ("admittance", "impedance") if int(mode) else ("impedance", "admittance")
-        target[_ROOT]["mode"][active].set_transform(_translation(*probe))
-        target[_ROOT]["mode"][hidden].set_transform(_translation(*_HIDDEN))
+        target[_ROOT]["mode"][active].set_transform(translation(*probe))
+        target[_ROOT]["mode"][hidden].set_transform(translation(*_HIDDEN))
 
     def show(self, q: FloatArray, x0: FloatArray, force: FloatArray, mode: int) -> None:
         """Draw one state now: posture ``q`` [rad], virtual equilibrium position ``x0`` [m],
@@ -369,9 +284,3 @@ class ScenarioViewer:
         traceback: TracebackType | None,
     ) -> None:
         self.close()
-
-
-def _translation(x: float, y: float, z: float) -> FloatArray:
-    transform = np.eye(4)
-    transform[:3, 3] = (x, y, z)
-    return transform

@@ -128,8 +128,8 @@ def _read_log(args: argparse.Namespace, folder: Path) -> dict[str, np.ndarray]:
 
 
 def _replay(args: argparse.Namespace) -> int:
+    from unified_ic.replay_log import check_replay_log
     from unified_ic.robots import load_robot
-    from unified_ic.viewer import check_replay_log
 
     folder = Path(args.folder)
     check_html(args)

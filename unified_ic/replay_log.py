@@ -1,0 +1,57 @@
+"""The check of a run's log before a viewer replays it (``unified-ic replay``, ``run --html``)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from unified_ic.exceptions import DimensionError, UnifiedICError
+
+__all__ = ["REPLAY_ARRAYS", "ViewerError", "check_replay_log"]
+
+#: The arrays of a run's log that a replay draws (see :func:`check_replay_log`).
+REPLAY_ARRAYS = ("t", "q", "x0", "f_contact", "mode")
+
+
+class ViewerError(UnifiedICError, RuntimeError):
+    """Meshcat could not be started or used, or a log cannot be replayed."""
+
+
+def check_replay_log(log: Mapping[str, np.ndarray], nq: int, *, source: str = "the log") -> int:
+    """Check that ``log`` can be replayed on a robot with ``nq`` joint coordinates; returns
+    its number of samples. ``source`` names the log in the messages.
+
+    It needs the arrays :data:`REPLAY_ARRAYS`, numeric, with one row per sample: ``t`` [s]
+    (strictly increasing), ``q`` (samples, nq) [rad], ``x0`` (samples, 3) [m],
+    ``f_contact`` (samples, 3) [N] and ``mode`` (samples,).
+
+    Raises:
+        ViewerError: An array is missing or not numeric, there are no samples, or ``t`` does
+            not increase.
+        DimensionError: An array has the wrong shape.
+    """
+    missing = [name for name in REPLAY_ARRAYS if name not in log]
+    if missing:
+        raise ViewerError(
+            f"{source} has no array {', '.join(missing)} (a replay needs "
+            f"{', '.join(REPLAY_ARRAYS)})"
+        )
+    arrays = {name: np.asarray(log[name]) for name in REPLAY_ARRAYS}
+    for name, array in arrays.items():
+        if not (np.issubdtype(array.dtype, np.number) or array.dtype == bool):
+            raise ViewerError(f"the array {name} of {source} is not numeric ({array.dtype})")
+    t = arrays["t"]
+    if t.ndim != 1:
+        raise DimensionError(f"t of {source}", t.shape, "(samples,)")
+    samples = len(t)
+    if samples == 0:
+        raise ViewerError(f"{source} has no samples to replay")
+    expected = {"q": (samples, nq), "x0": (samples, 3), "f_contact": (samples, 3),
+                "mode": (samples,)}  # fmt: skip
+    for name, shape in expected.items():
+        if arrays[name].shape != shape:
+            raise DimensionError(f"{name} of {source}", arrays[name].shape, str(shape))
+    if not np.all(np.diff(t) > 0):
+        raise ViewerError(f"the time t of {source} is not strictly increasing")
+    return samples
