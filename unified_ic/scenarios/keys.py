@@ -1,0 +1,135 @@
+"""The keys of a scenario file: the schema (with each registered controller kind's own table)
+and the ``--set KEY=VALUE`` overrides applied to a raw table before validation."""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Iterable, Mapping
+from typing import Any
+
+from unified_ic.exceptions import InvalidParameterError, UnknownNameError
+from unified_ic.scenarios.kinds import controller_kind, controller_kinds
+from unified_ic.scenarios.schema import parse_value
+
+__all__ = ["apply_overrides", "scenario_schema"]
+
+# key -> (type, default), the types of unified_ic.scenarios.schema; each registered controller
+# kind with settings adds its table [controller.<kind>] (see _schema)
+_BASE_SCHEMA: dict[str, Any] = {
+    "name": ("str", ""),
+    "description": ("str", ""),
+    "duration": ("positive", None),
+    "robot": {
+        "name": ("str", "panda"),
+        "model_inertia_scale": ("positive", 1.0),
+        "payload_mass": ("nonneg", 0.0),
+        "friction_scale": ("nonneg", 1.0),
+    },
+    "world": {
+        "dt": ("positive", 1e-3),
+        "table": {
+            "height": ("float", 0.3),
+            "center": ("vec2", (0.5, 0.0)),
+            "size": ("vec2", (0.6, 0.8)),
+            "thickness": ("positive", 0.05),
+            "stiffness": ("positive", 5e4),
+            "damping": ("nonneg_or_none", None),
+            "lateral_friction": ("nonneg", 0.5),
+            "patches": ("patches", ()),
+        },
+    },
+    "sensor": {
+        "delay": ("nonneg", 0.0),
+        "noise_power": ("nonneg", 0.0),
+        "bias": ("float", 0.0),
+        "torque_noise_power": ("nonneg_or_none", None),
+        "torque_bias": ("float_or_none", None),
+        "seed": ("seed", 0),
+    },
+    "controller": {
+        "kind": ("str", "hybrid"),
+        "n": ("fraction", 0.5),
+        "delta": ("positive", 0.02),
+        "reset_map": ("str", "continuous"),
+        "impedance": {
+            "stiffness": ("vec6_nonneg", (800.0, 800.0, 800.0, 30.0, 30.0, 30.0)),
+            "damping_ratio": ("positive", 0.7),
+            "inertia": ("inertia", "model"),
+        },
+        "position_loop": {
+            "bandwidth": ("positive", 100.0),
+            "damping_ratio": ("positive", 0.7),
+        },
+        "nullspace": {
+            "stiffness": ("nonneg", 10.0),
+            "damping": ("nonneg", 1.0),
+        },
+        "limits": {
+            "torque": ("bool", True),
+            "torque_rate": ("bool", True),
+        },
+    },
+    "motion": {
+        "frame": ("str", "start"),
+        "waypoints": ("waypoints", None),
+    },
+    "metrics": {
+        "free_window": ("window", None),
+        "contact_window": ("window", None),
+    },
+}
+
+
+def scenario_schema() -> dict[str, Any]:
+    """The scenario schema with the table of every registered kind that has settings."""
+    schema = dict(_BASE_SCHEMA)
+    controller = dict(schema["controller"])
+    for name in controller_kinds():
+        kind = controller_kind(name)
+        if kind.settings:
+            if name in controller:
+                raise InvalidParameterError(
+                    "controller kind", name, "a name that no controller setting has"
+                )
+            controller[name] = dict(kind.settings)
+    schema["controller"] = controller
+    return schema
+
+
+def _schema_at(keys: list[str]) -> Any:
+    node: Any = scenario_schema()
+    for depth, key in enumerate(keys):
+        if not isinstance(node, dict) or key not in node:
+            where = ".".join(keys[:depth]) or "the top level"
+            allowed = list(node) if isinstance(node, dict) else []
+            raise UnknownNameError(f"scenario key in {where}", ".".join(keys), allowed)
+        node = node[key]
+    return node
+
+
+def apply_overrides(table: Mapping[str, Any], overrides: Iterable[str]) -> dict[str, Any]:
+    """A copy of ``table`` with ``KEY=VALUE`` overrides applied (KEY dotted, VALUE TOML).
+
+    Raises:
+        InvalidParameterError: An override without ``=``.
+        UnknownNameError: A key the scenario schema does not have (the message lists the
+            keys allowed at that level).
+    """
+    result = copy.deepcopy(dict(table))
+    for item in overrides:
+        key, sep, text = item.partition("=")
+        if not sep or not key.strip():
+            raise InvalidParameterError("--set", item, "KEY=VALUE, e.g. controller.n=0.65")
+        keys = key.strip().split(".")
+        if isinstance(_schema_at(keys), dict):
+            raise InvalidParameterError(
+                "--set", item, f"a value key below {key.strip()} (it is a table)"
+            )
+        node = result
+        for part in keys[:-1]:
+            child = node.setdefault(part, {})
+            if not isinstance(child, dict):
+                raise InvalidParameterError("--set", item, f"{part} to be a table in the file")
+            node = child
+        node[keys[-1]] = parse_value(text.strip())
+    return result
