@@ -28,6 +28,7 @@ import numpy as np
 
 from unified_ic.exceptions import DimensionError, InvalidParameterError, UnifiedICError
 from unified_ic.models.robot import RobotModel
+from unified_ic.plants import contacts
 from unified_ic.plants._pybullet import pybullet
 from unified_ic.plants.base import Plant
 from unified_ic.plants.sensors import WrenchSensor
@@ -158,18 +159,7 @@ class ArmTableWorld(Plant):
         pybullet.enableJointForceTorqueSensor(
             self.body, self.tool_link, True, physicsClientId=client
         )
-        self.table_body = -1
-        if self.table is not None:
-            table = self.table
-            half = [0.5 * table.size[0], 0.5 * table.size[1], 0.5 * table.thickness]
-            shape = pybullet.createCollisionShape(
-                pybullet.GEOM_BOX, halfExtents=half, physicsClientId=client
-            )
-            self.table_body = pybullet.createMultiBody(
-                baseMass=0.0, baseCollisionShapeIndex=shape,
-                basePosition=[table.center[0], table.center[1], table.height - half[2]],
-                physicsClientId=client,
-            )  # fmt: skip
+        self.table_body = -1 if self.table is None else contacts.table_body(client, self.table)
         self._surface: tuple[float, float, float] | None = None
         self._tool_center: tuple[float, float, float] = (0.0, 0.0, 0.0)
         self._tool_weight = self.settings.tool.mass * GRAVITY  # its z component [N], a float
@@ -241,45 +231,26 @@ class ArmTableWorld(Plant):
     def contact_wrench(self) -> FloatArray:
         """True wrench of the table on the probe (world frame, at the probe centre) [N, N m],
         summed over PyBullet's contact points."""
-        wrench = np.zeros(6)
         if self.table_body < 0:
-            return wrench
-        center = self.tool_pose()[0]
-        for contact in pybullet.getContactPoints(
-            self.body, self.table_body, self.tool_link, -1, physicsClientId=self._client
-        ):
-            force = contact[9] * np.array(contact[7])
-            force += contact[10] * np.array(contact[11]) + contact[12] * np.array(contact[13])
-            wrench[:3] += force
-            wrench[3:] += np.cross(np.array(contact[5]) - center, force)
-        return wrench
+            return np.zeros(6)
+        return contacts.probe_wrench(
+            self._client, self.body, self.table_body, self.tool_link, self.tool_pose()[0]
+        )
 
     def probe_contact(self) -> tuple[FloatArray, float]:
         """True contact force of the table on the probe (world frame) [N] and the probe's
         penetration [m], both from the last step (cheaper than :meth:`contact_wrench`)."""
         if self.table is None:
             return np.zeros(3), 0.0
-        # normal force, then both friction forces, per contact point: the operations of the
-        # element-wise array form, in plain floats (three values: a fraction of the cost)
-        fx = fy = fz = 0.0
-        for contact in pybullet.getContactPoints(
-            self.body, self.table_body, self.tool_link, -1, physicsClientId=self._client
-        ):
-            normal, (nx, ny, nz) = contact[9], contact[7]
-            first, (ax, ay, az) = contact[10], contact[11]
-            second, (bx, by, bz) = contact[12], contact[13]
-            fx = (fx + normal * nx) + (first * ax + second * bx)
-            fy = (fy + normal * ny) + (first * ay + second * by)
-            fz = (fz + normal * nz) + (first * az + second * bz)
+        force = contacts.probe_force(self._client, self.body, self.table_body, self.tool_link)
         depth = self.table.height + self.settings.tool.radius - self._tool_center[2]
-        return np.array([fx, fy, fz]), max(0.0, depth)
+        return force, max(0.0, depth)
 
     def other_contacts(self) -> int:
         """Contact points between the table and robot links other than the probe."""
         if self.table_body < 0:
             return 0
-        points = pybullet.getContactPoints(self.body, self.table_body, physicsClientId=self._client)
-        return sum(1 for point in points if point[3] != self.tool_link)
+        return contacts.other_link_points(self._client, self.body, self.table_body, self.tool_link)
 
     def penetration(self) -> float:
         """Depth [m] of the probe in the surface (0 when not touching)."""
