@@ -8,11 +8,11 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 from unified_ic.kernels import BACKEND as KERNELS_BACKEND
+from unified_ic.kernels import pose_difference
 from unified_ic.scenarios.build import ScenarioSetup, build_scenario
 from unified_ic.scenarios.metrics import summarize
 from unified_ic.scenarios.spec import ScenarioSpec
@@ -155,9 +155,20 @@ def run_scenario(
         log["k_estimate"][:] = np.nan
     log = {name: array[:count] for name, array in log.items()}
     # log(R R0^T) as a rotation vector, all samples at once
-    relative = rotations[:count] @ setup.motion.rotation.T
-    log["orientation_error"] = Rotation.from_matrix(relative).as_rotvec()
+    log["orientation_error"] = _orientation_errors(rotations[:count], setup.motion.rotation)
     result = ScenarioResult(spec, log, diverged=diverged, wall_time=wall)
     result.summary = summarize(spec, log, diverged=diverged, wall_time=wall)
     result.summary["kernels_backend"] = KERNELS_BACKEND  # which backend ran (see kernels)
     return result
+
+
+def _orientation_errors(rotations: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    r""":math:`\log(R_k R_0^T)` as rotation vectors, one row per sample, by the pose space's
+    own log (:func:`unified_ic.kernels.pose_difference`), the one the controllers use."""
+    pose, anchor = np.zeros((3, 4)), np.zeros((3, 4))
+    anchor[:, :3] = reference
+    errors = np.empty((len(rotations), 3))
+    for k, rotation in enumerate(rotations):
+        pose[:, :3] = rotation
+        errors[k] = pose_difference(pose, anchor)[3:]
+    return errors
