@@ -58,6 +58,16 @@ def test_a_name_is_registered_once_and_must_be_an_identifier():
     for name in ("hybrid", "two words"):
         with pytest.raises(InvalidParameterError, match="controller kind"):
             register_controller_kind(ControllerKind(name, "", _damped_impedance))
+    # a table named like a shared key would shadow it; a setting needs a known type
+    with pytest.raises(InvalidParameterError, match=r"none of .*'limits'"):
+        register_controller_kind(
+            ControllerKind("limits", "", _damped_impedance, settings={"x": ("float", 0.0)})
+        )
+    with pytest.raises(InvalidParameterError, match="settings 'gain'"):
+        register_controller_kind(
+            ControllerKind("typo", "", _damped_impedance, settings={"gain": ("postive", 1.0)})
+        )
+    assert "limits" not in kinds.controller_kinds() and "typo" not in kinds.controller_kinds()
 
 
 def test_a_registered_kind_gets_its_settings_table_and_runs_from_the_command_line(damped, tmp_path):

@@ -139,3 +139,17 @@ def test_the_readme_python_example_runs_and_presses_with_the_force_hookes_law_pr
     force, depth = float(match[1]), float(match[2]) * 1e-3
     assert 0.0 < force < 800.0 * 0.015
     assert force == pytest.approx(5e4 * depth, rel=0.05)
+
+
+@pytest.mark.parametrize(
+    "module", ["kinds", "keys", "schema", "spec", "library", "metrics", "motion"]
+)
+def test_each_light_scenario_module_imports_on_its_own(module):
+    """Imported first, in a fresh process (an import cycle shows only in some orders)."""
+    import subprocess
+    import sys
+
+    name = f"unified_ic.scenarios.{module}"
+    result = subprocess.run([sys.executable, "-c", f"import {name}"], capture_output=True,
+                            text=True)  # fmt: skip
+    assert result.returncode == 0, result.stderr

@@ -8,10 +8,9 @@ from collections.abc import Iterable, Mapping
 from typing import Any
 
 from unified_ic.exceptions import InvalidParameterError, UnknownNameError
-from unified_ic.scenarios.kinds import controller_kind, controller_kinds
 from unified_ic.scenarios.schema import parse_value
 
-__all__ = ["apply_overrides", "scenario_schema"]
+__all__ = ["apply_overrides", "controller_keys", "scenario_schema"]
 
 # key -> (type, default), the types of unified_ic.scenarios.schema; each registered controller
 # kind with settings adds its table [controller.<kind>] (see _schema)
@@ -80,8 +79,16 @@ _BASE_SCHEMA: dict[str, Any] = {
 }
 
 
+def controller_keys() -> tuple[str, ...]:
+    """The keys of ``[controller]`` that every kind shares (a kind's own table may not take
+    one of these names)."""
+    return tuple(_BASE_SCHEMA["controller"])
+
+
 def scenario_schema() -> dict[str, Any]:
     """The scenario schema with the table of every registered kind that has settings."""
+    from unified_ic.scenarios.kinds import controller_kind, controller_kinds  # they use ours
+
     schema = dict(_BASE_SCHEMA)
     controller = dict(schema["controller"])
     for name in controller_kinds():

@@ -122,10 +122,23 @@ def _load_plugins() -> None:
 
 def register_controller_kind(kind: ControllerKind) -> ControllerKind:
     """Add ``kind`` to the registry (a name may be registered once)."""
+    from unified_ic.scenarios.keys import controller_keys
+    from unified_ic.scenarios.schema import VALUE_TYPES
+
     if not kind.name.isidentifier() or kind.name in _KINDS:
         raise InvalidParameterError(
             "controller kind", kind.name, f"a new identifier, not one of {sorted(_KINDS)}"
         )
+    if kind.settings and kind.name in controller_keys():  # its table would shadow a key
+        raise InvalidParameterError(
+            "controller kind", kind.name, f"a name that is none of {sorted(controller_keys())}"
+        )
+    for key, entry in kind.settings.items():
+        if not (isinstance(entry, tuple) and len(entry) == 2 and entry[0] in VALUE_TYPES):
+            raise InvalidParameterError(
+                f"settings {key!r} of the controller kind {kind.name!r}", entry,
+                f"(type, default) with a type of {', '.join(VALUE_TYPES)}",
+            )  # fmt: skip
     _KINDS[kind.name] = kind
     return kind
 

@@ -18,7 +18,13 @@ from typing import Any
 
 from unified_ic.exceptions import InvalidParameterError, UnknownNameError
 
-__all__ = ["PatchSpec", "parse_value", "section"]
+__all__ = ["VALUE_TYPES", "PatchSpec", "parse_value", "section"]
+
+#: The value types a schema entry may name.
+VALUE_TYPES = (
+    "str", "bool", "seed", "float", "positive", "nonneg", "fraction", "nonneg_or_none",
+    "float_or_none", "vec2", "vec6_nonneg", "inertia", "window", "patches", "waypoints",
+)  # fmt: skip
 
 
 @dataclass(frozen=True)
