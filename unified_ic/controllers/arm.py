@@ -25,7 +25,7 @@ posture away from singularities, the relations above are exact.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -48,8 +48,7 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True, eq=False, slots=True)
-class ArmSample:
+class ArmSample(NamedTuple):
     """What one sample of :class:`ArmController` produced (:meth:`ArmController.sample`).
 
     Attributes:
