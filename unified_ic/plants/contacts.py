@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-import pybullet
 
+from unified_ic.plants._pybullet import pybullet
 from unified_ic.plants.table import Table
 from unified_ic.validation import FloatArray
 
