@@ -586,3 +586,25 @@ def test_the_python_backend_runs_the_same_kernels_and_the_summary_names_it(tmp_p
     assert result.returncode == 2
     assert result.stderr.strip().endswith("expected numba or python"), result.stderr
     assert not (tmp_path / "x").exists()
+
+
+def test_an_empty_cache_is_seen_as_cold_until_a_kernel_compiles(tmp_path):
+    """What the command line tells a user at a terminal on the first run (the kernels then
+    compile for tens of seconds): cold at import with an empty cache folder, filled once a
+    kernel has compiled, and so warm at the next import."""
+    code = (
+        "import numpy as np\n"
+        "from unified_ic.kernels import _compile, saturate\n"
+        "print(_compile.COLD_AT_IMPORT, _compile.cache_is_filled())\n"
+        "saturate(np.array([3.0]), np.zeros(1), False, np.ones((2, 1)))\n"
+        "print(_compile.cache_is_filled())\n"
+    )
+    env = {**os.environ, "UNIFIED_IC_CACHE": str(tmp_path / "cache")}
+    env.pop("NUMBA_CACHE_DIR", None)
+    outputs = [
+        subprocess.run(
+            [sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True
+        ).stdout.split()
+        for _ in range(2)
+    ]
+    assert outputs == [["True", "False", "True"], ["False", "True", "True"]]

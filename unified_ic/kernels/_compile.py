@@ -28,7 +28,7 @@ from numba.core import caching
 from unified_ic.data import cache_folder
 from unified_ic.exceptions import InvalidParameterError
 
-__all__ = ["BACKEND", "BACKENDS", "compiled"]
+__all__ = ["BACKEND", "BACKENDS", "COLD_AT_IMPORT", "cache_is_filled", "compiled"]
 
 #: The kernels' backends (``UNIFIED_IC_KERNELS``).
 BACKENDS = ("numba", "python")
@@ -122,3 +122,23 @@ def compiled(function: Callable[..., Any]) -> Any:
         )
     _uncached.append(function.__name__)
     return njit(nogil=True)(function)
+
+
+def cache_is_filled() -> bool:
+    """Whether the kernels need no compilation in this process as far as can be told before
+    it starts: the Python backend, or a cache folder that holds indexes of compiled kernels
+    (a stale one, of other sources, still compiles; nothing tells that in advance)."""
+    if BACKEND == "python":
+        return True
+    from numba.core import config
+
+    subpath = _CacheLocator.get_suitable_cache_subpath(str(_KERNELS / "laws.py"))
+    user_folder = getattr(config, "CACHE_DIR", "")  # NUMBA_CACHE_DIR
+    roots = [Path(user_folder)] if user_folder else []
+    roots.append(cache_folder() / "numba")
+    return any(any((root / subpath).glob("*.nbi")) for root in roots)
+
+
+#: The cache held no compiled kernels when this module was imported (before any compiled):
+#: the first run of an install, which compiles for tens of seconds.
+COLD_AT_IMPORT = not cache_is_filled()
