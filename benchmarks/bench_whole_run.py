@@ -11,17 +11,24 @@ Three processes per repetition, each timed from its start to its exit:
 - *cold*: the same with an empty cache folder (``UNIFIED_IC_CACHE``), as the first run on a
   fresh install (the kernels compile, the URDF is derived).
 
-It prints warm / bare (issue target <= 2.0) and cold / warm (target <= 1.5), with the stages
-of one warm run measured in-process (imports, building the world, the simulation, saving,
-the plots) as fractions of that run. Ratios only: the machines are shared. Run:
+It prints warm / bare (issue target <= 2.0) and cold / warm (target <= 1.5), the
+``unified-ic --help`` and ``list`` processes against one that only imports numpy, and the
+stages of a warm run measured in-process (imports, building the world, the simulation,
+saving, the plots; each the quickest of ``--repeat`` runs) as fractions of their sum. With
+``--ref REV`` it also runs that revision's warm run (from a temporary git worktree)
+alternately with this tree's, and each stage of both. Every process starts in a folder
+outside the checkouts, with the tree on PYTHONPATH.
+Ratios only: the machines are shared. Run:
 
-    python benchmarks/bench_whole_run.py [SCENARIO] [--repeat 3] [--json]
+    python benchmarks/bench_whole_run.py [SCENARIO] [--repeat 3] [--ref REV] [--json]
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -66,14 +73,20 @@ for torque in tau[: scene["steps"]]:
 """
 
 
-def timed(command: list[str], env: dict[str, str] | None = None) -> float:
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def timed(command: list[str], tree: Path, cwd: Path, env: dict[str, str] | None = None) -> float:
+    """Wall time of a process that imports unified_ic from ``tree``, started in ``cwd`` (a
+    folder outside every checkout, so that ``python -m`` takes the package from PYTHONPATH)."""
+    environment = {**(os.environ if env is None else env), "PYTHONPATH": str(tree)}
     start = time.perf_counter()
-    subprocess.run(command, check=True, env=env, stdout=subprocess.DEVNULL)
+    subprocess.run(command, check=True, env=environment, cwd=cwd, stdout=subprocess.DEVNULL)
     return time.perf_counter() - start
 
 
-def stages(scenario: str, out: Path) -> dict[str, float]:
-    """One warm run's stages in a fresh process, in seconds."""
+def stages(scenario: str, out: Path, tree: Path) -> dict[str, float]:
+    """One warm run's stages in a fresh process importing unified_ic from ``tree`` [s]."""
     code = r"""
 import json, sys, time
 t0 = time.perf_counter()
@@ -99,7 +112,7 @@ print(json.dumps({"imports": t1 - t0, "build": t2 - t1, "simulation": t3 - t2,
 """
     result = subprocess.run(
         [sys.executable, "-c", code, scenario, str(out)], check=True, capture_output=True,
-        text=True,
+        text=True, cwd=out.parent, env={**os.environ, "PYTHONPATH": str(tree)},
     )  # fmt: skip
     return json.loads(result.stdout.splitlines()[-1])
 
@@ -129,37 +142,72 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("scenario", nargs="?", default="table_press")
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--ref", help="also time this revision's warm run, alternately")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     cli = [sys.executable, "-m", "unified_ic", "run", args.scenario, "--quiet"]
-    with tempfile.TemporaryDirectory() as work:
+    results: dict[str, object] = {}
+    with tempfile.TemporaryDirectory() as work, contextlib.ExitStack() as stack:
         folder = Path(work)
-        timed([*cli, "--out", str(folder / "warmup")])  # fills the user's cache
+        ref = None
+        if args.ref:
+            ref = folder / "ref"
+            subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", "-q",
+                            str(ref), args.ref], check=True)  # fmt: skip
+            stack.callback(subprocess.run, ["git", "-C", str(ROOT), "worktree", "remove",
+                                            "--force", str(ref)], check=False)  # fmt: skip
+            timed([*cli, "--out", str(folder / "warmup-ref")], ref, folder)
+        timed([*cli, "--out", str(folder / "warmup")], ROOT, folder)  # fills the cache
         scene = json.dumps(scene_of(args.scenario, folder / "warmup" / "log.npz"))
         rows = []
         for index in range(args.repeat):
-            cache = folder / f"cache-{index}"
-            env = {**__import__("os").environ, "UNIFIED_IC_CACHE": str(cache)}
-            rows.append({
-                "bare": timed([sys.executable, "-c", BARE, scene]),
-                "warm": timed([*cli, "--out", str(folder / f"warm-{index}")]),
-                "cold": timed([*cli, "--out", str(folder / f"cold-{index}")], env=env),
-            })  # fmt: skip
-        (folder / "stages").mkdir()
-        parts = stages(args.scenario, folder / "stages")
+            env = {**os.environ, "UNIFIED_IC_CACHE": str(folder / f"cache-{index}")}
+            row = {
+                "bare": timed([sys.executable, "-c", BARE, scene], ROOT, folder),
+                "warm": timed([*cli, "--out", str(folder / f"warm-{index}")], ROOT, folder),
+                "cold": timed([*cli, "--out", str(folder / f"cold-{index}")], ROOT, folder,
+                              env),
+                "python": timed([sys.executable, "-c", "import numpy"], ROOT, folder),
+                "help": timed([sys.executable, "-m", "unified_ic", "--help"], ROOT, folder),
+                "list": timed([sys.executable, "-m", "unified_ic", "list"], ROOT, folder),
+            }  # fmt: skip
+            if ref is not None:
+                row["ref"] = timed([*cli, "--out", str(folder / f"ref-{index}")], ref, folder)
+            rows.append(row)
+        # each stage's quickest of --repeat runs (the trees alternately)
+        trees = {"current": ROOT, **({"ref": ref} if ref is not None else {})}
+        best: dict[str, dict[str, float]] = {}
+        for index in range(args.repeat):
+            for name, tree in trees.items():
+                out = folder / f"stages-{name}-{index}"
+                out.mkdir()
+                for stage, value in stages(args.scenario, out, tree).items():
+                    best.setdefault(name, {})[stage] = min(
+                        value, best.get(name, {}).get(stage, value)
+                    )
+        parts = best["current"]
+        if ref is not None:
+            results["stage_over_ref"] = {k: parts[k] / best["ref"][k] for k in parts}
     ratios = {
         "run_over_bare": [row["warm"] / row["bare"] for row in rows],
         "first_over_second": [row["cold"] / row["warm"] for row in rows],
+        "help_over_python_numpy": [row["help"] / row["python"] for row in rows],
+        "list_over_python_numpy": [row["list"] / row["python"] for row in rows],
     }
+    if args.ref:
+        ratios[f"run_over_{args.ref}"] = [row["warm"] / row["ref"] for row in rows]
     total = sum(parts.values())
-    fractions = {name: value / total for name, value in parts.items()}
+    results.update(ratios=ratios, stage_fractions={k: v / total for k, v in parts.items()})
     if args.json:
-        print(json.dumps({"ratios": ratios, "stage_fractions": fractions}, indent=2))
+        print(json.dumps(results, indent=2))
         return
     for name, values in ratios.items():
-        print(f"{name:>18}: " + ", ".join(f"{v:.2f}" for v in values))
-    print("stages of one warm run (fractions of it): " + ", ".join(
-        f"{name} {value:.2f}" for name, value in fractions.items()))  # fmt: skip
+        print(f"{name:>24}: " + ", ".join(f"{v:.2f}" for v in values))
+    print("stages of a warm run, each its quickest (fractions of their sum): " + ", ".join(
+        f"{name} {value:.2f}" for name, value in results["stage_fractions"].items()))  # type: ignore[union-attr]  # fmt: skip
+    if "stage_over_ref" in results:
+        print(f"each stage against {args.ref}'s (quickest of each): " + ", ".join(
+            f"{name} {value:.2f}" for name, value in results["stage_over_ref"].items()))  # type: ignore[union-attr]  # fmt: skip
 
 
 if __name__ == "__main__":

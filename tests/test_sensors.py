@@ -47,3 +47,22 @@ def test_noise_is_held_over_its_sample_time_and_seeded():
 def test_bad_sensor_settings_raise(kwargs):
     with pytest.raises(InvalidParameterError):
         WrenchSensor(1e-3, **kwargs)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("delay", [0.002, 0.004])
+def test_the_arm_sensor_lags_the_true_contact_force_by_its_delay_and_no_more(delay):
+    """On the arm in contact the measured normal force matches the simulator's true force of
+    exactly delay / dt samples back best: nothing else in the simulation adds delay."""
+    from unified_ic.scenarios.library import load_scenario
+    from unified_ic.scenarios.runner import run_scenario
+
+    spec = load_scenario(
+        "table_press",
+        [f"sensor.delay={delay}", "duration=5.0", "metrics.contact_window=[4.5, 5.0]"],
+    )
+    log = run_scenario(spec).log
+    measured, true = log["f_contact"][:, 2], log["f_contact_true"][:, 2]
+    assert true.max() > 5.0  # in contact
+    errors = [np.sqrt(np.mean((measured[s:] - true[: len(true) - s]) ** 2)) for s in range(7)]
+    assert int(np.argmin(errors)) == round(delay / spec.dt)

@@ -59,9 +59,8 @@ class ImpedanceController(InteractionController):
 
     def inertia_ratio(self, task_inertia: FloatArray) -> FloatArray:
         r""":math:`\Lambda M_d^{-1}` for the model inertia ``task_inertia``."""
-        if self._inverse_inertia is None:
-            return self._identity.copy()
-        return task_inertia @ self._inverse_inertia
+        ratio = self._ratio(task_inertia)
+        return self._identity.copy() if ratio is None else ratio
 
     def _ratio(self, task_inertia: FloatArray) -> FloatArray | None:
         r""":math:`\Lambda M_d^{-1}` for the laws, ``None`` for :math:`M_d = \Lambda`."""

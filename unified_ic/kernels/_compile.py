@@ -14,6 +14,7 @@ A run's summary names the backend that ran (``kernels_backend``).
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import inspect
 import os
@@ -56,9 +57,17 @@ _KERNELS = Path(__file__).resolve().parent
 
 def _kernels_stamp() -> str:
     """A hash of every kernel module's source: a kernel compiled with another module's
-    kernels inlined is stale when any of them changes, not only its own file."""
+    kernels inlined is stale when any of them changes, not only its own file. (Numba asks
+    for it once per kernel: hashed again only when a file's size or time changes.)"""
+    paths = sorted(_KERNELS.glob("*.py"))
+    return _hash_sources(tuple((str(p), p.stat().st_mtime_ns, p.stat().st_size) for p in paths))
+
+
+@functools.lru_cache(maxsize=4)
+def _hash_sources(files: tuple[tuple[str, int, int], ...]) -> str:
     digest = hashlib.sha256()
-    for path in sorted(_KERNELS.glob("*.py")):
+    for name, _, _ in files:
+        path = Path(name)
         digest.update(path.name.encode() + b"\0" + path.read_bytes())
     return digest.hexdigest()
 
