@@ -23,6 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
+from unified_ic.interrupts import raise_if_requested
+
 __all__ = ["atomic_directory", "atomic_file", "finite_json", "json_text", "output_problem"]
 
 _ATTEMPTS = 100
@@ -124,6 +126,7 @@ def atomic_directory(target: Path) -> Iterator[Path]:
     staging = _unique(home, f".{target.name}.partial-", "", lambda p: p.mkdir(0o777))
     try:
         yield staging
+        raise_if_requested()
         if target.is_dir():
             for item in staging.iterdir():
                 destination = target / item.name
@@ -156,6 +159,7 @@ def atomic_file(target: Path) -> Iterator[Path]:
     temporary = _unique(home, f".{target.stem}.partial-", target.suffix, _create_file)
     try:
         yield temporary
+        raise_if_requested()
         if target.exists():
             os.chmod(temporary, stat.S_IMODE(os.stat(target).st_mode))
         created = _make_parents(target.parent)

@@ -113,7 +113,7 @@ def _deviation_axes(ax: Axes, title: str, ylabel: str) -> None:
     ax.set_ylabel(ylabel)
     ax.set_title(title, fontsize=10)
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8, loc="best")
+    ax.legend(fontsize=8, loc="upper right")  # "best" is slow on long logs
 
 
 def _plot_group(

@@ -40,8 +40,8 @@ def plot_response(run: CaseStudyRun, path: Path) -> None:
     for ax in axes:
         shade_admittance(ax, log.t, log.mode)
         ax.grid(True, alpha=0.3)
-    axes[0].legend(fontsize=8)
-    axes[2].legend(fontsize=8)
+    axes[0].legend(fontsize=8, loc="lower right")  # "best" is slow on long logs
+    axes[2].legend(fontsize=8, loc="upper right")
     status = "diverged" if log.diverged else ("stable" if run.metrics()["stable"] else "unsettled")
     axes[0].set_title(f"{run.kind}: {status} (admittance samples shaded)", fontsize=10)
     fig.tight_layout()

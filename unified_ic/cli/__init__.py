@@ -2,17 +2,14 @@
 
 from __future__ import annotations
 
-import signal
 import sys
-import threading
-from collections.abc import Iterator, Sequence
-from contextlib import contextmanager
-from types import FrameType
+from collections.abc import Sequence
 
 from unified_ic import __version__
 from unified_ic.cli import casestudy_commands, compare, scenario_commands, viewing
 from unified_ic.cli.arguments import OneLineParser
 from unified_ic.exceptions import UnifiedICError
+from unified_ic.interrupts import Terminated, handling_stops, raise_if_requested
 
 __all__ = ["build_parser", "main"]
 
@@ -42,40 +39,12 @@ def _one_line(text: str) -> str:
     return " ".join(text.split())
 
 
-class _Terminated(BaseException):
-    """SIGTERM (``kill``, ``timeout``, a cancelled CI job), raised like Ctrl-C so that the
-    staged outputs are removed on the way out."""
-
-
-def _raise_terminated(signum: int, frame: FrameType | None) -> None:
-    raise _Terminated
-
-
-@contextmanager
-def _terminate_cleanly() -> Iterator[None]:
-    """SIGTERM unwinds the command (and runs its clean-ups) while the block runs.
-
-    Left as it is from another thread than the main one (only that one can set handlers), when
-    SIGTERM is ignored (the parent asked for that), or when its handler is not Python's."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = signal.getsignal(signal.SIGTERM)
-    if previous is signal.SIG_IGN or previous is None:
-        yield
-        return
-    signal.signal(signal.SIGTERM, _raise_terminated)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit status (2 for bad input, also from argparse; 130 when
     interrupted, 143 when terminated; no half-written output is left behind either way)."""
-    with _terminate_cleanly():
-        return _main(argv)
+    with handling_stops():
+        status = _main(argv)
+    return status
 
 
 def _main(argv: Sequence[str] | None) -> int:
@@ -84,7 +53,9 @@ def _main(argv: Sequence[str] | None) -> int:
     try:
         args = parser.parse_args(argv)
         prog = args.prog
-        return int(args.handler(args))
+        status = int(args.handler(args))
+        raise_if_requested()  # a stop whose raise was swallowed (see unified_ic.interrupts)
+        return status
     except SystemExit as exit_:
         code = exit_.code
         return code if isinstance(code, int) else (0 if code is None else 1)
@@ -104,6 +75,6 @@ def _main(argv: Sequence[str] | None) -> int:
     except KeyboardInterrupt:
         sys.stderr.write(f"{prog}: interrupted\n")
         return 130
-    except _Terminated:
+    except Terminated:
         sys.stderr.write(f"{prog}: terminated\n")
         return 143

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any, NoReturn
 
 import numpy as np
 
+from unified_ic import interrupts
 from unified_ic.cli.arguments import fail
 from unified_ic.cli.output import output_target
 from unified_ic.exceptions import UnifiedICError
@@ -152,9 +153,11 @@ def _replay(args: argparse.Namespace) -> int:
                 print(f"wrote {args.html} ({frames} frames)")
                 return 0
             print(f"replaying {frames} frames at {viewer.url()}; Ctrl-C to stop", flush=True)
-            with contextlib.suppress(KeyboardInterrupt):
+            try:
                 while True:
                     time.sleep(1.0)
+            except KeyboardInterrupt:  # the normal end of a live replay
+                interrupts.acknowledge()
     return 0
 
 
