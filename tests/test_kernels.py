@@ -192,6 +192,24 @@ def test_trapezoid_step_solves_the_trapezoidal_rule(rng, positive_definite):
 ANGLES = [1e-12, 1e-6, 0.99e-4, 1.01e-4, 0.3, 2.0, 3.0, np.pi - 1.01e-3, np.pi - 0.99e-3]
 
 
+def test_anchor_drift_is_the_reference_motion_over_one_sample(rng):
+    """x_0 moves by v dt + a dt^2 / 2 and dx_d = v + a dt + de_d: the anchor's drift is the
+    exact second-order motion (a constant acceleration is integrated without error)."""
+    dt = 1e-3
+    velocity, acceleration, rate = (rng.normal(size=6) for _ in range(3))
+    for kernel in _both_backends(kernels.anchor_drift):
+        drift, next_velocity, moving = kernel(velocity, acceleration, rate, dt)
+        assert moving
+        np.testing.assert_allclose(drift, velocity * dt + 0.5 * acceleration * dt**2, rtol=1e-14)
+        np.testing.assert_allclose(next_velocity, velocity + acceleration * dt + rate, rtol=1e-14)
+        # x_0 at rest: no drift, and dx_d is de_d exactly
+        drift, next_velocity, moving = kernel(np.zeros(6), np.zeros(6), rate, dt)
+        assert not moving and not drift.any()
+        np.testing.assert_array_equal(next_velocity, rate)
+        _, _, moving = kernel(np.zeros(6), np.eye(6)[2], rate, dt)  # accelerating from rest
+        assert moving
+
+
 @pytest.mark.parametrize("angle", ANGLES)
 def test_pose_difference_and_retract_match_pinocchio_log3_and_exp3(rng, angle):
     for _ in range(20):
@@ -341,6 +359,7 @@ def _shape_cases():
             kernels.reset_admittance_state, (v6, v6, v6, v6, np.zeros(3), m6, m6),
         ),
         "trapezoid_step": (kernels.trapezoid_step, (m6, m6, m6, v6, v6, np.zeros(3), 1e-3)),
+        "anchor_drift": (kernels.anchor_drift, (v6, np.zeros(3), v6, 1e-3)),
         "pose_difference": (kernels.pose_difference, (pose, np.zeros((3, 3)))),
         "pose_retract": (kernels.pose_retract, (pose, np.zeros(3))),
         "admittance_pose_step": (

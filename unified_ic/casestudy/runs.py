@@ -25,10 +25,9 @@ from unified_ic.controllers import (
 )
 from unified_ic.exceptions import UnknownNameError
 from unified_ic.gains import PositionLoopGains, TargetImpedance
-from unified_ic.plants import MassSpringPlant, Plant, WrenchSensor, propagate_linear
+from unified_ic.plants import MassSpringPlant, WrenchSensor, propagate_linear
 from unified_ic.references import StepReference
 from unified_ic.simulation import SimulationLog, simulate
-from unified_ic.task import WrenchMeasurement
 from unified_ic.validation import FloatArray, check_fraction, check_positive
 
 __all__ = [
@@ -218,7 +217,7 @@ def run_step_response(
     x0: float = 1.0,
     ideal_sensor: bool = False,
     schedule: DutyCycleSchedule | None = None,
-    progress: Callable[[], object] | None = None,
+    progress: Callable[[int], object] | None = None,
 ) -> CaseStudyRun:
     """The case-study experiment: :math:`x_0` steps from 0 to ``x0`` [m] at t = 0.
 
@@ -234,7 +233,8 @@ def run_step_response(
         x0: Final virtual equilibrium [m].
         ideal_sensor: No delay and no noise (and the exact force rate).
         schedule: Overrides the hybrid's schedule.
-        progress: Called after every simulated sample (e.g. to update a progress bar).
+        progress: Told the number of samples simulated since its last call, now and then
+            (e.g. a progress bar's ``update``).
     """
     check_positive("duration", duration)
     controller = build_controller(
@@ -242,12 +242,13 @@ def run_step_response(
     )
     plant = build_plant(params, stiffness, seed=seed, substeps=substeps, ideal_sensor=ideal_sensor)
     log = simulate(
-        plant if progress is None else _ReportingPlant(plant, progress),
+        plant,
         controller,
         StepReference(0.0, x0),
         duration,
         model_inertia=np.array([[params.m_hat]]),
         divergence_bound=1e3 * max(abs(x0), 1.0),
+        progress=progress,
     )
     full_times = np.arange(round(duration / params.dt) + 1) * params.dt
     x_ref_full = ideal_response(params, stiffness, full_times, x0)
@@ -263,30 +264,3 @@ def run_step_response(
         "seed": seed,
     }
     return CaseStudyRun(kind, log, x_ref_full[: len(log.t)], x_ref_final, settings)
-
-
-class _ReportingPlant(Plant):
-    """``plant`` unchanged, calling ``on_step()`` after each of its steps."""
-
-    def __init__(self, plant: MassSpringPlant, on_step: Callable[[], object]) -> None:
-        self.plant = plant
-        self.dt = plant.dt
-        self.external_wrench = plant.external_wrench
-        self._on_step = on_step
-
-    @property
-    def time(self) -> float:
-        return self.plant.time
-
-    def reset(self) -> None:
-        self.plant.reset()
-
-    def step(self, command: FloatArray) -> None:
-        self.plant.step(command)
-        self._on_step()
-
-    def read_state(self) -> tuple[FloatArray, FloatArray]:
-        return self.plant.read_state()
-
-    def read_sensor(self) -> WrenchMeasurement:
-        return self.plant.read_sensor()

@@ -7,6 +7,7 @@ import scipy.linalg
 
 from unified_ic.exceptions import DimensionError
 from unified_ic.gains import TargetImpedance
+from unified_ic.kernels import anchor_drift as _anchor_drift
 from unified_ic.kernels import trapezoid_step as _trapezoid_step
 from unified_ic.spaces import EuclideanSpace, TaskSpace
 from unified_ic.task import TaskReference
@@ -78,10 +79,6 @@ class AdmittanceFilter:
             self._transition = self._input = None
         quarter = 0.25 * self.dt * self.dt
         self._trapezoid = 0.5 * self.dt * target.damping + quarter * target.stiffness
-        # sample-period factors as 0-d arrays: the same products as with Python floats,
-        # without converting one every sample
-        self._dt = np.array(self.dt)
-        self._half_dt_squared = np.array(0.5 * self.dt * self.dt)
         self._position: FloatArray = np.zeros(d)
         self._velocity: FloatArray = np.zeros(d)
 
@@ -146,13 +143,8 @@ class AdmittanceFilter:
                 wrench_ext,
                 self.dt,
             )
-        velocity, acceleration = reference.velocity, reference.acceleration
-        # any() of the lists: a tenth of the cost of ndarray.any() on 6 values
-        if any(velocity.tolist()) or any(acceleration.tolist()):
-            drift = velocity * self._dt + self._half_dt_squared * acceleration
-            anchor = self.space.retract(reference.position, drift)
-            self._position = self.space.retract(anchor, error)
-            self._velocity = velocity + acceleration * self._dt + error_rate
-        else:  # x_0 at rest: no drift, and dx_d = dx_0 + ddx_0 dt + de_d = de_d
-            self._position = self.space.retract(reference.position, error)
-            self._velocity = error_rate
+        drift, self._velocity, moving = _anchor_drift(
+            reference.velocity, reference.acceleration, error_rate, self.dt
+        )
+        anchor = self.space.retract(reference.position, drift) if moving else reference.position
+        self._position = self.space.retract(anchor, error)

@@ -53,6 +53,7 @@ from unified_ic.kernels.arm import (
     task_inertia_terms_into,
 )
 from unified_ic.kernels.laws import (
+    anchor_drift,
     error_acceleration,
     impedance_force,
     impedance_force_rate,
@@ -79,6 +80,7 @@ __all__ = [
     "admittance_pose_sample",
     "admittance_pose_sample_into",
     "admittance_pose_step",
+    "anchor_drift",
     "arm_torque",
     "arm_torque_into",
     "error_acceleration",

@@ -1,8 +1,8 @@
 r"""The laws of the paper, the one source of each: impedance (3) and its rate, the model's
 error acceleration, the position loop (4), the reset map (11), and the admittance filter's
-trapezoidal step (6). :mod:`unified_ic.controllers.laws` (the NumPy callers and the
-stability analysis) and the arm's one-call samples (:mod:`unified_ic.kernels.pose`) call
-these."""
+trapezoidal step (6) with the motion of its anchor. :mod:`unified_ic.controllers.laws` (the
+NumPy callers and the stability analysis) and the arm's one-call samples
+(:mod:`unified_ic.kernels.pose`) call these."""
 
 from __future__ import annotations
 
@@ -15,6 +15,7 @@ from unified_ic.kernels.linalg import _cholesky, _square, _vectors
 from unified_ic.validation import FloatArray
 
 __all__ = [
+    "anchor_drift",
     "error_acceleration",
     "impedance_force",
     "impedance_force_rate",
@@ -277,3 +278,39 @@ def trapezoid_step(
     for i in range(size):
         new_error[i] = error[i] + half * (error_rate[i] + rate[i])
     return new_error, rate
+
+
+@_compile
+def anchor_drift(
+    reference_velocity: FloatArray,
+    reference_acceleration: FloatArray,
+    error_rate: FloatArray,
+    dt: float,
+) -> tuple[FloatArray, FloatArray, bool]:
+    r"""How the admittance filter's anchor :math:`x_0` moves over one sample, for placing
+    :math:`x_d` again after the filter's step (the filter integrates its error
+    :math:`e_d = x_d \ominus x_0`, so :math:`x_d` follows :math:`x_0`'s motion):
+
+    :math:`x_0^+ = x_0 \oplus \text{drift}` with
+    :math:`\text{drift} = \dot x_0 \Delta t + \ddot x_0 \Delta t^2 / 2`, then
+    :math:`x_d^+ = x_0^+ \oplus e_d^+` and
+    :math:`\dot x_d^+ = \dot x_0 + \ddot x_0 \Delta t + \dot e_d^+`.
+
+    Returns (drift, :math:`\dot x_d^+`, moving); ``moving`` is False when :math:`x_0` is at
+    rest (zero velocity and acceleration): the drift is zero and the caller may skip its
+    retraction. ``error_rate`` is :math:`\dot e_d^+`. The space's :math:`\oplus` is the
+    caller's (the filter's space, :func:`~unified_ic.kernels.pose_retract` on the pose)."""
+    size = error_rate.size
+    if reference_velocity.shape != (size,) or reference_acceleration.shape != (size,):
+        raise ValueError("anchor_drift: expected (d,) velocities and accelerations")
+    moving = False
+    for i in range(size):
+        if reference_velocity[i] != 0.0 or reference_acceleration[i] != 0.0:
+            moving = True
+    drift = np.empty(size)
+    velocity = np.empty(size)
+    half_dt_squared = 0.5 * dt * dt
+    for i in range(size):
+        drift[i] = reference_velocity[i] * dt + half_dt_squared * reference_acceleration[i]
+        velocity[i] = reference_velocity[i] + reference_acceleration[i] * dt + error_rate[i]
+    return drift, velocity, moving

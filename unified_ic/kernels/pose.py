@@ -7,6 +7,7 @@ import numpy as np
 
 from unified_ic.kernels._compile import compiled as _compile
 from unified_ic.kernels.laws import (
+    anchor_drift,
     error_acceleration,
     impedance_force,
     impedance_force_rate,
@@ -56,10 +57,8 @@ def admittance_pose_step(
        (:func:`position_loop_force` with :math:`K_p = \omega^2 \Lambda`,
        :math:`K_v = 2\zeta\omega\Lambda`);
     3. the filter's trapezoidal step (:func:`trapezoid_step`), then :math:`x_d` placed again
-       relative to where :math:`x_0` will be after the sample,
-       :math:`x_0 \oplus (\dot x_0 \Delta t + \ddot x_0 \Delta t^2/2)`, with
-       :math:`\dot x_d = \dot x_0 + \ddot x_0 \Delta t + \dot e_d^+`
-       (:meth:`~unified_ic.controllers.admittance_filter.AdmittanceFilter.advance`).
+       relative to where :math:`x_0` will be after the sample (:func:`anchor_drift`, as
+       :meth:`~unified_ic.controllers.admittance_filter.AdmittanceFilter.advance` does).
 
     Returns :math:`F`, the force of this sample; the filter's next state is written into
     ``filter_position`` and ``filter_velocity`` (read first: they are the present state).
@@ -80,18 +79,14 @@ def admittance_pose_step(
     new_error, new_rate = trapezoid_step(
         task_inertia, trapezoid, stiffness, desired, desired_rate, wrench, dt
     )
-    moving = False
-    for i in range(size):
-        if reference_velocity[i] != 0.0 or reference_acceleration[i] != 0.0:
-            moving = True
-    if not moving:  # x_0 at rest: no drift, and dx_d = de_d
+    drift, next_velocity, moving = anchor_drift(
+        reference_velocity, reference_acceleration, new_rate, dt
+    )
+    if moving:
+        filter_position[:] = pose_retract(pose_retract(reference_position, drift), new_error)
+    else:
         filter_position[:] = pose_retract(reference_position, new_error)
-        filter_velocity[:] = new_rate
-        return force
-    drift = reference_velocity * dt + (0.5 * dt * dt) * reference_acceleration
-    anchor = pose_retract(reference_position, drift)
-    filter_position[:] = pose_retract(anchor, new_error)
-    filter_velocity[:] = reference_velocity + reference_acceleration * dt + new_rate
+    filter_velocity[:] = next_velocity
     return force
 
 

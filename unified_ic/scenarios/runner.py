@@ -16,6 +16,7 @@ from unified_ic.kernels import pose_difference
 from unified_ic.scenarios.build import ScenarioSetup, build_scenario
 from unified_ic.scenarios.metrics import summarize
 from unified_ic.scenarios.spec import ScenarioSpec
+from unified_ic.simulation import Stop, closed_loop
 
 __all__ = ["DIVERGENCE_ERROR_M", "ScenarioResult", "run_scenario"]
 
@@ -101,7 +102,6 @@ def run_scenario(
         _warm_up(setup, spec.dt, steps)
     world.reset()
     controller.reset()
-    count, diverged = steps, False
     # local views: one array write per field and sample, no dictionary lookups
     q_log, dq_log, tau_log, raw_log = log["q"], log["dq"], log["tau"], log["tau_raw"]
     x_log, x0_log, wrench_log = log["x_ee"], log["x0"], log["wrench_measured"]
@@ -109,47 +109,42 @@ def run_scenario(
     n_log, mode_log, switched_log = log["n"], log["mode"], log["switched"]
     saturated_log = log["saturated"]
     rotations = np.zeros((steps, 3, 3))
-    bar = tqdm(total=steps, disable=not progress, unit="step", mininterval=0.5, leave=False)
-    start = time.perf_counter()
-    # tiny matrices: BLAS threads only cost. A diverging run overflows on its way out; it is
-    # detected below and reported, so NumPy's floating-point warnings would only be noise.
-    with threadpool_limits(limits=1, user_api="blas"), np.errstate(all="ignore"):
-        for k in range(steps):
-            t = k * spec.dt
-            q, v = world.read_state()
-            reference = motion(t)
-            measurement = world.read_sensor()
-            sample = controller.sample(t, q, v, reference, measurement)
-            torque, dynamics = sample.torque, sample.dynamics
-            assert dynamics.rotation is not None
-            target = reference.position[:, 3]
-            q_log[k], dq_log[k] = q, v
-            tau_log[k], raw_log[k] = torque, sample.raw_torque
-            x_log[k], x0_log[k], rotations[k] = dynamics.position, target, dynamics.rotation
-            wrench_log[k] = measurement.wrench
-            true_log[k], depth_log[k] = world.probe_contact()
-            n_log[k], mode_log[k] = sample.duty_cycle, sample.mode
-            switched_log[k], saturated_log[k] = sample.switched, sample.saturated
-            if estimator is not None:
-                k_log[k] = estimator.estimate(t)
-            if observer is not None:
-                observer(q, target, measurement.wrench[:3], int(sample.mode))
-            # on lists: a fraction of the cost of numpy on arrays this small
-            error = math.dist(dynamics.position.tolist(), target.tolist())
-            speeds = zip(v.tolist(), velocity_limit, strict=True)
-            if (
-                not math.isfinite(sum(torque.tolist()))  # a nan or inf anywhere: not finite
-                or error > DIVERGENCE_ERROR_M
-                or any([abs(speed) > limit for speed, limit in speeds])
-            ):
-                count, diverged = k + 1, True
-                break
-            if k + 1 < steps:
-                world.step(torque)
-            if k % 200 == 0:
-                bar.update(min(200, steps - bar.n))
-    wall = time.perf_counter() - start
-    bar.close()
+
+    def one_sample(k: int, t: float) -> np.ndarray | Stop:
+        q, v = world.read_state()
+        reference = motion(t)
+        measurement = world.read_sensor()
+        sample = controller.sample(t, q, v, reference, measurement)
+        torque, dynamics = sample.torque, sample.dynamics
+        assert dynamics.rotation is not None
+        target = reference.position[:, 3]
+        q_log[k], dq_log[k] = q, v
+        tau_log[k], raw_log[k] = torque, sample.raw_torque
+        x_log[k], x0_log[k], rotations[k] = dynamics.position, target, dynamics.rotation
+        wrench_log[k] = measurement.wrench
+        true_log[k], depth_log[k] = world.probe_contact()
+        n_log[k], mode_log[k] = sample.duty_cycle, sample.mode
+        switched_log[k], saturated_log[k] = sample.switched, sample.saturated
+        if estimator is not None:
+            k_log[k] = estimator.estimate(t)
+        if observer is not None:
+            observer(q, target, measurement.wrench[:3], int(sample.mode))
+        # on lists: a fraction of the cost of numpy on arrays this small
+        error = math.dist(dynamics.position.tolist(), target.tolist())
+        speeds = zip(v.tolist(), velocity_limit, strict=True)
+        if (
+            not math.isfinite(sum(torque.tolist()))  # a nan or inf anywhere: not finite
+            or error > DIVERGENCE_ERROR_M
+            or any([abs(speed) > limit for speed, limit in speeds])
+        ):
+            return Stop(logged=True)
+        return torque
+
+    with tqdm(total=steps, disable=not progress, unit="step", mininterval=0.5, leave=False) as bar:
+        start = time.perf_counter()
+        count, stopped_at = closed_loop(steps, spec.dt, one_sample, world.step, progress=bar.update)
+        wall = time.perf_counter() - start
+    diverged = stopped_at is not None
     log["f_contact"] = log["wrench_measured"][:, :3].copy()
     if estimator is None:
         log["k_estimate"][:] = np.nan
