@@ -86,10 +86,10 @@ def step_latencies(kind: str, samples: int = 5000) -> dict[str, float]:
         world._update_surface()
         pybullet.setJointMotorControlArray(
             world.body, world.arm_indices, pybullet.TORQUE_CONTROL, forces=applied,
-            physicsClientId=world._client,
+            physicsClientId=world.client,
         )  # fmt: skip
         start = time.perf_counter()
-        pybullet.stepSimulation(physicsClientId=world._client)
+        pybullet.stepSimulation(physicsClientId=world.client)
         physics.append(time.perf_counter() - start)
         world._samples += 1
         start = time.perf_counter()

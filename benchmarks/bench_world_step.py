@@ -50,7 +50,7 @@ def time_wrapper(world: ArmTableWorld, torque: np.ndarray) -> float:
 
 
 def time_bare(world: ArmTableWorld, torque: np.ndarray) -> float:
-    body, client, joints = world.body, world._client, world.arm_indices
+    body, client, joints = world.body, world.client, world.arm_indices
     forces = torque.tolist()
     start = time.perf_counter()
     for _ in range(STEPS):
@@ -77,7 +77,7 @@ def main() -> None:
             bare = min(bare, time_bare(world, torque))
             wrapped = min(wrapped, time_wrapper(world, torque))
         contacts = len(
-            pybullet.getContactPoints(world.body, world.table_body, physicsClientId=world._client)
+            pybullet.getContactPoints(world.body, world.table_body, physicsClientId=world.client)
         )
         results[label] = {
             "bare_step_us": bare * 1e6,

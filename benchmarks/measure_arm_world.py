@@ -35,11 +35,11 @@ def main() -> None:
     for _ in range(20):
         q = robot.lower_limits + (robot.upper_limits - robot.lower_limits) * rng.uniform(size=7)
         bullet_mass = np.array(
-            pybullet.calculateMassMatrix(world.body, q.tolist(), physicsClientId=world._client)
+            pybullet.calculateMassMatrix(world.body, q.tolist(), physicsClientId=world.client)
         )
         bullet_gravity = np.array(
             pybullet.calculateInverseDynamics(world.body, q.tolist(), [0.0] * 7, [0.0] * 7,
-                                              physicsClientId=world._client)
+                                              physicsClientId=world.client)
         )  # fmt: skip
         mass = pin.crba(robot.model, data, q)
         mass = np.triu(mass) + np.triu(mass, 1).T
@@ -51,7 +51,7 @@ def main() -> None:
         v, torque = rng.normal(size=7), 5.0 * rng.normal(size=7)
         for index, (angle, rate) in enumerate(zip(q, v, strict=True)):
             pybullet.resetJointState(world.body, world.arm_indices[index], angle, rate,
-                                     physicsClientId=world._client)  # fmt: skip
+                                     physicsClientId=world.client)  # fmt: skip
         world._read(stepped=False)
         world.step(torque)
         expected = pin.aba(robot.model, data, q, v, torque)

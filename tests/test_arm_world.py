@@ -35,7 +35,7 @@ def test_mass_matrix_and_gravity_agree_with_pinocchio(panda, free_world, rng):
         q = panda.lower_limits + (panda.upper_limits - panda.lower_limits) * rng.uniform(size=7)
         bullet_mass = np.array(
             pybullet.calculateMassMatrix(
-                free_world.body, q.tolist(), physicsClientId=free_world._client
+                free_world.body, q.tolist(), physicsClientId=free_world.client
             )
         )
         bullet_gravity = np.array(
@@ -44,7 +44,7 @@ def test_mass_matrix_and_gravity_agree_with_pinocchio(panda, free_world, rng):
                 q.tolist(),
                 [0.0] * 7,
                 [0.0] * 7,
-                physicsClientId=free_world._client,
+                physicsClientId=free_world.client,
             )
         )
         mass = pin.crba(panda.model, data, q)
@@ -60,7 +60,7 @@ def test_one_step_without_friction_matches_aba(panda, free_world, rng):
         v = rng.normal(size=7)
         for index, (angle, rate) in enumerate(zip(q, v, strict=True)):
             pybullet.resetJointState(free_world.body, free_world.arm_indices[index], angle, rate,
-                                     physicsClientId=free_world._client)  # fmt: skip
+                                     physicsClientId=free_world.client)  # fmt: skip
         free_world._read(stepped=False)
         torque = 5.0 * rng.normal(size=7)
         free_world.step(torque)

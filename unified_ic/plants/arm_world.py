@@ -30,6 +30,7 @@ from unified_ic.exceptions import DimensionError, InvalidParameterError, Unified
 from unified_ic.models.robot import RobotModel
 from unified_ic.plants import contacts
 from unified_ic.plants._pybullet import pybullet
+from unified_ic.plants.arm_body import load_arm, wrist_wrench
 from unified_ic.plants.base import Plant
 from unified_ic.plants.sensors import WrenchSensor
 from unified_ic.plants.table import Table
@@ -124,45 +125,19 @@ class ArmTableWorld(Plant):
         pybullet.setPhysicsEngineParameter(
             solverResidualThreshold=solver_residual, contactSlop=0.0, physicsClientId=client
         )
-        self.body = pybullet.loadURDF(
-            str(self.robot.urdf_path), useFixedBase=True,
-            flags=pybullet.URDF_USE_INERTIA_FROM_FILE, physicsClientId=client,
-        )  # fmt: skip
-        joints: dict[str, int] = {}
-        links: dict[str, int] = {}
-        for index in range(pybullet.getNumJoints(self.body, physicsClientId=client)):
-            info = pybullet.getJointInfo(self.body, index, physicsClientId=client)
-            joints[info[1].decode()] = index
-            links[info[12].decode()] = index
-        self.arm_indices = [joints[name] for name in self.settings.arm_joints]
-        self.tool_link = links[self.settings.tool.name]
+        self.body, self.arm_indices, self.tool_link = load_arm(
+            client, self.robot, coulomb=self.coulomb, payload_mass=self.payload_mass
+        )
         self._queried_joints = [*self.arm_indices, self.tool_link]
-        for link in range(-1, len(joints)):
-            pybullet.changeDynamics(
-                self.body, link, linearDamping=0.0, angularDamping=0.0, jointDamping=0.0,
-                physicsClientId=client,
-            )  # fmt: skip
-        # the probe does not alter the surface's friction (PyBullet multiplies coefficients)
-        pybullet.changeDynamics(
-            self.body, self.tool_link, lateralFriction=1.0, physicsClientId=client
-        )
-        if self.payload_mass > 0.0:
-            pybullet.changeDynamics(
-                self.body, self.tool_link, mass=self.settings.tool.mass + self.payload_mass,
-                physicsClientId=client,
-            )  # fmt: skip
-        pybullet.setJointMotorControlArray(
-            self.body, self.arm_indices, pybullet.VELOCITY_CONTROL,
-            targetVelocities=[0.0] * len(self.arm_indices), forces=list(self.coulomb),
-            physicsClientId=client,
-        )  # fmt: skip
-        pybullet.enableJointForceTorqueSensor(
-            self.body, self.tool_link, True, physicsClientId=client
-        )
         self.table_body = -1 if self.table is None else contacts.table_body(client, self.table)
         self._surface: tuple[float, float, float] | None = None
         self._tool_center: tuple[float, float, float] = (0.0, 0.0, 0.0)
         self._tool_weight = self.settings.tool.mass * GRAVITY  # its z component [N], a float
+
+    @property
+    def client(self) -> int:
+        """PyBullet's physics client of this world (for queries beyond this interface)."""
+        return self._client
 
     # -- Plant interface ---------------------------------------------------------------
     @property
@@ -243,8 +218,7 @@ class ArmTableWorld(Plant):
         if self.table is None:
             return np.zeros(3), 0.0
         force = contacts.probe_force(self._client, self.body, self.table_body, self.tool_link)
-        depth = self.table.height + self.settings.tool.radius - self._tool_center[2]
-        return force, max(0.0, depth)
+        return force, self._depth(self._tool_center[2])
 
     def other_contacts(self) -> int:
         """Contact points between the table and robot links other than the probe."""
@@ -254,10 +228,11 @@ class ArmTableWorld(Plant):
 
     def penetration(self) -> float:
         """Depth [m] of the probe in the surface (0 when not touching)."""
-        if self.table is None:
-            return 0.0
-        center = self.tool_pose()[0]
-        return max(0.0, self.table.height + self.settings.tool.radius - float(center[2]))
+        return 0.0 if self.table is None else self._depth(float(self.tool_pose()[0][2]))
+
+    def _depth(self, center_height: float) -> float:
+        assert self.table is not None
+        return max(0.0, self.table.height + self.settings.tool.radius - center_height)
 
     # -- internals ---------------------------------------------------------------------
     def _update_surface(self) -> None:
@@ -298,24 +273,8 @@ class ArmTableWorld(Plant):
     ) -> None:
         """The wrist sensor's sample from the mount's ``reaction`` (probe frame) and the probe's
         ``orientation`` (quaternion): tared, in the world frame, through the sensor model."""
-        if stepped:
-            # the mount's reaction is the hand's wrench on the probe (probe frame, at its
-            # centre); the environment's wrench balances it and the probe's weight at rest
-            r = pybullet.getMatrixFromQuaternion(orientation)  # row-major, world from probe
-            fx, fy, fz, mx, my, mz = reaction
-            weight = self._tool_weight
-            wrench = np.array(  # -R f - m g and -R m, in plain floats (faster than numpy here)
-                [
-                    -(r[0] * fx + r[1] * fy + r[2] * fz),
-                    -(r[3] * fx + r[4] * fy + r[5] * fz),
-                    -(r[6] * fx + r[7] * fy + r[8] * fz) - weight,
-                    -(r[0] * mx + r[1] * my + r[2] * mz),
-                    -(r[3] * mx + r[4] * my + r[5] * mz),
-                    -(r[6] * mx + r[7] * my + r[8] * mz),
-                ]
-            )
-        else:  # PyBullet reports reactions only after a step: the sensor reads 0 before
-            wrench = np.zeros(6)
+        # PyBullet reports reactions only after a step: the sensor reads 0 before
+        wrench = wrist_wrench(reaction, orientation, self._tool_weight) if stepped else np.zeros(6)
         self._tared_wrench = wrench
         self._measurement = self.sensor.measure(wrench)
 
