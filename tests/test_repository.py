@@ -141,6 +141,22 @@ def test_the_readme_python_example_runs_and_presses_with_the_force_hookes_law_pr
     assert force == pytest.approx(5e4 * depth, rel=0.05)
 
 
+def test_the_extending_guide_s_law_registers_and_runs(tmp_path):
+    """docs/extending.md's example, run as pasted: a new kind from one registration, its own
+    setting parsed from the override, run stable on table_press and named in the summary."""
+    import subprocess
+    import sys
+
+    guide = (ROOT / "docs" / "extending.md").read_text()
+    (example,) = re.findall(r"```python\n(.+?)\n```", guide, re.S)
+    result = subprocess.run(
+        [sys.executable, "-c", example], capture_output=True, text=True, cwd=tmp_path,
+        timeout=300,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.split() == ["damped", "True"]
+
+
 @pytest.mark.parametrize(
     "module", ["kinds", "keys", "schema", "spec", "library", "metrics", "motion"]
 )
