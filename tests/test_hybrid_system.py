@@ -166,3 +166,19 @@ def test_uncertain_model_enters_the_impedance_phase():
         environment_stiffness=300.0,
     )
     np.testing.assert_allclose(system.A_i, [[0, 1], [-0.8 / 0.8 * 400 / 1.0, -12.0 / 1.0]])
+
+
+def test_plant_damping_enters_both_phases_as_viscous_friction():
+    """m e'' = F + F_ext - c_v e': c_v adds -c_v / m to the velocity column of each phase
+    and nothing else (the laws do not see it)."""
+    args = dict(
+        plant_inertia=1.5, target=TargetImpedance(1.5, 20.0, 100.0),
+        position_gains=PositionLoopGains(1e5, 600.0), environment_stiffness=3e3,
+    )  # fmt: skip
+    bare = LinearHybridSystem.create(**args)
+    damped = LinearHybridSystem.create(**args, plant_damping=0.9)
+    np.testing.assert_allclose(damped.A_i - bare.A_i, [[0, 0], [0, -0.9 / 1.5]], atol=1e-12)
+    difference = np.zeros((4, 4))
+    difference[1, 1] = -0.9 / 1.5
+    np.testing.assert_allclose(damped.A_a - bare.A_a, difference, atol=1e-9)
+    np.testing.assert_array_equal(damped.S_ai, bare.S_ai)

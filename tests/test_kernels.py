@@ -360,6 +360,7 @@ def _shape_cases():
         ),
         "trapezoid_step": (kernels.trapezoid_step, (m6, m6, m6, v6, v6, np.zeros(3), 1e-3)),
         "anchor_drift": (kernels.anchor_drift, (v6, np.zeros(3), v6, 1e-3)),
+        "target_acceleration": (kernels.target_acceleration, (v6, v6, np.zeros(3), m6, m6, m6)),
         "pose_difference": (kernels.pose_difference, (pose, np.zeros((3, 3)))),
         "pose_retract": (kernels.pose_retract, (pose, np.zeros(3))),
         "admittance_pose_step": (
@@ -627,3 +628,24 @@ def test_an_empty_cache_is_seen_as_cold_until_a_kernel_compiles(tmp_path):
         for _ in range(2)
     ]
     assert outputs == [["True", "False", "True"], ["False", "True", "True"]]
+
+
+def test_the_trapezoid_step_integrates_the_target_impedance_s_ode(rng):
+    """The filter's discretization (6) is the trapezoidal rule on the target's ODE (2):
+    de+ - de = dt/2 (a(e, de) + a(e+, de+)) with a = target_acceleration, and the same for e."""
+    dt, size = 1e-3, 6
+    inertia, damping, stiffness = spd(rng, size), spd(rng, size), spd(rng, size)
+    error, rate, wrench = (rng.normal(size=size) for _ in range(3))
+    trapezoid = 0.5 * dt * damping + 0.25 * dt * dt * stiffness
+    new_error, new_rate = kernels.trapezoid_step(
+        inertia, trapezoid, stiffness, error, rate, wrench, dt
+    )
+    inverse = np.linalg.inv(inertia)
+    for kernel in _both_backends(kernels.target_acceleration):
+        before = kernel(error, rate, wrench, inverse, damping, stiffness)
+        after = kernel(new_error, new_rate, wrench, inverse, damping, stiffness)
+        np.testing.assert_allclose(new_rate - rate, 0.5 * dt * (before + after), atol=1e-12)
+        np.testing.assert_allclose(new_error - error, 0.5 * dt * (rate + new_rate), atol=1e-15)
+        np.testing.assert_allclose(
+            before, inverse @ (wrench - damping @ rate - stiffness @ error), rtol=1e-12
+        )

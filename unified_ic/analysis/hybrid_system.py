@@ -22,12 +22,16 @@ negative real axis.
 Everything is written for a task space of any dimension ``d`` with matrix gains. The plant
 inertia :math:`m` and the controller's model :math:`\Lambda` (the paper's :math:`\hat m`) may
 differ; the paper's nominal analysis has them equal, and then :math:`A_i`, :math:`A_a` and
-:math:`S_{ai}` reduce to the printed ones. :math:`S_{ai}` is computed by applying the
-controllers' own reset law (:mod:`unified_ic.controllers.laws`) to a basis of :math:`X_i`.
+:math:`S_{ai}` reduce to the printed ones. :math:`A_i`, :math:`A_a` and :math:`S_{ai}` are
+computed by applying the controllers' own laws (:mod:`unified_ic.controllers.laws`: the
+impedance law, the position loop, the filter's ODE and the reset map) to a basis of the state,
+never transcribed. The plant may have a viscous damping :math:`C` (the case study's
+:math:`c_v`; zero in the paper's analysis).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -39,7 +43,9 @@ from unified_ic.controllers.laws import (
     error_acceleration,
     impedance_force,
     impedance_force_rate,
+    position_loop_force,
     reset_admittance_state,
+    target_acceleration,
 )
 from unified_ic.exceptions import InvalidParameterError
 from unified_ic.gains import PositionLoopGains, TargetImpedance
@@ -59,6 +65,8 @@ class LinearHybridSystem:
             :math:`M_d = \\Lambda`).
         position_gains: :math:`K_p, K_v`.
         environment_stiffness: :math:`K_e` (d x d) [N/m].
+        plant_damping: The plant's viscous friction :math:`C` (d x d) [N s/m]; zero in the
+            paper, the case study's :math:`c_v` when the analysis models the simulated plant.
     """
 
     plant_inertia: FloatArray
@@ -66,6 +74,7 @@ class LinearHybridSystem:
     target: TargetImpedance
     position_gains: PositionLoopGains
     environment_stiffness: FloatArray
+    plant_damping: FloatArray
 
     @classmethod
     def create(
@@ -76,13 +85,20 @@ class LinearHybridSystem:
         position_gains: PositionLoopGains,
         environment_stiffness: npt.ArrayLike,
         model_inertia: npt.ArrayLike | None = None,
+        plant_damping: npt.ArrayLike | None = None,
     ) -> LinearHybridSystem:
-        """Validate and build; ``model_inertia`` defaults to the plant's (no uncertainty)."""
+        """Validate and build; ``model_inertia`` defaults to the plant's (no uncertainty),
+        ``plant_damping`` to zero."""
         d = target.dimension
         plant = as_gain_matrix("m", plant_inertia, d)
         model = plant if model_inertia is None else as_gain_matrix("m_hat", model_inertia, d)
         stiffness = as_gain_matrix("k_e", environment_stiffness, d, strict=False)
-        return cls(plant, model, target, position_gains, stiffness)
+        damping = (
+            np.zeros((d, d))
+            if plant_damping is None
+            else as_gain_matrix("c_v", plant_damping, d, strict=False)
+        )
+        return cls(plant, model, target, position_gains, stiffness, damping)
 
     @property
     def dimension(self) -> int:
@@ -98,37 +114,58 @@ class LinearHybridSystem:
         return self.model_inertia @ np.linalg.inv(self.desired_inertia)
 
     # -- the matrices of (10), (12), (14) ----------------------------------------------
+    def plant_acceleration(
+        self, error_rate: FloatArray, force: FloatArray, wrench: FloatArray
+    ) -> FloatArray:
+        r"""The plant: :math:`m \ddot e = F + F_{ext} - C \dot e` (fixed :math:`x_0`;
+        :math:`C` the plant's viscous damping, zero in the paper's analysis)."""
+        return np.linalg.solve(self.plant_inertia, force + wrench - self.plant_damping @ error_rate)
+
+    def _columns(self, size: int, derivative: Callable[[FloatArray], FloatArray]) -> FloatArray:
+        """The matrix of the linear map ``derivative`` on states of ``size``, column by
+        column from the basis (the laws are linear in the state)."""
+        return np.column_stack([derivative(basis) for basis in np.eye(size)])
+
     @cached_property
     def A_i(self) -> FloatArray:
-        """Impedance-phase system matrix, 2d x 2d."""
-        d = self.dimension
-        gain = np.linalg.solve(self.plant_inertia, self.inertia_ratio)
-        top = np.hstack([np.zeros((d, d)), np.eye(d)])
-        bottom = np.hstack(
-            [
-                -gain @ (self.target.stiffness + self.environment_stiffness),
-                -gain @ self.target.damping,
-            ]
-        )
-        return np.vstack([top, bottom])
+        """Impedance-phase system matrix, 2d x 2d: the plant under the impedance law (3),
+        from :func:`~unified_ic.controllers.laws.impedance_force`."""
+        d, target, zero = self.dimension, self.target, np.zeros(self.dimension)
+
+        def derivative(state: FloatArray) -> FloatArray:
+            error, error_rate = state[:d], state[d:]
+            wrench = -self.environment_stiffness @ error
+            force = impedance_force(
+                error, error_rate, wrench, self.inertia_ratio, self.model_inertia, zero,
+                target.damping, target.stiffness,
+            )  # fmt: skip
+            return np.concatenate([error_rate, self.plant_acceleration(error_rate, force, wrench)])
+
+        return self._columns(2 * d, derivative)
 
     @cached_property
     def A_a(self) -> FloatArray:
-        """Admittance-phase system matrix, 4d x 4d (state e, de, e_d, de_d)."""
-        d = self.dimension
-        inv_m = np.linalg.inv(self.plant_inertia)
-        inv_md = np.linalg.inv(self.desired_inertia)
-        kp, kv = self.position_gains.stiffness, self.position_gains.damping
-        ke = self.environment_stiffness
-        z, eye = np.zeros((d, d)), np.eye(d)
-        return np.block(
-            [
-                [z, eye, z, z],
-                [-inv_m @ (kp + ke), -inv_m @ kv, inv_m @ kp, z],
-                [z, z, z, eye],
-                [-inv_md @ ke, z, -inv_md @ self.target.stiffness, -inv_md @ self.target.damping],
-            ]
-        )
+        """Admittance-phase system matrix, 4d x 4d (state e, de, e_d, de_d): the plant under
+        the position loop (4) and the filter's ODE (6), from
+        :func:`~unified_ic.controllers.laws.position_loop_force` and
+        :func:`~unified_ic.controllers.laws.target_acceleration`."""
+        d, target, gains = self.dimension, self.target, self.position_gains
+
+        def derivative(state: FloatArray) -> FloatArray:
+            error, error_rate = state[:d], state[d : 2 * d]
+            desired, desired_rate = state[2 * d : 3 * d], state[3 * d :]
+            wrench = -self.environment_stiffness @ error
+            force = position_loop_force(error, error_rate, desired, gains.stiffness, gains.damping)
+            filter_acceleration = target_acceleration(
+                desired, desired_rate, wrench, self.desired_inertia, target.damping,
+                target.stiffness,
+            )  # fmt: skip
+            return np.concatenate([
+                error_rate, self.plant_acceleration(error_rate, force, wrench), desired_rate,
+                filter_acceleration,
+            ])  # fmt: skip
+
+        return self._columns(4 * d, derivative)
 
     @cached_property
     def S_ai(self) -> FloatArray:

@@ -91,6 +91,7 @@ class SampledHybridSystem:
         generator[:d, d : 2 * d] = np.eye(d)
         inverse_mass = np.linalg.inv(system.plant_inertia)
         generator[d : 2 * d, :d] = -inverse_mass @ system.environment_stiffness
+        generator[d : 2 * d, d : 2 * d] = -inverse_mass @ system.plant_damping
         generator[d : 2 * d, 2 * d :] = inverse_mass
         discrete = scipy.linalg.expm(generator * self.dt)
         return discrete[: 2 * d, : 2 * d], discrete[: 2 * d, 2 * d :]

@@ -28,6 +28,7 @@ __all__ = [
     "impedance_force_rate",
     "position_loop_force",
     "reset_admittance_state",
+    "target_acceleration",
 ]
 
 
@@ -128,3 +129,20 @@ def reset_admittance_state(
         _floats(error_accel), _floats(inverse), _floats(damping),
     )  # fmt: skip
     return desired, desired_rate
+
+
+def target_acceleration(
+    error: FloatArray,
+    error_rate: FloatArray,
+    wrench_ext: FloatArray,
+    desired_inertia: FloatArray,
+    damping: FloatArray,
+    stiffness: FloatArray,
+) -> FloatArray:
+    r"""The target impedance (2) as the admittance filter's ODE (6),
+    :math:`\ddot e = M_d^{-1}(F_{ext} - D_d \dot e - K_d e)`
+    (:func:`unified_ic.kernels.target_acceleration`)."""
+    return kernels.target_acceleration(
+        _floats(error), _floats(error_rate), _floats(wrench_ext),
+        np.linalg.inv(_floats(desired_inertia)), _floats(damping), _floats(stiffness),
+    )  # fmt: skip

@@ -59,6 +59,7 @@ from unified_ic.kernels.laws import (
     impedance_force_rate,
     position_loop_force,
     reset_admittance_state,
+    target_acceleration,
     trapezoid_step,
 )
 from unified_ic.kernels.pose import (
@@ -95,6 +96,7 @@ __all__ = [
     "regular_task_inertia",
     "reset_admittance_state",
     "saturate",
+    "target_acceleration",
     "task_inertia_terms",
     "task_inertia_terms_into",
     "trapezoid_step",

@@ -21,6 +21,7 @@ __all__ = [
     "impedance_force_rate",
     "position_loop_force",
     "reset_admittance_state",
+    "target_acceleration",
     "trapezoid_step",
 ]
 
@@ -141,6 +142,37 @@ def error_acceleration(
         for k in range(size):
             total += inverse_inertia[i, k] * (force[k] + wrench_ext[k])
         accel[i] = total - reference_acceleration[i]
+    return accel
+
+
+@_compile
+def target_acceleration(
+    error: FloatArray,
+    error_rate: FloatArray,
+    wrench_ext: FloatArray,
+    inverse_desired_inertia: FloatArray,
+    damping: FloatArray,
+    stiffness: FloatArray,
+) -> FloatArray:
+    r"""The target impedance (2) solved for the acceleration, the admittance filter's ODE (6):
+    :math:`\ddot e = M_d^{-1}(F_{ext} - D_d \dot e - K_d e)`. :func:`trapezoid_step`
+    integrates it over one sample (the tests check that it does)."""
+    size = error.size
+    message = "target_acceleration: expected (d,) vectors and (d, d) matrices"
+    _vectors(message, size, error, error_rate, wrench_ext)
+    _square(message, size, inverse_desired_inertia, damping, stiffness)
+    net = np.empty(size)  # F_ext - D_d de - K_d e
+    for i in range(size):
+        total = wrench_ext[i]
+        for k in range(size):
+            total -= damping[i, k] * error_rate[k] + stiffness[i, k] * error[k]
+        net[i] = total
+    accel = np.empty(size)
+    for i in range(size):
+        total = 0.0
+        for k in range(size):
+            total += inverse_desired_inertia[i, k] * net[k]
+        accel[i] = total
     return accel
 
 
