@@ -58,7 +58,8 @@ def workdir(tmp_path, monkeypatch):
 def test_stability_json_reproduces_the_paper_triple(capsys):
     verdicts = []
     for ke in ("2e4", "2.5e4", "3e4"):
-        assert main(["stability", "--n", "0.4", "--delta", "0.02", "--ke", ke, "--json"]) == 0
+        args = ["stability", "--n", "0.4", "--delta", "0.02", "--ke", ke, "--json"]
+        assert main([*args, "--analysis", "continuous"]) == 0
         result = strict_json(capsys.readouterr().out)
         assert result["stable"] == (result["spectral_radius"] < 1.0)
         verdicts.append(result["stable"])
@@ -78,12 +79,14 @@ def test_stability_options_override_the_nominal_parameters(capsys):
 def test_the_range_limits_themselves_are_allowed(capsys):
     # the paper's values and the ends of the documented ranges are accepted
     args = ["stability", "--ke", "1e9", "--kp", "1e9", "--m", "1e6", "--Md", "1e-6", "--json"]
-    assert main([*args, "--dt", "1e-6", "--delta", "100", "--n", "0"]) == 0
+    args += ["--dt", "1e-6", "--delta", "100", "--n", "0"]
+    assert main([*args, "--analysis", "continuous"]) == 0
     assert strict_json(capsys.readouterr().out)["stable"] in (True, False)
 
 
 def test_stability_underflowing_monodromy_is_stable_with_null_growth(capsys):
     args = ["stability", "--m", "1e-6", "--Kd", "1e9", "--delta", "100", "--n", "0"]
+    args += ["--analysis", "continuous"]
     assert main([*args, "--json"]) == 0
     result = strict_json(capsys.readouterr().out)
     assert result["spectral_radius"] == 0.0 and result["stable"] is True
@@ -290,6 +293,7 @@ def test_sigterm_removes_the_staged_output_and_exits_143(tmp_path):
 def test_stability_map_json_and_figure(tmp_path, capsys):
     figure = tmp_path / "map.png"
     args = ["stability-map", "--delta", "0.01", "0.02", "--n-points", "11", "--ke-points", "30"]
+    args += ["--analysis", "continuous"]
     assert main([*args, "--out", str(figure), "--json"]) == 0
     data = strict_json(capsys.readouterr().out)
     radius = np.array(data["spectral_radius"])

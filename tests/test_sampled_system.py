@@ -87,7 +87,7 @@ def test_sampled_map_equals_per_point():
     stiffnesses = [3e3, 2e4]
     radius = sampled_stability_map(
         lambda k: sampled_case_study_system(k), stiffnesses, ns, [0.01, 0.02]
-    )
+    ).spectral_radius
     for i, delta in enumerate((0.01, 0.02)):
         for j, n in enumerate(ns):
             for k, ke in enumerate(stiffnesses):

@@ -1,5 +1,6 @@
 """Stability analysis of the switched impedance/admittance system (Section III-C)."""
 
+from unified_ic.analysis.borders import StabilityBorders, stability_borders
 from unified_ic.analysis.hybrid_system import LinearHybridSystem
 from unified_ic.analysis.sampled_system import SampledHybridSystem, sampled_stability_map
 from unified_ic.analysis.stability_map import (
@@ -12,9 +13,11 @@ from unified_ic.analysis.stability_map import (
 __all__ = [
     "LinearHybridSystem",
     "SampledHybridSystem",
+    "StabilityBorders",
     "StabilityMap",
     "monodromy_batch",
     "sampled_stability_map",
     "spectral_radius_batch",
+    "stability_borders",
     "stability_map",
 ]

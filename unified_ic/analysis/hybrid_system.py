@@ -256,4 +256,9 @@ class LinearHybridSystem:
 
     def admittance_is_stable(self) -> bool:
         """Plain (never reset) admittance control: :math:`A_a` Hurwitz."""
-        return bool(np.max(np.linalg.eigvals(self.A_a).real) < 0.0)
+        return self.admittance_margin() < 0.0
+
+    def admittance_margin(self) -> float:
+        r""":math:`\max \mathrm{Re}\,\lambda(A_a)` [1/s]: plain admittance control's growth
+        rate, negative when it is stable."""
+        return float(np.max(np.linalg.eigvals(self.A_a).real))

@@ -24,6 +24,7 @@ exponentially stable iff :math:`\rho(\Phi_s) < 1`. As :math:`\Delta t \to 0` (no
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
@@ -33,6 +34,7 @@ import numpy.typing as npt
 import scipy.linalg
 
 from unified_ic.analysis.hybrid_system import LinearHybridSystem
+from unified_ic.analysis.stability_map import StabilityMap, admittance_limit
 from unified_ic.controllers.admittance_filter import discrete_filter
 from unified_ic.controllers.hybrid import impedance_samples
 from unified_ic.controllers.laws import (
@@ -214,49 +216,75 @@ class SampledHybridSystem:
     def is_stable(self, n: float, delta: float) -> bool:
         return self.spectral_radius(n, delta) < 1.0
 
+    def impedance_is_stable(self) -> bool:
+        r"""Plain impedance control, sampled: :math:`\rho(A_{imp}) < 1`."""
+        return float(np.max(np.abs(np.linalg.eigvals(self.impedance_step)))) < 1.0
+
+    def admittance_is_stable(self) -> bool:
+        r"""Plain (never reset) admittance control, sampled: :math:`\rho(A_{adm}) < 1`."""
+        return self.admittance_margin() < 0.0
+
+    def admittance_margin(self) -> float:
+        r"""Plain admittance control's growth rate [1/s], :math:`\ln \rho(A_{adm}) / \Delta
+        t`: negative when it is stable (the sampled counterpart of
+        :meth:`LinearHybridSystem.admittance_margin`)."""
+        radius = float(np.max(np.abs(np.linalg.eigvals(self.admittance_step))))
+        return math.log(radius) / self.dt if radius > 0.0 else -math.inf
+
+
+def _period_maps(
+    system: SampledHybridSystem, periods: list[int], ns: FloatArray
+) -> list[FloatArray]:
+    """:math:`\\Phi_s` for every (period, n), periods outer: each power of the per-sample
+    matrices computed once (by squaring), then a product with the reset."""
+    powers: dict[tuple[bool, int], FloatArray] = {}
+
+    def power(impedance: bool, exponent: int) -> FloatArray:
+        if (impedance, exponent) not in powers:
+            step = system.impedance_step if impedance else system.admittance_step
+            powers[impedance, exponent] = np.linalg.matrix_power(step, exponent)
+        return powers[impedance, exponent]
+
+    size, reset, matrices = system.state_size, system.reset, []
+    for period in periods:
+        for n in ns:
+            impedance = impedance_samples(check_fraction("n", float(n)), period)
+            admittance = period - impedance
+            result = power(True, impedance)
+            if admittance > 0:
+                result = (power(False, admittance) @ reset)[:size] @ result
+            matrices.append(result)
+    return matrices
+
 
 def sampled_stability_map(
     system_for: Callable[[float], SampledHybridSystem],
     stiffnesses: npt.ArrayLike,
     ns: npt.ArrayLike,
     deltas: npt.ArrayLike,
-) -> FloatArray:
-    """:math:`\\rho(\\Phi_s)` on the grid deltas x ns x stiffnesses, shape (D, N, K).
+) -> StabilityMap:
+    """:math:`\\rho(\\Phi_s)` on the grid deltas x ns x stiffnesses (spectral radius of shape
+    (D, N, K)), with the stiffness where plain sampled admittance control loses stability.
+Where a period map overflows floating point (violently unstable) the radius is ``inf``.
 
-    Per stiffness the per-sample matrices are fixed; their powers are computed once up to
-    the longest period and every (n, delta) is a product of three of them.
+    Per stiffness the per-sample matrices are fixed; every (n, delta) is a product of a power
+    of each (computed once, by squaring) and the reset.
     """
     k_values = np.asarray(stiffnesses, dtype=float).reshape(-1)
     n_values = np.asarray(ns, dtype=float).reshape(-1)
     d_values = np.asarray(deltas, dtype=float).reshape(-1)
     radius = np.empty((d_values.size, n_values.size, k_values.size))
+    admittance_stable = np.empty(k_values.size, dtype=bool)
     for index, stiffness in enumerate(k_values):
         system = system_for(float(stiffness))
+        admittance_stable[index] = system.admittance_is_stable()
         periods = [samples_in("delta", delta, system.dt) for delta in d_values]
-        longest = max(periods)
-        impedance_powers = [np.eye(system.state_size)]
-        admittance_powers = [np.eye(system.state_size + 2 * system.dimension)]
-        for _ in range(longest):
-            impedance_powers.append(system.impedance_step @ impedance_powers[-1])
-            admittance_powers.append(system.admittance_step @ admittance_powers[-1])
-        size = system.state_size
-        reset = system.reset
-        matrices = []
-        for period in periods:
-            for n in n_values:
-                impedance = impedance_samples(check_fraction("n", float(n)), period)
-                admittance = period - impedance
-                result = impedance_powers[impedance]
-                if admittance > 0:
-                    result = (admittance_powers[admittance] @ reset)[:size] @ result
-                matrices.append(result)
-        eigenvalues = np.linalg.eigvals(np.array(matrices))
-        radius[:, :, index] = np.max(np.abs(eigenvalues), axis=-1).reshape(
-            d_values.size, n_values.size
-        )
-    if not np.all(np.isfinite(radius)):
-        raise InvalidParameterError(
-            "stiffnesses", f"[{k_values.min():g}, {k_values.max():g}]",
-            "a range where the sampled system is numerically meaningful (finite radii)",
-        )  # fmt: skip
-    return radius
+        matrices = _period_maps(system, periods, n_values)
+        stack = np.array(matrices)
+        finite = np.isfinite(stack).all(axis=(1, 2))
+        values = np.full(len(stack), np.inf)  # an overflowed period map: unstable
+        if finite.any():
+            values[finite] = np.max(np.abs(np.linalg.eigvals(stack[finite])), axis=-1)
+        radius[:, :, index] = values.reshape(d_values.size, n_values.size)
+    limit = admittance_limit(system_for, k_values, admittance_stable)
+    return StabilityMap(d_values, n_values, k_values, radius, limit)

@@ -22,6 +22,8 @@ if TYPE_CHECKING:
     )
     from unified_ic.casestudy.stability import (
         PAPER_TRIPLE,
+        analysed_system,
+        case_study_borders,
         case_study_map,
         case_study_system,
         sampled_case_study_system,
@@ -42,6 +44,8 @@ _LAZY = {
     "ideal_response": "unified_ic.casestudy.runs",
     "run_step_response": "unified_ic.casestudy.runs",
     "PAPER_TRIPLE": "unified_ic.casestudy.stability",
+    "analysed_system": "unified_ic.casestudy.stability",
+    "case_study_borders": "unified_ic.casestudy.stability",
     "case_study_map": "unified_ic.casestudy.stability",
     "case_study_system": "unified_ic.casestudy.stability",
     "sampled_case_study_system": "unified_ic.casestudy.stability",
@@ -55,8 +59,10 @@ __all__ = [
     "PAPER_TRIPLE",
     "CaseStudyParameters",
     "CaseStudyRun",
+    "analysed_system",
     "build_controller",
     "build_plant",
+    "case_study_borders",
     "case_study_map",
     "case_study_system",
     "ideal_response",

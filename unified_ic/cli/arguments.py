@@ -194,14 +194,18 @@ def add_parameter_options(
     *,
     nominal: bool = False,
     ranges: dict[str, str] | None = None,
+    title: str | None = None,
 ) -> None:
     """Add the case-study parameter options ``names`` (defaults: Section IV-A, or its ideal
-    model if ``nominal``). ``ranges`` maps a parameter to another key of :data:`RANGES`."""
-    title = (
-        "ideal model and gains (defaults: Section IV-A without friction, noise or delay, m_hat = m)"
-        if nominal
-        else "model and gains (defaults: Section IV-A)"
-    )
+    model if ``nominal``). ``ranges`` maps a parameter to another key of :data:`RANGES`;
+    ``title`` replaces the group's title."""
+    if title is None:
+        title = (
+            "ideal model and gains (defaults: Section IV-A without friction, noise or delay, "
+            "m_hat = m)"
+            if nominal
+            else "model and gains (defaults: Section IV-A)"
+        )
     group = parser.add_argument_group(title)
     base = NOMINAL.nominal() if nominal else NOMINAL
     for name in names:
@@ -280,7 +284,8 @@ def check_whole_samples(
 
 
 def parameter_summary(params: CaseStudyParameters) -> dict[str, float]:
-    """The effective model and gains of the analysis."""
+    """The effective model and gains of the analysis (with its delay and the plant's
+    viscous friction, zero in the continuous analysis)."""
     return {
         "m": params.m,
         "m_hat": params.m_hat,
@@ -290,4 +295,6 @@ def parameter_summary(params: CaseStudyParameters) -> dict[str, float]:
         "K_d": params.K_d,
         "D_d": params.desired_damping,
         "dt": params.dt,
+        "c_v": params.c_v,
+        "delay": params.delay,
     }

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import argparse
 
-from unified_ic.cli import paper, sim1d, stability, stability_map
+from unified_ic.cli import border, paper, sim1d, stability, stability_map
 
 __all__ = ["register"]
 
@@ -17,5 +17,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the case-study commands to the main parser."""
     stability.register(subparsers)
     stability_map.register(subparsers)
+    border.register(subparsers)
     sim1d.register(subparsers)
     paper.register(subparsers)

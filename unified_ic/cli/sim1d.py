@@ -85,12 +85,7 @@ def _sim1d(args: argparse.Namespace) -> int:
             )
         summary = run.metrics() | {
             "parameters": parameter_summary(params)
-            | {
-                "c_v": params.c_v,
-                "F_c": params.F_c,
-                "delay": params.delay,
-                "noise_power": params.noise_power,
-            }
+            | {"F_c": params.F_c, "noise_power": params.noise_power}
         }
         if staging is not None:
             arrays: dict[str, Any] = {"x_ref": run.x_ref, **run.log.arrays()}

@@ -1,4 +1,6 @@
-"""``unified-ic stability``: the spectral radius of the nominal switched system."""
+"""``unified-ic stability``: the spectral radius of the switched system, sampled (the
+controllers as they run, by default) or continuous (the paper's (16)-(18)); and the options
+and model that ``stability``, ``stability-map`` and ``border`` share."""
 
 from __future__ import annotations
 
@@ -7,11 +9,13 @@ import math
 import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from unified_ic.cli.arguments import (
     ANALYSIS_PARAMETERS,
+    OPTION_NAMES,
     add_parameter_options,
     bounded,
     case_parameters,
@@ -23,9 +27,70 @@ from unified_ic.cli.arguments import (
 from unified_ic.cli.output import print_json
 from unified_ic.validation import format_number
 
-__all__ = ["quiet_floating_point", "register"]
+if TYPE_CHECKING:
+    from unified_ic.casestudy.parameters import CaseStudyParameters
+
+__all__ = ["add_analysis_options", "analysis_parameters", "quiet_floating_point", "register"]
 
 _DEFAULT_DELTA = 0.02
+
+#: The parameters of the sampled analysis: the continuous one's, the plant's viscous
+#: friction and the sensor's delay (the linear part of sim1d's model).
+SAMPLED_PARAMETERS = (*ANALYSIS_PARAMETERS, "c_v", "delay")
+_NOT_CONTINUOUS = ("c_v", "delay")
+#: Delayed samples the sampled analysis accepts (its state grows by one error per sample).
+MAX_DELAY_SAMPLES = 200
+
+
+def add_analysis_options(parser: argparse.ArgumentParser) -> None:
+    """``--analysis`` and the model's options, shared by the analysis commands."""
+    parser.add_argument(
+        "--analysis",
+        choices=("sampled", "continuous"),
+        default="sampled",
+        help="sampled (default): the controllers as they run at --dt, with the force delay "
+        "--delay, the zero-order hold, the discrete filter and the reset at the switch sample, "
+        "for sim1d's model with the same options (its Coulomb friction and noise are outside "
+        "the linear model); continuous: the paper's (16)-(18) on its ideal model (m_hat = m, "
+        "no friction, no delay)",
+    )
+    add_parameter_options(
+        parser,
+        SAMPLED_PARAMETERS,
+        title="model and gains (defaults: Section IV-A, as sim1d; with --analysis continuous "
+        "m_hat = m and --cv, --delay do not apply)",
+    )
+
+
+def analysis_parameters(args: argparse.Namespace) -> CaseStudyParameters:
+    """The model of ``args.analysis`` with the options given: sim1d's (Section IV-A) for the
+    sampled analysis, the paper's ideal one for the continuous analysis, which has no
+    delay or friction (giving them is an error)."""
+    if args.analysis == "continuous":
+        for name in _NOT_CONTINUOUS:
+            value = getattr(args, name)
+            if value is not None:
+                fail(
+                    args.prog,
+                    f"argument {OPTION_NAMES[name]}: {format_number(value)} is not allowed with "
+                    "--analysis continuous: the paper's continuous analysis has no delay or "
+                    "friction (use --analysis sampled)",
+                )
+        return case_parameters(args, ANALYSIS_PARAMETERS, nominal=True)
+    params = case_parameters(args, SAMPLED_PARAMETERS, nominal=False)
+    delayed = round(params.delay / params.dt)
+    if delayed > MAX_DELAY_SAMPLES:
+        option = "--delay" if args.delay is not None else "--dt"
+        value = params.delay if args.delay is not None else params.dt
+        fail(
+            args.prog,
+            f"argument {option}: {format_number(value)} is not allowed: the delay "
+            f"{format_number(params.delay)} s is {delayed} samples of --dt "
+            f"{format_number(params.dt)} s, and the sampled analysis keeps one state per "
+            f"delayed sample (at most {MAX_DELAY_SAMPLES}; give a shorter --delay or a "
+            "coarser --dt)",
+        )
+    return params
 
 
 @contextmanager
@@ -37,14 +102,14 @@ def quiet_floating_point() -> Iterator[None]:
 
 
 def _stability(args: argparse.Namespace) -> int:
-    from unified_ic.casestudy.stability import case_study_system
+    from unified_ic.casestudy.stability import analysed_system
 
-    params = case_parameters(args, ANALYSIS_PARAMETERS, nominal=True)
+    params = analysis_parameters(args)
     given = args.delta is not None
     if not given:
         args.delta = _DEFAULT_DELTA
     check_whole_samples(args, "delta", args.delta, params.dt, given=given)
-    system = case_study_system(args.ke, params)
+    system = analysed_system(args.ke, params, args.analysis)
     with quiet_floating_point():
         monodromy = system.monodromy(args.n, args.delta)
         if not np.all(np.isfinite(monodromy)):
@@ -61,6 +126,7 @@ def _stability(args: argparse.Namespace) -> int:
     # Re(eig(A_eq)) = ln|mu| / delta; -inf when Phi underflows to 0
     growth = math.log(radius) / args.delta if radius > 0.0 else -math.inf
     result: dict[str, object] = {
+        "analysis": args.analysis,
         "n": args.n,
         "delta_s": args.delta,
         "ke_N_per_m": args.ke,
@@ -77,7 +143,7 @@ def _stability(args: argparse.Namespace) -> int:
         return 0
     verdict = "stable" if radius < 1.0 else "UNSTABLE"
     print(
-        f"n = {args.n:g}, delta = {args.delta:g} s, k_e = {args.ke:g} N/m: "
+        f"n = {args.n:g}, delta = {args.delta:g} s, k_e = {args.ke:g} N/m ({args.analysis}): "
         f"spectral radius {radius:.6f} -> {verdict}"
     )
     print(
@@ -92,10 +158,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``stability``."""
     p = subparsers.add_parser(
         "stability",
-        help="spectral radius of the nominal switched system (Theorem 1)",
-        description="Decide exponential stability of the nominal (ideal) switched system of "
-        "Section III-C by the spectral radius of the monodromy matrix (16): A_eq of (18) is "
-        "Hurwitz iff rho < 1.",
+        help="spectral radius of the switched system (Theorem 1), as the controllers run",
+        description="Decide exponential stability of the switched system by the spectral "
+        "radius of its monodromy matrix over one period delta: rho < 1 iff stable. By default "
+        "the sampled system of the controllers as sim1d runs them (with the same options it "
+        "predicts sim1d on its linear model); --analysis continuous gives the paper's (16), "
+        "where A_eq of (18) is Hurwitz iff rho < 1.",
     )
     p.add_argument("--n", type=bounded("n"), default=0.5, help=flag_help("n", "duty cycle n", 0.5))
     p.add_argument(
@@ -111,5 +179,5 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help=flag_help("k_e", "environment stiffness k_e", 3200),
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    add_parameter_options(p, ANALYSIS_PARAMETERS, nominal=True)
+    add_analysis_options(p)
     p.set_defaults(handler=_stability)

@@ -11,18 +11,15 @@ import numpy as np
 
 from unified_ic.casestudy.parameters import CaseStudyParameters
 from unified_ic.cli.arguments import (
-    ANALYSIS_PARAMETERS,
     MAX_AXIS_POINTS,
     MAX_GRID_POINTS,
-    add_parameter_options,
     bounded,
-    case_parameters,
     check_whole_samples,
     fail,
     flag_help,
 )
 from unified_ic.cli.output import output_target, print_json
-from unified_ic.cli.stability import quiet_floating_point
+from unified_ic.cli.stability import add_analysis_options, analysis_parameters, quiet_floating_point
 from unified_ic.validation import format_number
 
 if TYPE_CHECKING:
@@ -84,7 +81,7 @@ def _check_grid(args: argparse.Namespace) -> None:
 def _stability_map(args: argparse.Namespace) -> int:
     from unified_ic.casestudy.plots import plot_stability_map
 
-    params = case_parameters(args, ANALYSIS_PARAMETERS, nominal=True)
+    params = analysis_parameters(args)
     args.delta = list(dict.fromkeys(args.delta))  # a repeated delta is computed once
     for delta in args.delta:
         check_whole_samples(args, "delta", delta, params.dt)
@@ -96,14 +93,18 @@ def _stability_map(args: argparse.Namespace) -> int:
     ns = np.linspace(0.0, 1.0, args.n_points)
     with output_target(args.prog, args.out, directory=False) as temporary:
         with quiet_floating_point():
-            smap = _chunked_map(args.delta, ns, stiffnesses, params, progress=not args.quiet)
-            admittance = _admittance_verdict(smap, params)
+            smap = _chunked_map(
+                args.delta, ns, stiffnesses, params, progress=not args.quiet,
+                analysis=args.analysis,
+            )  # fmt: skip
+            admittance = _admittance_verdict(smap, params, args.analysis)
         if temporary is not None:
             plot_stability_map(
-                smap, temporary, "stability borders ρ(Φ) = 1", log_stiffness=args.ke_scale == "log"
-            )
+                smap, temporary, f"stability borders ρ(Φ) = 1 ({args.analysis} analysis)",
+                log_stiffness=args.ke_scale == "log",
+            )  # fmt: skip
     if args.json:
-        print_json(smap.to_dict())
+        print_json({"analysis": args.analysis, **smap.to_dict()})
         return 0
     border = smap.first_unstable_stiffness()
     print(admittance)
@@ -130,6 +131,7 @@ def _chunked_map(
     *,
     progress: bool,
     parts: int | None = None,
+    analysis: str = "continuous",
 ) -> StabilityMap:
     """``case_study_map`` in pieces, with a progress bar: ``parts`` pieces of the (ascending)
     stiffness grid (default: 1 for a small grid), and groups of delta so that one call
@@ -158,7 +160,9 @@ def _chunked_map(
     with bar:
         rows = []
         for group in groups:
-            rows.append([case_study_map(group, ns, piece, params) for piece in pieces])
+            rows.append(
+                [case_study_map(group, ns, piece, params, analysis=analysis) for piece in pieces]
+            )
             bar.update(len(pieces))
     limit = math.nan
     for index, part in enumerate(rows[0]):
@@ -167,7 +171,9 @@ def _chunked_map(
             break
         if index + 1 < len(pieces):
             between = np.array([pieces[index][-1], pieces[index + 1][0]])
-            gap = case_study_map(deltas[:1], ns[:1], between, params).admittance_limit
+            gap = case_study_map(
+                deltas[:1], ns[:1], between, params, analysis=analysis
+            ).admittance_limit
             if math.isfinite(gap):
                 limit = gap
                 break
@@ -178,14 +184,14 @@ def _chunked_map(
     return StabilityMap(d_values, rows[0][0].ns, stiffnesses.astype(float), radius, limit)
 
 
-def _admittance_verdict(smap: StabilityMap, params: CaseStudyParameters) -> str:
+def _admittance_verdict(smap: StabilityMap, params: CaseStudyParameters, analysis: str) -> str:
     """The plain-admittance line of the text output."""
-    from unified_ic.casestudy.stability import case_study_system
+    from unified_ic.casestudy.stability import analysed_system
 
     if math.isfinite(smap.admittance_limit):
         return f"plain admittance stable up to k_e = {smap.admittance_limit:.4g} N/m"
     ends = [
-        case_study_system(float(k), params).admittance_is_stable()
+        analysed_system(float(k), params, analysis).admittance_is_stable()
         for k in (smap.stiffnesses[0], smap.stiffnesses[-1])
     ]
     if all(ends):
@@ -204,7 +210,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "stability-map",
         help="stability borders over (n, k_e) for several delta",
         description="Spectral radius of the monodromy matrix on a grid of n x k_e for each "
-        "delta (Figs. 5 and 6), computed in batches. At most "
+        "delta, computed in batches: by default of the sampled system (as 'stability'), with "
+        "--analysis continuous the paper's Figs. 5 and 6. At most "
         f"{format_number(MAX_GRID_POINTS)} grid points and {MAX_AXIS_POINTS} per axis.",
     )
     p.add_argument(
@@ -242,5 +249,5 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", help="write the map as a figure (.png, .pdf or .svg)")
     p.add_argument("--json", action="store_true", help="print the map as JSON")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    add_parameter_options(p, ANALYSIS_PARAMETERS, nominal=True)
+    add_analysis_options(p)
     p.set_defaults(handler=_stability_map)
