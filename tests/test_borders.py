@@ -56,6 +56,7 @@ def test_the_continuous_borders_bracket_the_papers_triple():
         assert inside == stable
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("n", "delta"), [(0.4, 0.02), (1.0, 0.005)])
 def test_sim1d_decays_below_the_sampled_border_and_grows_above_at_the_predicted_rate(n, delta):
     """sim1d's model without its Coulomb friction and noise (m_hat = 0.8, c_v = 1, 2 ms force

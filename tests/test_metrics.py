@@ -84,3 +84,42 @@ def test_short_logs_of_diverged_runs_are_summarized(samples):
     assert summary["free_steady_state_error_m"] is None  # the windows were never reached
     assert summary["contact_force_mean_N"] is None
     assert summary["diverged_at_s"] == pytest.approx((samples - 1) * SPEC.dt)
+
+
+def _ringing_log(amplitude: float, rate: float, *, ramp: float = 0.0) -> dict[str, np.ndarray]:
+    """10 N of contact from 4 s with a 5.6 Hz ringing of envelope amplitude * exp(rate (t - 4))
+    (the arm's contact mode), plus a slow ramp of ``ramp`` N/s."""
+    log = _log(8001, force=10.0)
+    t = log["t"]
+    ring = amplitude * np.exp(rate * (t - 4.0)) * np.sin(2 * np.pi * 5.6 * (t - 4.0))
+    log["f_contact_true"][:, 2] = np.where(t >= 4.0, 10.0 + ring + ramp * (t - 4.0), 0.0)
+    return log
+
+
+@pytest.mark.parametrize(
+    ("amplitude", "rate", "expected"),
+    [(2.0, 0.0, "oscillating"), (0.5, 0.5, "oscillating"), (20.0, -1.0, "settling"),
+     (3.0, -3.0, "stable"), (0.0, 0.0, "stable")],
+)  # fmt: skip
+def test_ringing_is_measured_and_judged_by_its_level_and_decay(amplitude, rate, expected):
+    """The 5-6 Hz ringing that a 50 ms moving average follows: its peak to peak over the
+    contact window's last 0.5 s and its envelope's decay rate give the verdict."""
+    summary = summarize(SPEC, _ringing_log(amplitude, rate), diverged=False, wall_time=1.0)
+    assert verdict(summary) == expected
+    assert summary["contact_force_chatter"] is False  # a 50 ms average follows 5.6 Hz
+    end = SPEC.metrics.contact_window[1]
+    if amplitude > 0.0:
+        # the envelope's rate, and the last 0.5 s's peak to peak: between twice the envelope
+        # at the two ends of those 0.5 s
+        assert summary["contact_decay_rate_per_s"] == pytest.approx(rate, abs=0.1)
+        bounds = sorted(2 * amplitude * np.exp(rate * (t - 4.0)) for t in (end - 0.5, end))
+        assert 0.85 * bounds[0] < summary["contact_ringing_end_ptp_N"] < 1.05 * bounds[1]
+    else:
+        assert summary["contact_ringing_end_ptp_N"] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_a_slow_change_of_the_contact_force_is_not_ringing():
+    """A wipe's force drifts with the path: 3 N/s over the window is a trend, not ringing."""
+    summary = summarize(SPEC, _ringing_log(0.0, 0.0, ramp=3.0), diverged=False, wall_time=1.0)
+    assert summary["contact_force_ptp_N"] == pytest.approx(3.0 * 1.5, rel=1e-2)
+    assert summary["contact_ringing_end_ptp_N"] < 0.5 and verdict(summary) == "stable"

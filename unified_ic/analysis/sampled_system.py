@@ -264,11 +264,11 @@ def sampled_stability_map(
     deltas: npt.ArrayLike,
 ) -> StabilityMap:
     """:math:`\\rho(\\Phi_s)` on the grid deltas x ns x stiffnesses (spectral radius of shape
-    (D, N, K)), with the stiffness where plain sampled admittance control loses stability.
-Where a period map overflows floating point (violently unstable) the radius is ``inf``.
+        (D, N, K)), with the stiffness where plain sampled admittance control loses stability.
+    Where a period map overflows floating point (violently unstable) the radius is ``inf``.
 
-    Per stiffness the per-sample matrices are fixed; every (n, delta) is a product of a power
-    of each (computed once, by squaring) and the reset.
+        Per stiffness the per-sample matrices are fixed; every (n, delta) is a product of a power
+        of each (computed once, by squaring) and the reset.
     """
     k_values = np.asarray(stiffnesses, dtype=float).reshape(-1)
     n_values = np.asarray(ns, dtype=float).reshape(-1)

@@ -25,6 +25,8 @@ _COLUMNS = (
     ("contact force mean [N]", "contact_force_mean_N", 1.0),
     ("contact force std [N]", "contact_force_std_N", 1.0),
     ("oscillation [N]", "contact_force_oscillation_N", 1.0),
+    ("ringing p-p at end [N]", "contact_ringing_end_ptp_N", 1.0),
+    ("ringing decay [1/s]", "contact_decay_rate_per_s", 1.0),
     ("impedance residual RMS [N]", "impedance_error_rms_N", 1.0),
     ("max contact force [N]", "max_contact_force_N", 1.0),
     ("torque jump at reset [N m]", "max_torque_jump_at_switch_Nm", 1.0),

@@ -87,8 +87,9 @@ def summary_line(summary: dict[str, Any]) -> str:
 
     return (
         f"{state}; free-motion error {number('free_steady_state_error_m', 1e3, ' mm')}, contact "
-        f"force {number('contact_force_mean_N', 1, ' N')} (oscillation "
-        f"{number('contact_force_oscillation_N', 1, ' N')}), max "
+        f"force {number('contact_force_mean_N', 1, ' N')} (ringing "
+        f"{number('contact_ringing_end_ptp_N', 1, ' N')} peak to peak at the end, decay rate "
+        f"{number('contact_decay_rate_per_s', 1, '/s')}), max "
         f"{number('max_contact_force_N', 1, ' N')}, torque jump at switches "
         f"{number('max_torque_jump_at_switch_Nm', 1, ' N m')}, "
         f"{number('realtime_factor', 1, 'x')} real time"

@@ -9,13 +9,32 @@ import numpy as np
 from unified_ic.scenarios.kinds import controller_kind
 from unified_ic.scenarios.spec import ScenarioSpec
 
-__all__ = ["CONTACT_FORCE_MIN_N", "OSCILLATION_FRACTION", "summarize", "verdict"]
+__all__ = [
+    "CONTACT_FORCE_MIN_N",
+    "OSCILLATION_FRACTION",
+    "SETTLING_RATE_PER_S",
+    "ringing",
+    "summarize",
+    "verdict",
+]
 
 #: A contact phase oscillates when the true contact force's oscillation (its RMS deviation
 #: from its own 50 ms moving average) over the contact window exceeds this fraction of the
 #: mean force, and 0.5 N.
 OSCILLATION_FRACTION = 0.1
 _TREND_WINDOW = 0.05
+#: The contact force's ringing: its oscillatory part is the true normal force minus its
+#: moving average over this window [s] (long against the arm's 5-6 Hz contact modes, short
+#: against a wipe's slow changes) ...
+_RINGING_TREND_WINDOW = 0.5
+#: ... and a run still rings when that part's peak to peak over the last this [s] of the
+#: contact window exceeds OSCILLATION_FRACTION of the mean force (and 0.5 N).
+_RINGING_END = 0.5
+#: The envelope of the ringing: maxima of |oscillatory part| over pieces of this [s].
+_ENVELOPE_PIECE = 0.2
+#: A ringing whose envelope decays faster than this [1/s] (halving in under 1.4 s) is settling,
+#: not a sustained oscillation.
+SETTLING_RATE_PER_S = 0.5
 #: A run is in contact when its mean normal contact force over the contact window is at least
 #: this [N]; a run that misses the table is not called stable.
 CONTACT_FORCE_MIN_N = 1.0
@@ -29,13 +48,62 @@ def _finite(value: float) -> float | None:
     return value if math.isfinite(value) else None
 
 
+def _moving_average(values: np.ndarray, width: int) -> np.ndarray:
+    """Centred moving average over ``width`` samples, the ends padded with the end values
+    (so that a run's last samples are not pulled toward zero)."""
+    width = max(1, min(width, len(values)))
+    if len(values) == 0:
+        return values
+    left = width // 2
+    padded = np.pad(values, (left, width - 1 - left), mode="edge")
+    return np.convolve(padded, np.ones(width) / width, mode="valid")
+
+
+def ringing(
+    t: np.ndarray, force: np.ndarray, window: tuple[float, float], dt: float
+) -> tuple[float, float, float]:
+    """The ringing of ``force`` [N] in ``window`` [s]: (peak to peak of its oscillatory part
+    over the last :data:`_RINGING_END` s of the window [N], over the whole window [N], and
+    the decay rate of its envelope [1/s], negative when it dies out).
+
+    The oscillatory part is ``force`` minus its centred moving average over
+    :data:`_RINGING_TREND_WINDOW`, both within the window; the envelope is the maxima of
+    its magnitude over pieces of :data:`_ENVELOPE_PIECE`, fitted by a line in log scale
+    (``nan`` with fewer than 3 pieces or no ringing at all)."""
+    inside = _window(t, window)
+    if not inside.any():
+        return math.nan, math.nan, math.nan
+    inner = force[inside]  # the window alone: the phases before and after do not leak in
+    part = inner - _moving_average(inner, round(_RINGING_TREND_WINDOW / dt))
+    times = t[inside]
+    end = times >= times[-1] - _RINGING_END + 1e-9
+    ptp_end, ptp_all = float(np.ptp(part[end])), float(np.ptp(part))
+    piece = max(1, round(_ENVELOPE_PIECE / dt))
+    count = len(part) // piece
+    if count < 3:
+        return ptp_end, ptp_all, math.nan
+    envelope = np.abs(part[: count * piece]).reshape(count, piece).max(axis=1)
+    if not np.all(envelope > 0.0):
+        return ptp_end, ptp_all, math.nan
+    centres = times[: count * piece].reshape(count, piece).mean(axis=1)
+    return ptp_end, ptp_all, float(np.polyfit(centres, np.log(envelope), 1)[0])
+
+
 def verdict(summary: dict[str, object]) -> str:
-    """``"diverged"``, ``"no contact"``, ``"oscillating"`` or ``"stable"`` for a summary."""
+    """``"diverged"``, ``"no contact"``, ``"stable"``, ``"settling"`` (still ringing at the end
+    of the contact window, but dying out faster than :data:`SETTLING_RATE_PER_S`) or
+    ``"oscillating"`` (chattering, or ringing that holds or grows) for a summary."""
     if summary["diverged"]:
         return "diverged"
     if summary["stable"]:
         return "stable"
-    return "oscillating" if summary["in_contact"] else "no contact"
+    if not summary["in_contact"]:
+        return "no contact"
+    rate = summary.get("contact_decay_rate_per_s")
+    chatter = summary.get("contact_force_chatter", False)
+    if isinstance(rate, float) and rate < -SETTLING_RATE_PER_S and not chatter:
+        return "settling"
+    return "oscillating"
 
 
 def summarize(
@@ -49,6 +117,11 @@ def summarize(
       the contact window;
     - ``contact_force_oscillation_N``: RMS of the true normal force minus its 50 ms moving
       average over the contact window: oscillation, not slow changes (as when wiping);
+    - ``contact_force_ptp_N``: peak to peak of the true normal force over the contact window;
+      ``contact_ringing_ptp_N`` that of its oscillatory part (the force minus its 0.5 s
+      moving average: ringing, not slow changes), ``contact_ringing_end_ptp_N`` the same over
+      the window's last 0.5 s, and ``contact_decay_rate_per_s`` the decay rate of the
+      ringing's envelope, negative when it dies out (see :func:`ringing`);
     - ``impedance_error_rms_N``: RMS over the contact window of
       :math:`F_z - K_{d,z} (z - z_0)`, the residual of the target impedance (2) at rest along
       the contact normal: 0 for an ideal impedance, friction and oscillation make it grow;
@@ -71,8 +144,11 @@ def summarize(
       for scale;
     - ``in_contact``: the mean normal contact force over the contact window is at least
       ``CONTACT_FORCE_MIN_N``;
-    - ``stable``: the run did not diverge, is in contact, and its contact force does not
-      oscillate (oscillation at most ``OSCILLATION_FRACTION`` of the mean force, or 0.5 N);
+    - ``stable``: the run did not diverge, is in contact, and its contact force neither
+      chatters (``contact_force_oscillation_N``) nor still rings at the end of the contact
+      window (``contact_ringing_end_ptp_N``), each at most ``OSCILLATION_FRACTION`` of the
+      mean force, or 0.5 N (``contact_force_chatter`` says whether the first failed); not
+      stable, it is ``settling`` or ``oscillating`` (see :func:`verdict`);
     - ``realtime_factor``: simulated time / wall-clock time of the loop.
     """
     t = log["t"]
@@ -112,9 +188,10 @@ def summarize(
     impedance_error = float(np.sqrt(np.mean(residual[contact] ** 2))) if contact.any() else math.nan
     in_contact = math.isfinite(force_mean) and force_mean >= CONTACT_FORCE_MIN_N
     complete = bool(free.any() and in_contact) and not diverged
-    oscillating = not math.isfinite(oscillation) or oscillation > max(
-        0.5, OSCILLATION_FRACTION * abs(force_mean)
-    )
+    ringing_end, ringing_all, decay_rate = ringing(t, normal, spec.metrics.contact_window, spec.dt)
+    limit = max(0.5, OSCILLATION_FRACTION * abs(force_mean))
+    chatter = not math.isfinite(oscillation) or oscillation > limit
+    oscillating = chatter or not math.isfinite(ringing_end) or ringing_end > limit
     simulated = float(t[-1]) if len(t) else 0.0
     kind = controller_kind(spec.controller.kind)
     return {
@@ -130,6 +207,13 @@ def summarize(
         "contact_force_mean_N": _finite(force_mean),
         "contact_force_std_N": _finite(force_std),
         "contact_force_oscillation_N": _finite(oscillation),
+        "contact_force_ptp_N": _finite(
+            float(np.ptp(normal[contact])) if contact.any() else math.nan
+        ),
+        "contact_ringing_ptp_N": _finite(ringing_all),
+        "contact_ringing_end_ptp_N": _finite(ringing_end),
+        "contact_decay_rate_per_s": _finite(decay_rate),
+        "contact_force_chatter": bool(chatter),
         "impedance_error_rms_N": _finite(impedance_error),
         "max_contact_force_N": float(normal.max()) if len(t) else None,
         "max_torque_jump_at_switch_Nm": float(raw_steps[switches - 1].max())
