@@ -27,7 +27,8 @@ def _simulated_period_map(controller_for, ke, mass, model_mass, dt, delta, delay
         )  # fmt: skip
         log = simulate(plant, controller_for(), ConstantReference(0.0), delta,
                        model_inertia=[[model_mass]])  # fmt: skip
-        history = [log.position[-1 - i, 0] for i in range(1, delay_samples + 2)]
+        # the wrench history: the spring's force now and at the delay's samples and one more
+        history = [-ke * log.position[-1 - i, 0] for i in range(delay_samples + 2)]
         columns.append([log.position[-1, 0], log.velocity[-1, 0], *history])
     return np.array(columns).T, d
 
@@ -54,10 +55,10 @@ def test_sampled_monodromy_is_the_implementations_period_map(md, delay_samples, 
         dt, delay_samples,
     )  # fmt: skip
     monodromy = system.monodromy(n, delta)
-    # the basis states start with the history at rest: history entries equal e(0)
+    # the basis states start with the history at rest: every wrench is -k_e e(0)
     start = np.zeros((system.state_size, 2))
     start[0, 0] = 1.0
-    start[2:, 0] = 1.0
+    start[2:, 0] = -ke
     start[1, 1] = 1.0
     predicted = monodromy @ start
     np.testing.assert_allclose(predicted, simulated, rtol=1e-9, atol=1e-9 * np.abs(simulated).max())

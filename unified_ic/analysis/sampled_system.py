@@ -31,9 +31,9 @@ from functools import cached_property
 
 import numpy as np
 import numpy.typing as npt
-import scipy.linalg
 
 from unified_ic.analysis.hybrid_system import LinearHybridSystem
+from unified_ic.analysis.sampled_plants import SampledPlant, SpringPlant
 from unified_ic.analysis.stability_map import StabilityMap, admittance_limit
 from unified_ic.controllers.admittance_filter import discrete_filter
 from unified_ic.controllers.hybrid import impedance_samples
@@ -45,6 +45,7 @@ from unified_ic.controllers.laws import (
     reset_admittance_state,
 )
 from unified_ic.exceptions import InvalidParameterError
+from unified_ic.kernels import trapezoid_step
 from unified_ic.validation import FloatArray, check_fraction, check_positive, samples_in
 
 __all__ = ["SampledHybridSystem", "sampled_stability_map"]
@@ -52,22 +53,31 @@ __all__ = ["SampledHybridSystem", "sampled_stability_map"]
 
 @dataclass(frozen=True, eq=False)
 class SampledHybridSystem:
-    """The sampled implementation of the switched system for one environment stiffness.
+    """The sampled implementation of the switched system for one environment.
 
     Attributes:
-        continuous: The continuous system (plant, gains, stiffness).
+        continuous: The laws' parameters (model inertia, target impedance, position-loop
+            gains), and the plant and environment when ``plant`` is ``None``.
         dt: Sampling period [s].
         delay_samples: Delay of the force measurement [samples].
+        plant: One sample of the plant (:mod:`unified_ic.analysis.sampled_plants`); default
+            the continuous system's mass on its spring, integrated exactly.
     """
 
     continuous: LinearHybridSystem
     dt: float
     delay_samples: int = 0
+    plant: SampledPlant | None = None
 
     def __post_init__(self) -> None:
         check_positive("dt", self.dt)
         if int(self.delay_samples) != self.delay_samples or self.delay_samples < 0:
             raise InvalidParameterError("delay_samples", self.delay_samples, "an integer >= 0")
+        if self.plant is not None and self.plant.dimension != self.continuous.dimension:
+            raise InvalidParameterError(
+                "plant", f"dimension {self.plant.dimension}",
+                f"the laws' dimension {self.continuous.dimension}",
+            )  # fmt: skip
 
     # -- sizes ---------------------------------------------------------------------------
     @property
@@ -76,42 +86,55 @@ class SampledHybridSystem:
 
     @property
     def history(self) -> int:
-        """Number of past errors kept: the delay plus one for the force's backward difference."""
-        return self.delay_samples + 1
+        """Wrenches kept: the present one, the delay's, and one more for the measured force's
+        backward difference."""
+        return self.delay_samples + 2
 
     @property
     def state_size(self) -> int:
-        """Size of :math:`\\xi = (e, \\dot e, e_{k-1}, \\dots)`."""
+        """Size of :math:`\\xi = (e, \\dot e, w_k, w_{k-1}, \\dots, w_{k-N_d-1})`."""
         return (2 + self.history) * self.dimension
 
     # -- building blocks -----------------------------------------------------------------
     @cached_property
     def _plant(self) -> tuple[FloatArray, FloatArray]:
-        d = self.dimension
-        system = self.continuous
-        generator = np.zeros((3 * d, 3 * d))
-        generator[:d, d : 2 * d] = np.eye(d)
-        inverse_mass = np.linalg.inv(system.plant_inertia)
-        generator[d : 2 * d, :d] = -inverse_mass @ system.environment_stiffness
-        generator[d : 2 * d, d : 2 * d] = -inverse_mass @ system.plant_damping
-        generator[d : 2 * d, 2 * d :] = inverse_mass
-        discrete = scipy.linalg.expm(generator * self.dt)
-        return discrete[: 2 * d, : 2 * d], discrete[: 2 * d, 2 * d :]
+        """``(A, B)``: (e+, de+, w+) from (e, de) and the held force."""
+        plant = self.plant
+        if plant is None:
+            system = self.continuous
+            plant = SpringPlant(
+                system.plant_inertia, system.environment_stiffness, system.plant_damping
+            )
+        return plant.step_matrices(self.dt)
 
     @cached_property
     def _filter(self) -> tuple[FloatArray, FloatArray]:
-        target = self.continuous.target
-        return discrete_filter(
-            self.continuous.desired_inertia, target.damping, target.stiffness, self.dt
-        )
+        """``(T, U)``: the filter's (e_d, de_d) one sample later from (e_d, de_d) and the
+        measured wrench, by the discretization the controllers use: exact with a fixed
+        :math:`M_d`, the trapezoidal rule with :math:`M_d = \\Lambda`."""
+        system, d = self.continuous, self.dimension
+        target = system.target
+        if target.inertia is not None:
+            return discrete_filter(target.inertia, target.damping, target.stiffness, self.dt)
+        quarter = 0.25 * self.dt * self.dt
+        trapezoid = 0.5 * self.dt * target.damping + quarter * target.stiffness
+
+        def step(z: FloatArray) -> FloatArray:
+            error, rate = trapezoid_step(
+                system.model_inertia, trapezoid, target.stiffness, z[:d].copy(),
+                z[d : 2 * d].copy(), z[2 * d :].copy(), self.dt,
+            )  # fmt: skip
+            return np.concatenate([error, rate])
+
+        columns = np.column_stack([step(basis) for basis in np.eye(3 * d)])
+        return columns[:, : 2 * d], columns[:, 2 * d :]
 
     def _measured(self, xi: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """Measured force now and one sample ago, from the state."""
+        """Measured wrench now and one sample ago, from the state's wrench history."""
         d, delay = self.dimension, self.delay_samples
-        stiffness = self.continuous.environment_stiffness
-        now = xi[:d] if delay == 0 else xi[(2 + delay - 1) * d : (2 + delay) * d]
-        before = xi[(2 + delay) * d : (3 + delay) * d]
-        return -stiffness @ now, -stiffness @ before
+        now = xi[(2 + delay) * d : (3 + delay) * d]
+        before = xi[(3 + delay) * d : (4 + delay) * d]
+        return now, before
 
     def _impedance_force(self, xi: FloatArray) -> FloatArray:
         d, system = self.dimension, self.continuous
@@ -129,31 +152,33 @@ class SampledHybridSystem:
             columns.append(function(basis))  # type: ignore[operator]
         return np.column_stack(columns).reshape(rows, self.state_size)
 
-    def _shift(self) -> FloatArray:
-        """Rows of the next history (e_k, e_{k-1}, ...) in terms of xi."""
+    def _advance(self, force: FloatArray) -> FloatArray:
+        """Rows of the next :math:`\\xi` given the rows ``force`` (d, columns) of the held
+        force in terms of the same columns: the plant's step and the history's shift."""
         d, size = self.dimension, self.state_size
-        shift = np.zeros((self.history * d, size))
-        shift[:d, :d] = np.eye(d)
-        for i in range(1, self.history):
-            shift[i * d : (i + 1) * d, (1 + i) * d : (2 + i) * d] = np.eye(d)
-        return shift
+        columns = force.shape[1]
+        plant, plant_input = self._plant
+        result = np.zeros((size, columns))
+        stepped = plant_input @ force
+        stepped[:, : 2 * d] += plant
+        result[: 3 * d] = stepped  # e+, de+, and w+ as the newest wrench
+        for i in range(1, self.history):  # w_{k+1-i} = the w_{k-(i-1)} of now
+            rows = slice((2 + i) * d, (3 + i) * d)
+            result[rows, (1 + i) * d : (2 + i) * d] = np.eye(d)
+        return result
 
     # -- per-sample transitions ------------------------------------------------------------
     @cached_property
     def impedance_step(self) -> FloatArray:
         """:math:`\\xi_{k+1} = A_{imp} \\xi_k` for an impedance sample."""
-        d = self.dimension
-        plant, plant_input = self._plant
-        force = self._basis_map(self._impedance_force, d)
-        top = np.hstack([plant, np.zeros((2 * d, self.state_size - 2 * d))]) + plant_input @ force
-        return np.vstack([top, self._shift()])
+        force = self._basis_map(self._impedance_force, self.dimension)
+        return self._advance(force)
 
     @cached_property
     def admittance_step(self) -> FloatArray:
         """:math:`(\\xi, w)_{k+1} = A_{adm} (\\xi, w)_k` for an admittance sample."""
         d, size = self.dimension, self.state_size
         gains = self.continuous.position_gains
-        plant, plant_input = self._plant
         filter_transition, filter_input = self._filter
         step = np.zeros((size + 2 * d, size + 2 * d))
         # the position loop (4) on the state and the filter's (e_d, de_d), from the law itself
@@ -163,9 +188,7 @@ class SampledHybridSystem:
             )
             for z in np.eye(size + 2 * d)
         ])  # fmt: skip
-        step[: 2 * d, : 2 * d] = plant
-        step[: 2 * d] += plant_input @ force
-        step[2 * d : size, :size] = self._shift()
+        step[:size] = self._advance(force)
         measured = self._basis_map(lambda xi: self._measured(xi)[0], d)
         step[size:, :size] = filter_input @ measured
         step[size:, size:] = filter_transition
@@ -176,11 +199,12 @@ class SampledHybridSystem:
         """:math:`(\\xi, w) = R\\, \\xi` at the switch: the law (11) from the sample's state."""
         d, system = self.dimension, self.continuous
         gains = system.position_gains
+        inverse = np.linalg.inv(system.model_inertia)
 
         def filter_state(xi: FloatArray) -> FloatArray:
             wrench, previous = self._measured(xi)
             force = self._impedance_force(xi)
-            accel = error_acceleration(force, wrench, system.model_inertia, np.zeros(d))
+            accel = error_acceleration(force, wrench, system.model_inertia, np.zeros(d), inverse)
             rate = impedance_force_rate(
                 xi[d : 2 * d], accel, (wrench - previous) / self.dt, system.inertia_ratio,
                 system.target.damping, system.target.stiffness,

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
 
 from unified_ic.cli.arguments import (
+    OPTION_NAMES,
     bounded,
     check_whole_samples,
     fail,
@@ -19,25 +21,95 @@ from unified_ic.cli.stability import (
 )
 from unified_ic.validation import format_number
 
+if TYPE_CHECKING:
+    from unified_ic.analysis import StabilityBorders
+
 __all__ = ["register"]
 
-_DEFAULT_DELTA = 0.02
+_DEFAULT_DELTA, _DEFAULT_N = 0.02, 0.5
 _RTOL = 1e-4
+
+
+_ONE_DOF_ONLY = ("m", "m_hat", "c_v", "k_p", "k_d", "M_d", "K_d", "D_d", "dt", "delay")
+
+
+def _arm_border(args: argparse.Namespace) -> int:
+    from unified_ic.cli.scenario_commands import (
+        check_switching_options,
+        load_run_spec,
+        scenario_overrides,
+    )
+    from unified_ic.scenarios.analysis import arm_contact_model
+
+    for name in _ONE_DOF_ONLY:
+        if getattr(args, name) is not None:
+            option = OPTION_NAMES[name]
+            value = format_number(getattr(args, name))
+            fail(args.prog, f"argument {option}: {value} is not allowed with --scenario: the "
+                 "arm's model comes from the scenario (use --set)")  # fmt: skip
+    if args.analysis != "sampled":
+        fail(args.prog, f"argument --analysis: {args.analysis} is not allowed with --scenario: "
+             "the arm has the sampled analysis only")  # fmt: skip
+    _, spec = load_run_spec(args, scenario_overrides(args))
+    check_switching_options(args, spec.controller.kind, spec.dt)
+    model = arm_contact_model(spec)
+    with quiet_floating_point():
+        borders = model.borders(args.ke_min, args.ke_max, rtol=_RTOL)
+    c = spec.controller
+    result = {
+        "analysis": "sampled",
+        "scenario": spec.name,
+        "controller": c.kind,
+        "n": c.n if c.kind == "hybrid" else None,
+        "delta_s": c.delta if c.kind == "hybrid" else None,
+        "stiffness_key": "world.table.stiffness",
+        **borders.to_dict(),
+        "posture_rad": model.posture.tolist(),
+        "task_inertia": model.task_inertia.tolist(),
+        "sensor_delay_samples": model.delay_samples,
+        "sticking_contact": model.sticking,
+    }
+    if args.json:
+        print_json(result)
+        return 0
+    law = c.kind if c.kind != "hybrid" else f"hybrid n = {c.n:g}, delta = {c.delta:g} s"
+    _print_borders(f"{spec.name}, {law} (sampled, linearized in contact)", borders)
+    return 0
+
+
+def _print_borders(title: str, borders: StabilityBorders) -> None:
+    first = borders.first_unstable_ke
+    where = (
+        f"stable on the whole range [{borders.ke_min:g}, {borders.ke_max:g}] N/m"
+        if first is None
+        else f"first unstable k_e = {first:.6g} N/m"
+    )
+    print(f"{title}: {where}")
+    intervals = ", ".join(f"[{lo:.6g}, {hi:.6g}]" for lo, hi in borders.stable_intervals)
+    print(f"  stable k_e intervals [N/m]: {intervals or 'none'} (relative tolerance {_RTOL:g})")
 
 
 def _border(args: argparse.Namespace) -> int:
     from unified_ic.casestudy.stability import case_study_borders
 
-    params = analysis_parameters(args)
-    given = args.delta is not None
-    delta = args.delta if given else _DEFAULT_DELTA
-    check_whole_samples(args, "delta", delta, params.dt, given=given)
     if args.ke_min >= args.ke_max:
         fail(
             args.prog,
             f"argument --ke-max: {format_number(args.ke_max)} is not allowed: expected > "
             f"--ke-min = {format_number(args.ke_min)}",
         )
+    if args.scenario is not None:
+        return _arm_border(args)
+    for option, value in (("--controller", args.controller), ("--set", args.set)):
+        if value:
+            fail(args.prog, f"argument {option}: {value if isinstance(value, str) else value[0]} "
+                 "is not allowed without --scenario (the 1-DoF system is the hybrid)")  # fmt: skip
+    if args.n is None:
+        args.n = _DEFAULT_N
+    params = analysis_parameters(args)
+    given = args.delta is not None
+    delta = args.delta if given else _DEFAULT_DELTA
+    check_whole_samples(args, "delta", delta, params.dt, given=given)
     with quiet_floating_point():
         borders = case_study_borders(
             args.n, delta, params, analysis=args.analysis, ke_min=args.ke_min,
@@ -53,15 +125,7 @@ def _border(args: argparse.Namespace) -> int:
     if args.json:
         print_json(result)
         return 0
-    first = borders.first_unstable_ke
-    where = (
-        f"stable on the whole range [{args.ke_min:g}, {args.ke_max:g}] N/m"
-        if first is None
-        else f"first unstable k_e = {first:.6g} N/m"
-    )
-    print(f"n = {args.n:g}, delta = {delta:g} s ({args.analysis}): {where}")
-    intervals = ", ".join(f"[{lo:.6g}, {hi:.6g}]" for lo, hi in borders.stable_intervals)
-    print(f"  stable k_e intervals [N/m]: {intervals or 'none'} (relative tolerance {_RTOL:g})")
+    _print_borders(f"n = {args.n:g}, delta = {delta:g} s ({args.analysis})", borders)
     return 0
 
 
@@ -74,9 +138,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "intervals up to --ke-max of the switched system (sampled by default, as 'stability'), "
         f"found by a log-spaced scan and bisection of every crossing of rho = 1 to a relative "
         f"tolerance of {_RTOL:g}. An interval narrower than one scan step (about 6 %) can "
-        "be missed.",
+        "be missed. With --scenario, the arm in contact with the table (the first unstable "
+        "world.table.stiffness).",
     )
-    p.add_argument("--n", type=bounded("n"), default=0.5, help=flag_help("n", "duty cycle n", 0.5))
+    p.add_argument(
+        "--n", type=bounded("n"), default=None,
+        help=flag_help("n", "duty cycle n", "0.5, or the scenario's"),
+    )  # fmt: skip
     p.add_argument(
         "--delta",
         type=bounded("delta"),
@@ -96,5 +164,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help=flag_help("ke_max", "largest k_e examined", 1e7),
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    arm = p.add_argument_group(
+        "the arm (with --scenario: the scenario's model, gains, sensor and table, linearized "
+        "at its contact posture; k_e is world.table.stiffness)"
+    )
+    arm.add_argument(
+        "--scenario", default=None,
+        help="a scenario name (see 'unified-ic list') or a .toml file",
+    )  # fmt: skip
+    arm.add_argument(
+        "--controller", choices=("impedance", "admittance", "hybrid"), default=None,
+        help="the law analysed (default the scenario's)",
+    )  # fmt: skip
+    arm.add_argument(
+        "--set", action="append", metavar="KEY=VALUE", default=[],
+        help="override a scenario entry (repeatable)",
+    )  # fmt: skip
     add_analysis_options(p)
     p.set_defaults(handler=_border)

@@ -23,7 +23,7 @@ from unified_ic.scenarios.motion import Waypoint, WaypointMotion
 from unified_ic.scenarios.spec import ScenarioSpec
 from unified_ic.spaces import PoseSpace
 
-__all__ = ["CONTACT_NORMAL", "ScenarioSetup", "build_scenario"]
+__all__ = ["CONTACT_NORMAL", "ScenarioSetup", "build_scenario", "law_parts"]
 
 #: Direction into the table (world -z): the contact normal of the stiffness estimate.
 CONTACT_NORMAL = (0.0, 0.0, -1.0)
@@ -50,11 +50,9 @@ class ScenarioSetup:
     estimator: ContactStiffnessEstimator | None
 
 
-def _interaction_controller(
-    spec: ScenarioSpec, model: RobotModel
-) -> tuple[InteractionController, ContactStiffnessEstimator | None]:
-    """The scenario's impedance and admittance laws on the pose space, and the registered
-    kind built from them (:mod:`unified_ic.scenarios.kinds`)."""
+def law_parts(spec: ScenarioSpec, model: RobotModel) -> LawParts:
+    """The scenario's impedance and admittance laws on the pose space: what every kind is
+    built from, and what the analysis of the arm reads its gains from."""
     c = spec.controller
     dt = spec.dt
     start = model.compute(model.home, np.zeros(model.nv))
@@ -69,8 +67,14 @@ def _interaction_controller(
     admittance = AdmittanceController(
         target, InertiaShapedGains(c.position_bandwidth, c.position_damping_ratio), dt, space
     )
-    parts = LawParts(impedance, admittance, dt, CONTACT_NORMAL)
-    return controller_kind(c.kind).build(c, parts)
+    return LawParts(impedance, admittance, dt, CONTACT_NORMAL)
+
+
+def _interaction_controller(
+    spec: ScenarioSpec, model: RobotModel
+) -> tuple[InteractionController, ContactStiffnessEstimator | None]:
+    """The registered kind built from the scenario's laws (:mod:`unified_ic.scenarios.kinds`)."""
+    return controller_kind(spec.controller.kind).build(spec.controller, law_parts(spec, model))
 
 
 def build_scenario(spec: ScenarioSpec, *, gui: bool = False) -> ScenarioSetup:

@@ -1,0 +1,120 @@
+"""The linearized arm in contact (unified_ic.scenarios.analysis) against the simulator it
+models: one PyBullet step, finite-differenced, against the plant's matrices; the predicted
+border against simulated runs on each side; and ``border --scenario``."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from unified_ic.cli import main
+from unified_ic.plants._pybullet import pybullet
+from unified_ic.scenarios.analysis import (
+    arm_contact_model,
+    held_contact,
+    simulated_growth_rate,
+)
+from unified_ic.scenarios.build import build_scenario
+from unified_ic.scenarios.library import load_scenario
+from unified_ic.scenarios.runner import run_scenario
+
+pytestmark = pytest.mark.slow  # each needs the contact posture: a simulated run
+
+QUIET = ["robot.friction_scale=0", "sensor.noise_power=0"]
+
+
+@pytest.fixture(scope="module")
+def admittance():  # the contact posture comes from a simulated run
+    spec = load_scenario("table_press", ["controller.kind=admittance", *QUIET])
+    return arm_contact_model(spec)
+
+
+def test_one_simulator_step_is_the_plant_s_linear_map():
+    """Finite differences of one PyBullet step in steady contact (impedance holding the probe
+    on a 2e4 N/m table, no joint friction), in task coordinates: a task force held over the
+    step changes the twist and the table's wrench after it as the implicit-contact plant's
+    input matrix B says (normal spring-damper at the end of the step, sticking contact
+    point, Lambda's couplings)."""
+    stiffness = 2e4
+    spec = load_scenario(
+        "table_press", ["controller.kind=impedance", *QUIET, f"world.table.stiffness={stiffness}"]
+    )
+    spec = dataclasses.replace(spec, duration=sum(spec.metrics.contact_window) / 2)
+    setup = build_scenario(spec)
+    torque = run_scenario(spec, setup=setup).log["tau"][-1]
+    world, robot = setup.world, setup.model
+    q, v = world.read_state()
+    model = arm_contact_model(spec, posture=q)
+    _, b = model.system(stiffness)._plant  # (e+, de+, w+) from the held force
+    jacobian = robot.compute(q, v).jacobian
+    saved = pybullet.saveState(physicsClientId=world.client)  # contacts and friction anchors
+
+    def step(force: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        pybullet.restoreState(saved, physicsClientId=world.client)
+        pybullet.setJointMotorControlArray(
+            world.body, world.arm_indices, pybullet.TORQUE_CONTROL,
+            forces=(torque + jacobian.T @ force).tolist(), physicsClientId=world.client,
+        )  # fmt: skip
+        pybullet.stepSimulation(physicsClientId=world.client)
+        states = pybullet.getJointStates(
+            world.body, world.arm_indices, physicsClientId=world.client
+        )
+        q_next, v_next = (np.array([s[i] for s in states]) for i in (0, 1))
+        return robot.compute(q_next, v_next).jacobian @ v_next, world.contact_wrench()
+
+    base_twist, base_wrench = step(np.zeros(6))
+    assert base_wrench[2] > 5.0  # in contact
+    for i in range(6):
+        size = 0.5 if i < 3 else 0.05  # N, N m: small against the 11 N contact
+        twist, wrench = step(size * np.eye(6)[i])
+        predicted = b[:, i] * size
+        for simulated, expected, tolerance in (
+            (twist - base_twist, predicted[6:12], 0.05),
+            (wrench - base_wrench, predicted[12:], 0.01),
+        ):
+            error = np.linalg.norm(simulated - expected)
+            assert error <= tolerance * np.linalg.norm(expected), (i, simulated, expected)
+    world.close()
+
+
+def test_the_simulated_contact_decays_below_the_predicted_border_and_grows_above(admittance):
+    """Admittance on table_press without joint friction: 10 % below the predicted border the
+    contact's ringing dies out, 10 % above it grows, as the predicted rates say."""
+    border = admittance.borders(1e3, 1e5).first_unstable_ke
+    assert border is not None and 6e3 < border < 1e4  # the 5.6 Hz contact mode
+    held = held_contact(admittance.spec)
+    for factor in (0.9, 1.1):
+        stiffness = factor * border
+        predicted = np.log(admittance.spectral_radius(stiffness)) / admittance.spec.dt
+        simulated = simulated_growth_rate(dataclasses.replace(held, table_stiffness=stiffness))
+        assert (predicted > 0) == (factor > 1) and (simulated > 0) == (factor > 1)
+
+
+def test_border_with_a_scenario_reports_json(capsys):
+    args = ["border", "--scenario", "table_press", "--controller", "hybrid", "--n", "0.9"]
+    assert main([*args, "--set", "robot.friction_scale=0", "--ke-min", "1e4", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["controller"] == "hybrid" and result["n"] == 0.9
+    assert 1e5 < result["first_unstable_ke"] < 2e5
+    assert len(result["posture_rad"]) == 7 and np.array(result["task_inertia"]).shape == (6, 6)
+    assert result["sticking_contact"] is True and result["sensor_delay_samples"] == 2
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--scenario", "nope"], "unknown scenario 'nope'"),
+        (["--scenario", "varying_stiffness"], "controller = 'adaptive' is not allowed"),
+        (["--scenario", "table_press", "--m", "2"], "--m: 2 is not allowed with --scenario"),
+        (["--scenario", "table_press", "--analysis", "continuous"], "sampled analysis only"),
+        (["--scenario", "table_press", "--controller", "admittance", "--n", "0.5"], "--n: 0.5"),
+        (["--controller", "admittance"], "not allowed without --scenario"),
+    ],
+)
+def test_border_with_a_scenario_refuses_bad_input(capsys, args, message):
+    assert main(["border", *args]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err, err

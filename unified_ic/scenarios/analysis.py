@@ -1,0 +1,225 @@
+r"""The linear sampled analysis of the arm in contact with the table, from a scenario.
+
+At the scenario's contact posture :math:`q^*` (where the impedance controller holds the probe
+on the table in the middle of the contact window), the closed loop is linearized in the 6-D
+task error coordinates of the probe centre:
+
+- the task dynamics :math:`\Lambda(q^*) \ddot e = F + w` with its couplings (the arm
+  controller compensates the bias terms with its model; the null-space posture does not
+  reach the task), stepped as PyBullet steps them, with the table's normal spring and damper
+  evaluated at the end of the step and the contact point sticking on the table
+  (:class:`~unified_ic.analysis.sampled_plants.ImplicitContactPlant`): the probe is a sphere,
+  so the normal force acts through its centre, and the friction's moment about the centre
+  comes from the contact point one radius below it;
+- the laws as the scenario builds them (:func:`~unified_ic.scenarios.build.law_parts`): the
+  target impedance with :math:`M_d = \Lambda` (or the scenario's), the inner position loop
+  :math:`K_p = \omega^2\Lambda`, :math:`K_v = 2\zeta\omega\Lambda`, the filter's trapezoidal
+  step, the reset (11) from the delayed wrench and its backward difference
+  (:class:`~unified_ic.analysis.SampledHybridSystem`, the same construction as the 1-DoF
+  analysis);
+- the wrist sensor's delay (a whole number of samples).
+
+Outside the linear model: joint friction (run with ``robot.friction_scale=0`` to compare),
+the torque and torque-rate limits, the change of :math:`\Lambda` along the motion, sliding
+and lift-off.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from unified_ic.analysis import LinearHybridSystem, SampledHybridSystem, StabilityBorders
+from unified_ic.analysis import stability_borders as _stability_borders
+from unified_ic.analysis.sampled_plants import ImplicitContactPlant
+from unified_ic.exceptions import InvalidParameterError
+from unified_ic.gains import InertiaShapedGains, PositionLoopGains, TargetImpedance
+from unified_ic.plants.table import default_damping
+from unified_ic.scenarios.spec import ScenarioSpec
+from unified_ic.validation import FloatArray
+
+__all__ = [
+    "ANALYSED_KINDS",
+    "ArmContactModel",
+    "arm_contact_model",
+    "contact_posture",
+    "held_contact",
+    "simulated_growth_rate",
+]
+
+#: The controller kinds with a fixed law, which a linear analysis can decide.
+ANALYSED_KINDS = ("impedance", "admittance", "hybrid")
+#: The contact normal in task coordinates (world z, the table's).
+_NORMAL = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+#: An eigenvalue this close to 1 is the sticking contact's invariant place (see
+#: :meth:`ArmContactModel.spectral_radius`).
+_INVARIANT_TOLERANCE = 1e-7
+
+
+@dataclass(frozen=True, eq=False)
+class ArmContactModel:
+    """The linearized arm in contact for one scenario (see the module's docstring).
+
+    Attributes:
+        spec: The scenario.
+        posture: :math:`q^*` [rad].
+        task_inertia: The controller model's :math:`\\Lambda(q^*)` (6 x 6).
+        target: The target impedance with :math:`M_d` resolved (``None`` stays ``None``).
+        position_gains: :math:`K_p, K_v` at :math:`\\Lambda(q^*)`.
+        delay_samples: The wrist sensor's delay [samples].
+        probe_radius: The probe's radius [m] (the contact point's offset).
+    """
+
+    spec: ScenarioSpec
+    posture: FloatArray
+    task_inertia: FloatArray
+    target: TargetImpedance
+    position_gains: PositionLoopGains
+    delay_samples: int
+    probe_radius: float
+
+    def damping(self, stiffness: float) -> float:
+        """The table's contact damping [N s/m] at ``stiffness``: the scenario's, or the
+        world's default for that stiffness."""
+        given = self.spec.table_damping
+        return default_damping(stiffness) if given is None else given
+
+    def system(self, stiffness: float) -> SampledHybridSystem:
+        """The sampled closed loop on a table of contact stiffness ``stiffness`` [N/m]."""
+        r = self.probe_radius
+        sticking = None
+        if self.spec.table_friction > 0.0:  # the contact point's tangential velocity
+            sticking = np.array([[1.0, 0, 0, 0, -r, 0], [0, 1.0, 0, r, 0, 0]])
+        plant = ImplicitContactPlant(
+            self.task_inertia, stiffness, self.damping(stiffness), _NORMAL, sticking
+        )
+        laws = LinearHybridSystem.create(
+            plant_inertia=self.task_inertia,
+            model_inertia=self.task_inertia,
+            target=self.target,
+            position_gains=self.position_gains,
+            environment_stiffness=np.zeros((6, 6)),  # the plant carries the environment
+        )
+        return SampledHybridSystem(laws, self.spec.dt, self.delay_samples, plant)
+
+    @property
+    def sticking(self) -> bool:
+        """The contact point sticks (the table has friction)."""
+        return self.spec.table_friction > 0.0
+
+    def spectral_radius(self, stiffness: float) -> float:
+        """The radius deciding the scenario's controller at ``stiffness``: per period for the
+        hybrid (:math:`\\rho(\\Phi_s)`), per sample for a fixed law.
+
+        A sticking contact point keeps its tangential place: every place is an equilibrium,
+        so the loop has two eigenvalues 1 that are no instability (the contact point stays
+        where it stuck). They are left out."""
+        c = self.spec.controller
+        system = self.system(stiffness)
+        if c.kind == "hybrid":
+            matrix = system.monodromy(c.n, c.delta)
+        else:
+            matrix = system.impedance_step if c.kind == "impedance" else system.admittance_step
+        moduli = np.abs(np.linalg.eigvals(matrix))
+        if not np.all(np.isfinite(moduli)):
+            return float("inf")
+        if self.sticking:
+            values = np.linalg.eigvals(matrix)
+            closest = np.argsort(np.abs(values - 1.0))[:2]
+            keep = np.ones(len(values), dtype=bool)
+            keep[closest[np.abs(values[closest] - 1.0) < _INVARIANT_TOLERANCE]] = False
+            moduli = np.abs(values[keep])
+        return float(moduli.max())
+
+    def borders(
+        self, ke_min: float = 1e2, ke_max: float = 1e7, *, rtol: float = 1e-4
+    ) -> StabilityBorders:
+        """The stability borders in the table's stiffness (see
+        :func:`~unified_ic.analysis.stability_borders`)."""
+        return _stability_borders(self.spectral_radius, ke_min, ke_max, rtol=rtol)
+
+
+def contact_posture(spec: ScenarioSpec) -> FloatArray:
+    """:math:`q^*`: the posture of the scenario run with the impedance controller, at the
+    middle of its contact window (impedance holds the contact at every stiffness)."""
+    from unified_ic.scenarios.runner import run_scenario
+
+    start, end = spec.metrics.contact_window
+    middle = 0.5 * (start + end)
+    probe = dataclasses.replace(
+        spec,
+        duration=middle,
+        controller=dataclasses.replace(spec.controller, kind="impedance"),
+    )
+    log = run_scenario(probe).log
+    if len(log["t"]) < round(middle / spec.dt) + 1 or not log["penetration"][-1] > 0.0:
+        raise InvalidParameterError(
+            "scenario", spec.name, "one whose impedance run touches the table in its contact window"
+        )
+    return np.array(log["q"][-1])
+
+
+def arm_contact_model(spec: ScenarioSpec, *, posture: FloatArray | None = None) -> ArmContactModel:
+    """The linearized arm in contact of ``spec`` (its kind must be one of
+    :data:`ANALYSED_KINDS`), at ``posture`` (default :func:`contact_posture`)."""
+    from unified_ic.robots import load_robot
+    from unified_ic.scenarios.build import law_parts
+
+    if spec.controller.kind not in ANALYSED_KINDS:
+        raise InvalidParameterError(
+            "controller", spec.controller.kind,
+            f"one of {', '.join(ANALYSED_KINDS)} (a linear analysis needs a fixed law)",
+        )  # fmt: skip
+    model = (
+        load_robot(spec.robot)
+        if spec.model_inertia_scale == 1.0
+        else load_robot(spec.robot, inertia_scale=spec.model_inertia_scale)
+    )
+    q = contact_posture(spec) if posture is None else np.asarray(posture, dtype=float)
+    inertia = model.compute(q, np.zeros(model.nv)).task_inertia
+    parts = law_parts(spec, model)
+    gains = parts.admittance.position_gains
+    if isinstance(gains, InertiaShapedGains):
+        gains = PositionLoopGains(*gains.matrices(inertia))
+    delay = round(spec.sensor_delay / spec.dt)
+    return ArmContactModel(
+        spec, q, inertia, parts.impedance.target, gains, delay, model.settings.tool.radius
+    )
+
+
+def held_contact(spec: ScenarioSpec, *, approach: float = 3.5, hold: float = 7.0) -> ScenarioSpec:
+    """``spec`` made into a measurement of the contact's growth rate: its motion up to the
+    deepest waypoint, reached ``approach`` [s] after the one before it (slowly: an impact
+    can excite a nonlinear bounce that no linear model sees), then held for ``hold`` [s];
+    the contact window is the hold but its first second."""
+    from unified_ic.scenarios.spec import MetricsSpec
+
+    points = list(spec.waypoints)
+    deepest = min(range(len(points)), key=lambda i: (points[i][1][2], i))
+    if deepest == 0:
+        raise InvalidParameterError(
+            "scenario", spec.name, "a motion that moves down onto the table"
+        )
+    before, press = points[deepest - 1], points[deepest]
+    arrival = before[0] + approach
+    waypoints = (*points[:deepest], (arrival, press[1]))
+    duration = round((arrival + hold) / spec.dt) * spec.dt
+    window = (arrival + 1.0, duration)
+    free = spec.metrics.free_window
+    metrics = MetricsSpec(free if free[1] <= before[0] else (0.0, 0.0), window)
+    return dataclasses.replace(spec, waypoints=waypoints, duration=duration, metrics=metrics)
+
+
+def simulated_growth_rate(spec: ScenarioSpec) -> float:
+    """The growth rate [1/s] of the contact force's ringing when ``spec`` runs (the summary's
+    ``contact_decay_rate_per_s``; ``inf`` if the run diverges): negative when it dies out.
+    Use it on :func:`held_contact` of a scenario."""
+    from unified_ic.scenarios.runner import run_scenario
+
+    result = run_scenario(spec)
+    if result.diverged:
+        return float("inf")
+    rate = result.summary["contact_decay_rate_per_s"]
+    return float(rate) if isinstance(rate, float) else float("nan")
