@@ -7,12 +7,15 @@ n = 0.9 (delta 20 ms):
 
 - *predicted*: ``unified-ic border --scenario table_press`` (the linearized arm in contact,
   :mod:`unified_ic.scenarios.analysis`), to 1e-4;
-- *simulated*: bisection (to 1 %) on the sign of the growth rate of the contact force's
-  ringing in the held contact (:func:`~unified_ic.scenarios.analysis.simulated_growth_rate`);
+- *simulated*: bisection (to 1 %) on the verdict of the held contact: unstable when its
+  contact force still rings above 10 % of its mean at the end of the hold, or diverges
+  (:func:`~unified_ic.scenarios.analysis.simulated_contact`);
 
 first without joint friction (``robot.friction_scale=0``, as the linear model), then with it.
-It also prints the predicted and simulated growth rates 5 % on each side of each predicted
-border, and checks n = 0.5 at the largest stiffness the scenario allows. Run:
+Each case first scans the verdict at fixed fractions of the predicted border (with the
+predicted and simulated growth rates), then bisects between the last stable fraction below 1
+and the first unstable one above it. It also checks n = 0.5 (predicted stable to 1e7) at
+1e6 N/m. Run:
 
     python benchmarks/measure_arm_borders.py [--json]
 """
@@ -27,7 +30,7 @@ import math
 from unified_ic.scenarios.analysis import (
     arm_contact_model,
     held_contact,
-    simulated_growth_rate,
+    simulated_contact,
 )
 from unified_ic.scenarios.library import load_scenario
 
@@ -36,18 +39,22 @@ CASES = {"admittance": ["controller.kind=admittance"],
 QUIET = ["sensor.noise_power=0"]
 
 
-def _rate(spec, stiffness: float) -> float:
-    return simulated_growth_rate(dataclasses.replace(held_contact(spec), table_stiffness=stiffness))
+def _contact(spec, stiffness: float) -> tuple[float, str]:
+    return simulated_contact(dataclasses.replace(held_contact(spec), table_stiffness=stiffness))
 
 
-def simulated_border(spec, low: float, high: float, rtol: float = 0.01) -> float | None:
-    """The stiffness where the simulated growth rate turns positive, or None if the bracket
-    does not bracket it."""
-    if _rate(spec, low) > 0.0 or _rate(spec, high) <= 0.0:
-        return None
+def _unstable(spec, stiffness: float) -> bool:
+    return _contact(spec, stiffness)[1] in ("oscillating", "diverged")
+
+
+FACTORS = (0.5, 0.6, 0.7, 0.85, 0.95, 1.05, 1.15, 1.3, 1.5)
+
+
+def simulated_border(spec, low: float, high: float, rtol: float = 0.01) -> float:
+    """Bisection of the verdict between ``low`` (stable) and ``high`` (unstable)."""
     while high / low - 1.0 > rtol:
         middle = math.sqrt(low * high)
-        if _rate(spec, middle) > 0.0:
+        if _unstable(spec, middle):
             high = middle
         else:
             low = middle
@@ -61,23 +68,35 @@ def measure() -> list[dict[str, object]]:
         model = arm_contact_model(frictionless)
         predicted = model.borders(1e3, 1e7).first_unstable_ke
         assert predicted is not None
-        rates = {
-            f"{factor:g}": {
-                "predicted": math.log(model.spectral_radius(factor * predicted)) / model.spec.dt,
-                "simulated": _rate(frictionless, factor * predicted),
-            }
-            for factor in (0.95, 1.05)
-        }
+        c = model.spec.controller  # the radius is per period for the hybrid, per sample else
+        period = c.delta if c.kind == "hybrid" else model.spec.dt
         for friction in (0.0, 1.0):
             spec = load_scenario(
                 "table_press", [*overrides, *QUIET, f"robot.friction_scale={friction:g}"]
             )
-            simulated = simulated_border(spec, 0.6 * predicted, 1.8 * predicted)
+            scan = {}
+            for factor in FACTORS:
+                rate, state = _contact(spec, factor * predicted)
+                scan[f"{factor:g}"] = {
+                    "verdict": state, "simulated_rate": rate,
+                    "predicted_rate": math.log(model.spectral_radius(factor * predicted)) / period,
+                }  # fmt: skip
+            # the border next to the prediction: the last stable factor below 1 and the first
+            # unstable one above it
+            stable = [f for f in FACTORS if scan[f"{f:g}"]["verdict"] in ("stable", "settling")]
+            below = [f for f in stable if f < 1.0]
+            simulated = None
+            if below:
+                start = max(below)
+                above = [f for f in FACTORS if f > start and f"{f:g}" in scan
+                         and scan[f"{f:g}"]["verdict"] in ("oscillating", "diverged")]  # fmt: skip
+                if above:
+                    simulated = simulated_border(spec, start * predicted, min(above) * predicted)
             rows.append({
                 "controller": name, "friction_scale": friction, "predicted": predicted,
                 "simulated": simulated,
                 "error": None if simulated is None else predicted / simulated - 1.0,
-                "rates_at_0.95_and_1.05": rates if friction == 0.0 else None,
+                "scan": scan,
             })  # fmt: skip
     hybrid = load_scenario(
         "table_press", ["controller.kind=hybrid", "controller.n=0.5", *QUIET,
@@ -86,7 +105,7 @@ def measure() -> list[dict[str, object]]:
     border = arm_contact_model(hybrid).borders(1e3, 1e7).first_unstable_ke
     rows.append({
         "controller": "hybrid n = 0.5", "friction_scale": 0.0, "predicted": border,
-        "simulated_rate_at_1e6": _rate(hybrid, 1e6),
+        "simulated_at_1e6": _contact(hybrid, 1e6),
     })  # fmt: skip
     return rows
 

@@ -15,7 +15,7 @@ from unified_ic.plants._pybullet import pybullet
 from unified_ic.scenarios.analysis import (
     arm_contact_model,
     held_contact,
-    simulated_growth_rate,
+    simulated_contact,
 )
 from unified_ic.scenarios.build import build_scenario
 from unified_ic.scenarios.library import load_scenario
@@ -82,15 +82,17 @@ def test_one_simulator_step_is_the_plant_s_linear_map():
 
 def test_the_simulated_contact_decays_below_the_predicted_border_and_grows_above(admittance):
     """Admittance on table_press without joint friction: 10 % below the predicted border the
-    contact's ringing dies out, 10 % above it grows, as the predicted rates say."""
+    contact's ringing dies out, 10 % above it grows, as the predicted rates say, and the
+    verdict says so."""
     border = admittance.borders(1e3, 1e5).first_unstable_ke
     assert border is not None and 6e3 < border < 1e4  # the 5.6 Hz contact mode
-    held = held_contact(admittance.spec)
+    held = held_contact(admittance.spec, approach=4.0, hold=6.0)
     for factor in (0.9, 1.1):
         stiffness = factor * border
         predicted = np.log(admittance.spectral_radius(stiffness)) / admittance.spec.dt
-        simulated = simulated_growth_rate(dataclasses.replace(held, table_stiffness=stiffness))
+        simulated, state = simulated_contact(dataclasses.replace(held, table_stiffness=stiffness))
         assert (predicted > 0) == (factor > 1) and (simulated > 0) == (factor > 1)
+        assert (state == "oscillating") == (factor > 1), state
 
 
 def test_border_with_a_scenario_reports_json(capsys):

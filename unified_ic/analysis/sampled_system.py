@@ -48,7 +48,7 @@ from unified_ic.exceptions import InvalidParameterError
 from unified_ic.kernels import trapezoid_step
 from unified_ic.validation import FloatArray, check_fraction, check_positive, samples_in
 
-__all__ = ["SampledHybridSystem", "sampled_stability_map"]
+__all__ = ["SampledHybridSystem", "period_maps", "sampled_stability_map"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -256,7 +256,7 @@ class SampledHybridSystem:
         return math.log(radius) / self.dt if radius > 0.0 else -math.inf
 
 
-def _period_maps(
+def period_maps(
     system: SampledHybridSystem, periods: list[int], ns: FloatArray
 ) -> list[FloatArray]:
     """:math:`\\Phi_s` for every (period, n), periods outer: each power of the per-sample
@@ -303,7 +303,7 @@ def sampled_stability_map(
         system = system_for(float(stiffness))
         admittance_stable[index] = system.admittance_is_stable()
         periods = [samples_in("delta", delta, system.dt) for delta in d_values]
-        matrices = _period_maps(system, periods, n_values)
+        matrices = period_maps(system, periods, n_values)
         stack = np.array(matrices)
         finite = np.isfinite(stack).all(axis=(1, 2))
         values = np.full(len(stack), np.inf)  # an overflowed period map: unstable

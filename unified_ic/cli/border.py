@@ -23,8 +23,9 @@ from unified_ic.validation import format_number
 
 if TYPE_CHECKING:
     from unified_ic.analysis import StabilityBorders
+    from unified_ic.scenarios.analysis import ArmContactModel
 
-__all__ = ["register"]
+__all__ = ["add_arm_options", "arm_model", "register"]
 
 _DEFAULT_DELTA, _DEFAULT_N = 0.02, 0.5
 _RTOL = 1e-4
@@ -33,7 +34,9 @@ _RTOL = 1e-4
 _ONE_DOF_ONLY = ("m", "m_hat", "c_v", "k_p", "k_d", "M_d", "K_d", "D_d", "dt", "delay")
 
 
-def _arm_border(args: argparse.Namespace) -> int:
+def arm_model(args: argparse.Namespace) -> ArmContactModel:
+    """The linearized arm of ``--scenario`` (with ``--set``, ``--controller``, ``--n`` and
+    ``--delta``); the 1-DoF model's options and ``--analysis continuous`` are errors."""
     from unified_ic.cli.scenario_commands import (
         check_switching_options,
         load_run_spec,
@@ -50,9 +53,17 @@ def _arm_border(args: argparse.Namespace) -> int:
     if args.analysis != "sampled":
         fail(args.prog, f"argument --analysis: {args.analysis} is not allowed with --scenario: "
              "the arm has the sampled analysis only")  # fmt: skip
-    _, spec = load_run_spec(args, scenario_overrides(args))
-    check_switching_options(args, spec.controller.kind, spec.dt)
-    model = arm_contact_model(spec)
+    mapping = isinstance(args.delta, list)  # a map: n and delta are its axes, of the hybrid
+    overrides = [*args.set, "controller.kind=hybrid"] if mapping else scenario_overrides(args)
+    _, spec = load_run_spec(args, overrides)
+    if not mapping:
+        check_switching_options(args, spec.controller.kind, spec.dt)
+    return arm_contact_model(spec)
+
+
+def _arm_border(args: argparse.Namespace) -> int:
+    model = arm_model(args)
+    spec = model.spec
     with quiet_floating_point():
         borders = model.borders(args.ke_min, args.ke_max, rtol=_RTOL)
     c = spec.controller
@@ -129,6 +140,27 @@ def _border(args: argparse.Namespace) -> int:
     return 0
 
 
+def add_arm_options(parser: argparse.ArgumentParser, *, controller: bool) -> None:
+    """``--scenario``, ``--set`` (and ``--controller``): the arm instead of the 1-DoF mass."""
+    arm = parser.add_argument_group(
+        "the arm (with --scenario: the scenario's model, gains, sensor and table, linearized "
+        "at its contact posture; k_e is world.table.stiffness)"
+    )
+    arm.add_argument(
+        "--scenario", default=None,
+        help="a scenario name (see 'unified-ic list') or a .toml file",
+    )  # fmt: skip
+    if controller:
+        arm.add_argument(
+            "--controller", choices=("impedance", "admittance", "hybrid"), default=None,
+            help="the law analysed (default the scenario's)",
+        )  # fmt: skip
+    arm.add_argument(
+        "--set", action="append", metavar="KEY=VALUE", default=[],
+        help="override a scenario entry (repeatable)",
+    )  # fmt: skip
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``border``."""
     p = subparsers.add_parser(
@@ -164,21 +196,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help=flag_help("ke_max", "largest k_e examined", 1e7),
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    arm = p.add_argument_group(
-        "the arm (with --scenario: the scenario's model, gains, sensor and table, linearized "
-        "at its contact posture; k_e is world.table.stiffness)"
-    )
-    arm.add_argument(
-        "--scenario", default=None,
-        help="a scenario name (see 'unified-ic list') or a .toml file",
-    )  # fmt: skip
-    arm.add_argument(
-        "--controller", choices=("impedance", "admittance", "hybrid"), default=None,
-        help="the law analysed (default the scenario's)",
-    )  # fmt: skip
-    arm.add_argument(
-        "--set", action="append", metavar="KEY=VALUE", default=[],
-        help="override a scenario entry (repeatable)",
-    )  # fmt: skip
+    add_arm_options(p, controller=True)
     add_analysis_options(p)
     p.set_defaults(handler=_border)

@@ -18,6 +18,7 @@ from unified_ic.cli.arguments import (
     fail,
     flag_help,
 )
+from unified_ic.cli.border import add_arm_options, arm_model
 from unified_ic.cli.output import output_target, print_json
 from unified_ic.cli.stability import add_analysis_options, analysis_parameters, quiet_floating_point
 from unified_ic.validation import format_number
@@ -81,11 +82,17 @@ def _check_grid(args: argparse.Namespace) -> None:
 def _stability_map(args: argparse.Namespace) -> int:
     from unified_ic.casestudy.plots import plot_stability_map
 
-    params = analysis_parameters(args)
     args.delta = list(dict.fromkeys(args.delta))  # a repeated delta is computed once
-    for delta in args.delta:
-        check_whole_samples(args, "delta", delta, params.dt)
     _check_grid(args)
+    arm = None
+    if args.scenario is not None:
+        arm = arm_model(args)
+        dt = arm.spec.dt
+    else:
+        params = analysis_parameters(args)
+        dt = params.dt
+    for delta in args.delta:
+        check_whole_samples(args, "delta", delta, dt, period="world.dt" if arm else "--dt")
     if args.ke_scale == "log":
         stiffnesses = np.logspace(math.log10(args.ke_min), math.log10(args.ke_max), args.ke_points)
     else:
@@ -93,18 +100,24 @@ def _stability_map(args: argparse.Namespace) -> int:
     ns = np.linspace(0.0, 1.0, args.n_points)
     with output_target(args.prog, args.out, directory=False) as temporary:
         with quiet_floating_point():
-            smap = _chunked_map(
-                args.delta, ns, stiffnesses, params, progress=not args.quiet,
-                analysis=args.analysis,
-            )  # fmt: skip
-            admittance = _admittance_verdict(smap, params, args.analysis)
+            if arm is not None:
+                smap = arm.stability_map(ns, stiffnesses, np.array(args.delta))
+                admittance = _limit_line(smap.admittance_limit) or (
+                    "plain admittance: no stable-to-unstable border on the grid"
+                )
+                title = f"{arm.spec.name}: predicted borders ρ(Φ) = 1 (arm, linearized in contact)"
+            else:
+                smap = _chunked_map(
+                    args.delta, ns, stiffnesses, params, progress=not args.quiet,
+                    analysis=args.analysis,
+                )  # fmt: skip
+                admittance = _admittance_verdict(smap, params, args.analysis)
+                title = f"stability borders ρ(Φ) = 1 ({args.analysis} analysis)"
         if temporary is not None:
-            plot_stability_map(
-                smap, temporary, f"stability borders ρ(Φ) = 1 ({args.analysis} analysis)",
-                log_stiffness=args.ke_scale == "log",
-            )  # fmt: skip
+            plot_stability_map(smap, temporary, title, log_stiffness=args.ke_scale == "log")
     if args.json:
-        print_json({"analysis": args.analysis, **smap.to_dict()})
+        where = {"scenario": arm.spec.name} if arm is not None else {}
+        print_json({"analysis": args.analysis, **where, **smap.to_dict()})
         return 0
     border = smap.first_unstable_stiffness()
     print(admittance)
@@ -184,12 +197,17 @@ def _chunked_map(
     return StabilityMap(d_values, rows[0][0].ns, stiffnesses.astype(float), radius, limit)
 
 
+def _limit_line(limit: float) -> str:
+    return f"plain admittance stable up to k_e = {limit:.4g} N/m" if math.isfinite(limit) else ""
+
+
 def _admittance_verdict(smap: StabilityMap, params: CaseStudyParameters, analysis: str) -> str:
     """The plain-admittance line of the text output."""
     from unified_ic.casestudy.stability import analysed_system
 
-    if math.isfinite(smap.admittance_limit):
-        return f"plain admittance stable up to k_e = {smap.admittance_limit:.4g} N/m"
+    line = _limit_line(smap.admittance_limit)
+    if line:
+        return line
     ends = [
         analysed_system(float(k), params, analysis).admittance_is_stable()
         for k in (smap.stiffnesses[0], smap.stiffnesses[-1])
@@ -249,5 +267,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", help="write the map as a figure (.png, .pdf or .svg)")
     p.add_argument("--json", action="store_true", help="print the map as JSON")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_arm_options(p, controller=False)
     add_analysis_options(p)
     p.set_defaults(handler=_stability_map)

@@ -27,18 +27,25 @@ and lift-off.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from unified_ic.analysis import LinearHybridSystem, SampledHybridSystem, StabilityBorders
+from unified_ic.analysis import (
+    LinearHybridSystem,
+    SampledHybridSystem,
+    StabilityBorders,
+    StabilityMap,
+)
 from unified_ic.analysis import stability_borders as _stability_borders
 from unified_ic.analysis.sampled_plants import ImplicitContactPlant
+from unified_ic.analysis.sampled_system import period_maps
 from unified_ic.exceptions import InvalidParameterError
 from unified_ic.gains import InertiaShapedGains, PositionLoopGains, TargetImpedance
 from unified_ic.plants.table import default_damping
 from unified_ic.scenarios.spec import ScenarioSpec
-from unified_ic.validation import FloatArray
+from unified_ic.validation import FloatArray, samples_in
 
 __all__ = [
     "ANALYSED_KINDS",
@@ -46,7 +53,7 @@ __all__ = [
     "arm_contact_model",
     "contact_posture",
     "held_contact",
-    "simulated_growth_rate",
+    "simulated_contact",
 ]
 
 #: The controller kinds with a fixed law, which a linear analysis can decide.
@@ -122,16 +129,49 @@ class ArmContactModel:
             matrix = system.monodromy(c.n, c.delta)
         else:
             matrix = system.impedance_step if c.kind == "impedance" else system.admittance_step
-        moduli = np.abs(np.linalg.eigvals(matrix))
-        if not np.all(np.isfinite(moduli)):
+        return self.radius_of(matrix)
+
+    def radius_of(self, matrix: FloatArray) -> float:
+        """The spectral radius of a period or sample map of :meth:`system`, the sticking
+        contact's two invariant eigenvalues 1 left out (``inf`` if it overflowed)."""
+        if not np.all(np.isfinite(matrix)):
             return float("inf")
+        values = np.linalg.eigvals(matrix)
         if self.sticking:
-            values = np.linalg.eigvals(matrix)
             closest = np.argsort(np.abs(values - 1.0))[:2]
             keep = np.ones(len(values), dtype=bool)
             keep[closest[np.abs(values[closest] - 1.0) < _INVARIANT_TOLERANCE]] = False
-            moduli = np.abs(values[keep])
-        return float(moduli.max())
+            values = values[keep]
+        return float(np.abs(values).max())
+
+    def stability_map(
+        self, ns: FloatArray, stiffnesses: FloatArray, deltas: FloatArray
+    ) -> StabilityMap:
+        """The predicted :math:`\\rho(\\Phi_s)` of the hybrid on the grid deltas x ns x
+        stiffnesses (the table's), with the stiffness where plain admittance loses
+        stability."""
+        k_values = np.asarray(stiffnesses, dtype=float).reshape(-1)
+        n_values = np.asarray(ns, dtype=float).reshape(-1)
+        d_values = np.asarray(deltas, dtype=float).reshape(-1)
+        radius = np.empty((d_values.size, n_values.size, k_values.size))
+        admittance = np.empty(k_values.size, dtype=bool)
+        for index, stiffness in enumerate(k_values):
+            system = self.system(float(stiffness))
+            periods = [samples_in("delta", delta, system.dt) for delta in d_values]
+            radii = [self.radius_of(m) for m in period_maps(system, periods, n_values)]
+            radius[:, :, index] = np.reshape(radii, (d_values.size, n_values.size))
+            admittance[index] = self.radius_of(system.admittance_step) < 1.0
+        plain = dataclasses.replace(
+            self, spec=dataclasses.replace(
+                self.spec, controller=dataclasses.replace(self.spec.controller, kind="admittance")
+            ),
+        )  # fmt: skip
+        limit = math.nan
+        changes = np.flatnonzero(admittance[:-1] & ~admittance[1:])
+        if changes.size:
+            low, high = k_values[changes[0]], k_values[changes[0] + 1]
+            limit = plain.borders(float(low), float(high)).first_unstable_ke or math.nan
+        return StabilityMap(d_values, n_values, k_values, radius, limit)
 
     def borders(
         self, ke_min: float = 1e2, ke_max: float = 1e7, *, rtol: float = 1e-4
@@ -189,7 +229,7 @@ def arm_contact_model(spec: ScenarioSpec, *, posture: FloatArray | None = None) 
     )
 
 
-def held_contact(spec: ScenarioSpec, *, approach: float = 3.5, hold: float = 7.0) -> ScenarioSpec:
+def held_contact(spec: ScenarioSpec, *, approach: float = 10.0, hold: float = 7.0) -> ScenarioSpec:
     """``spec`` made into a measurement of the contact's growth rate: its motion up to the
     deepest waypoint, reached ``approach`` [s] after the one before it (slowly: an impact
     can excite a nonlinear bounce that no linear model sees), then held for ``hold`` [s];
@@ -212,14 +252,18 @@ def held_contact(spec: ScenarioSpec, *, approach: float = 3.5, hold: float = 7.0
     return dataclasses.replace(spec, waypoints=waypoints, duration=duration, metrics=metrics)
 
 
-def simulated_growth_rate(spec: ScenarioSpec) -> float:
+def simulated_contact(spec: ScenarioSpec) -> tuple[float, str]:
     """The growth rate [1/s] of the contact force's ringing when ``spec`` runs (the summary's
-    ``contact_decay_rate_per_s``; ``inf`` if the run diverges): negative when it dies out.
-    Use it on :func:`held_contact` of a scenario."""
+    ``contact_decay_rate_per_s``, negative when it dies out; ``inf`` if the run diverges),
+    and the run's verdict (:func:`~unified_ic.scenarios.metrics.verdict`). Use it on
+    :func:`held_contact` of a scenario: a linear instability grows until the torque limits
+    hold it, so the verdict (ringing above 10 % of the force) tells it from a decaying or
+    periodic response, whose growth rate is near zero."""
+    from unified_ic.scenarios.metrics import verdict
     from unified_ic.scenarios.runner import run_scenario
 
     result = run_scenario(spec)
     if result.diverged:
-        return float("inf")
+        return float("inf"), "diverged"
     rate = result.summary["contact_decay_rate_per_s"]
-    return float(rate) if isinstance(rate, float) else float("nan")
+    return (float(rate) if isinstance(rate, float) else float("nan")), verdict(result.summary)
