@@ -14,7 +14,9 @@ n = 0.9 (delta 20 ms):
 first without joint friction (``robot.friction_scale=0``, as the linear model), then with it.
 Each case first scans the verdict at fixed fractions of the predicted border (with the
 predicted and simulated growth rates), then bisects between the last stable fraction below 1
-and the first unstable one above it. It also checks n = 0.5 (predicted stable to 1e7) at
+and the first unstable one above it; a run found oscillating below the predicted border is
+run again for the smallest contact force and the saturated fraction in its hold (is it a
+bounce off the table?). It also checks n = 0.5 (predicted stable to 1e7) at
 1e6 N/m. Run:
 
     python benchmarks/measure_arm_borders.py [--json]
@@ -33,6 +35,7 @@ from unified_ic.scenarios.analysis import (
     simulated_contact,
 )
 from unified_ic.scenarios.library import load_scenario
+from unified_ic.scenarios.runner import run_scenario
 
 CASES = {"admittance": ["controller.kind=admittance"],
          "hybrid n = 0.9": ["controller.kind=hybrid", "controller.n=0.9"]}  # fmt: skip
@@ -41,6 +44,19 @@ QUIET = ["sensor.noise_power=0"]
 
 def _contact(spec, stiffness: float) -> tuple[float, str]:
     return simulated_contact(dataclasses.replace(held_contact(spec), table_stiffness=stiffness))
+
+
+def _details(spec, stiffness: float) -> dict[str, float]:
+    """Of the held contact's window: the smallest true normal force [N] (0: the probe left
+    the table) and the fraction of samples with a saturated torque."""
+    held = dataclasses.replace(held_contact(spec), table_stiffness=stiffness)
+    log = run_scenario(held).log
+    start, end = held.metrics.contact_window
+    window = (log["t"] >= start) & (log["t"] <= end)
+    return {
+        "min_contact_force_N": float(log["f_contact_true"][window, 2].min()),
+        "saturated_fraction": float(log["saturated"][window].mean()),
+    }
 
 
 def _unstable(spec, stiffness: float) -> bool:
@@ -81,6 +97,8 @@ def measure() -> list[dict[str, object]]:
                     "verdict": state, "simulated_rate": rate,
                     "predicted_rate": math.log(model.spectral_radius(factor * predicted)) / period,
                 }  # fmt: skip
+                if state == "oscillating" and factor < 1.0:  # below the predicted border
+                    scan[f"{factor:g}"] |= _details(spec, factor * predicted)
             # the border next to the prediction: the last stable factor below 1 and the first
             # unstable one above it
             stable = [f for f in FACTORS if scan[f"{f:g}"]["verdict"] in ("stable", "settling")]

@@ -120,3 +120,19 @@ def test_border_with_a_scenario_refuses_bad_input(capsys, args, message):
     assert main(["border", *args]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and message in err, err
+
+
+def test_the_verdict_calls_the_arm_s_contact_ringing_oscillating():
+    """Admittance on table_press at 7e3 N/m (joint friction on, below its frictionless
+    border): the 5-6 Hz contact mode rings at about 12 N peak to peak on a 10 N contact,
+    which the 50 ms chatter measure does not see; the verdict is oscillating."""
+    from unified_ic.scenarios.metrics import verdict
+
+    spec = load_scenario(
+        "table_press", ["controller.kind=admittance", "world.table.stiffness=7000"]
+    )
+    summary = run_scenario(spec).summary
+    assert summary["contact_force_chatter"] is False
+    assert summary["contact_ringing_end_ptp_N"] > 0.5 * summary["contact_force_mean_N"]
+    assert summary["contact_decay_rate_per_s"] > -0.5  # it holds: no settling
+    assert verdict(summary) == "oscillating" and summary["stable"] is False
