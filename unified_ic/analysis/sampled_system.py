@@ -48,7 +48,12 @@ from unified_ic.exceptions import InvalidParameterError
 from unified_ic.kernels import trapezoid_step
 from unified_ic.validation import FloatArray, check_fraction, check_positive, samples_in
 
-__all__ = ["SampledHybridSystem", "period_maps", "sampled_stability_map"]
+__all__ = [
+    "SampledHybridSystem",
+    "period_maps",
+    "sampled_stability_map",
+    "spectral_radius_of",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -281,11 +286,20 @@ def period_maps(
     return matrices
 
 
+def spectral_radius_of(matrix: FloatArray) -> float:
+    """:math:`\\max |\\lambda|` of ``matrix``; ``inf`` if it overflowed floating point."""
+    if not np.all(np.isfinite(matrix)):
+        return math.inf
+    return float(np.max(np.abs(np.linalg.eigvals(matrix))))
+
+
 def sampled_stability_map(
     system_for: Callable[[float], SampledHybridSystem],
     stiffnesses: npt.ArrayLike,
     ns: npt.ArrayLike,
     deltas: npt.ArrayLike,
+    *,
+    radius_of: Callable[[FloatArray], float] = spectral_radius_of,
 ) -> StabilityMap:
     """:math:`\\rho(\\Phi_s)` on the grid deltas x ns x stiffnesses (spectral radius of shape
         (D, N, K)), with the stiffness where plain sampled admittance control loses stability.
@@ -301,14 +315,15 @@ def sampled_stability_map(
     admittance_stable = np.empty(k_values.size, dtype=bool)
     for index, stiffness in enumerate(k_values):
         system = system_for(float(stiffness))
-        admittance_stable[index] = system.admittance_is_stable()
+        admittance_stable[index] = radius_of(system.admittance_step) < 1.0
         periods = [samples_in("delta", delta, system.dt) for delta in d_values]
-        matrices = period_maps(system, periods, n_values)
-        stack = np.array(matrices)
-        finite = np.isfinite(stack).all(axis=(1, 2))
-        values = np.full(len(stack), np.inf)  # an overflowed period map: unstable
-        if finite.any():
-            values[finite] = np.max(np.abs(np.linalg.eigvals(stack[finite])), axis=-1)
-        radius[:, :, index] = values.reshape(d_values.size, n_values.size)
-    limit = admittance_limit(system_for, k_values, admittance_stable)
+        radii = [radius_of(m) for m in period_maps(system, periods, n_values)]
+        radius[:, :, index] = np.reshape(radii, (d_values.size, n_values.size))
+
+    def margin(stiffness: float) -> float:
+        system = system_for(stiffness)
+        value = radius_of(system.admittance_step)
+        return math.log(value) / system.dt if value > 0.0 else -math.inf
+
+    limit = admittance_limit(margin, k_values, admittance_stable)
     return StabilityMap(d_values, n_values, k_values, radius, limit)

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -162,28 +161,23 @@ def stability_map(
         batch = monodromy_batch(system, grid_n.ravel(), grid_delta.ravel())
         radius[:, :, index] = spectral_radius_batch(batch).reshape(grid_n.shape)
         admittance_stable[index] = system.admittance_is_stable()
-    limit = admittance_limit(system_for, k_values, admittance_stable)
+    limit = admittance_limit(
+        lambda k: system_for(k).admittance_margin(), k_values, admittance_stable
+    )
     return StabilityMap(d_values, n_values, k_values, radius, limit)
 
 
-class _PlainAdmittance(Protocol):
-    def admittance_margin(self) -> float: ...
-
-
 def admittance_limit(
-    system_for: Callable[[float], _PlainAdmittance], stiffnesses: FloatArray, stable: np.ndarray
+    margin: Callable[[float], float], stiffnesses: FloatArray, stable: np.ndarray
 ) -> float:
     """The first stiffness where plain admittance control goes from stable to unstable,
     located between the grid points of ``stiffnesses`` (whose verdicts are ``stable``) by
-    root finding on the system's ``admittance_margin()``; ``nan`` without such a change."""
+    root finding on its growth rate ``margin(k)`` (negative when stable); ``nan`` without
+    such a change."""
     order = np.argsort(stiffnesses)
     k_sorted, stable_sorted = stiffnesses[order], stable[order]
     changes = np.flatnonzero(stable_sorted[:-1] & ~stable_sorted[1:])
     if changes.size == 0:
         return float("nan")
     low, high = k_sorted[changes[0]], k_sorted[changes[0] + 1]
-
-    def margin(stiffness: float) -> float:
-        return system_for(stiffness).admittance_margin()
-
     return float(scipy.optimize.brentq(margin, low, high, xtol=1e-9 * high))

@@ -16,6 +16,7 @@ from unified_ic.cli.arguments import (
 from unified_ic.cli.output import print_json
 from unified_ic.cli.stability import (
     add_analysis_options,
+    add_delta_option,
     analysis_parameters,
     quiet_floating_point,
 )
@@ -177,12 +178,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--n", type=bounded("n"), default=None,
         help=flag_help("n", "duty cycle n", "0.5, or the scenario's"),
     )  # fmt: skip
-    p.add_argument(
-        "--delta",
-        type=bounded("delta"),
-        default=None,
-        help=flag_help("delta", "switching period, a whole number of samples", _DEFAULT_DELTA),
-    )
+    add_delta_option(p)
     p.add_argument(
         "--ke-min",
         type=bounded("ke_max"),

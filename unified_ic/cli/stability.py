@@ -30,7 +30,13 @@ from unified_ic.validation import format_number
 if TYPE_CHECKING:
     from unified_ic.casestudy.parameters import CaseStudyParameters
 
-__all__ = ["add_analysis_options", "analysis_parameters", "quiet_floating_point", "register"]
+__all__ = [
+    "add_analysis_options",
+    "add_delta_option",
+    "analysis_parameters",
+    "quiet_floating_point",
+    "register",
+]
 
 _DEFAULT_DELTA = 0.02
 
@@ -40,6 +46,16 @@ SAMPLED_PARAMETERS = (*ANALYSIS_PARAMETERS, "c_v", "delay")
 _NOT_CONTINUOUS = ("c_v", "delay")
 #: Delayed samples the sampled analysis accepts (its state grows by one error per sample).
 MAX_DELAY_SAMPLES = 200
+
+
+def add_delta_option(parser: argparse.ArgumentParser) -> None:
+    """``--delta``, one switching period (default 20 ms, or the scenario's)."""
+    parser.add_argument(
+        "--delta",
+        type=bounded("delta"),
+        default=None,
+        help=flag_help("delta", "switching period, a whole number of samples", _DEFAULT_DELTA),
+    )
 
 
 def add_analysis_options(parser: argparse.ArgumentParser) -> None:
@@ -166,12 +182,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "where A_eq of (18) is Hurwitz iff rho < 1.",
     )
     p.add_argument("--n", type=bounded("n"), default=0.5, help=flag_help("n", "duty cycle n", 0.5))
-    p.add_argument(
-        "--delta",
-        type=bounded("delta"),
-        default=None,
-        help=flag_help("delta", "switching period, a whole number of samples", _DEFAULT_DELTA),
-    )
+    add_delta_option(p)
     p.add_argument(
         "--ke",
         type=bounded("k_e"),

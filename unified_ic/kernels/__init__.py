@@ -38,6 +38,7 @@ user's cache folder (:func:`unified_ic.data.cache_folder`, set by ``UNIFIED_IC_C
 in the package's folder, are in :mod:`unified_ic.kernels._compile`.
 
 Modules: :mod:`~unified_ic.kernels.laws` (the paper's laws, the one source of each),
+:mod:`~unified_ic.kernels.filter` (the admittance filter: its ODE, step and anchor),
 :mod:`~unified_ic.kernels.arm` (task inertia, torque mapping and limits),
 :mod:`~unified_ic.kernels.so3` (the pose errors), :mod:`~unified_ic.kernels.pose` (one call per
 sample of each law on the arm) and :mod:`~unified_ic.kernels.linalg`.
@@ -52,15 +53,13 @@ from unified_ic.kernels.arm import (
     task_inertia_terms,
     task_inertia_terms_into,
 )
+from unified_ic.kernels.filter import anchor_drift, target_acceleration, trapezoid_step
 from unified_ic.kernels.laws import (
-    anchor_drift,
     error_acceleration,
     impedance_force,
     impedance_force_rate,
     position_loop_force,
     reset_admittance_state,
-    target_acceleration,
-    trapezoid_step,
 )
 from unified_ic.kernels.pose import (
     admittance_pose_sample,

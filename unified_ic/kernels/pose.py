@@ -1,19 +1,19 @@
 r"""One call per sample of each law on the arm's pose space, with :math:`M_d = \Lambda` and
-inertia-shaped gains, from the laws of :mod:`unified_ic.kernels.laws`."""
+inertia-shaped gains, from the laws of :mod:`unified_ic.kernels.laws` and the filter of
+:mod:`unified_ic.kernels.filter`."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from unified_ic.kernels._compile import compiled as _compile
+from unified_ic.kernels.filter import anchor_drift, trapezoid_step
 from unified_ic.kernels.laws import (
-    anchor_drift,
     error_acceleration,
     impedance_force,
     impedance_force_rate,
     position_loop_force,
     reset_admittance_state,
-    trapezoid_step,
 )
 from unified_ic.kernels.linalg import _scaled
 from unified_ic.kernels.so3 import pose_difference, pose_retract

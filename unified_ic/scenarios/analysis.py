@@ -27,7 +27,6 @@ and lift-off.
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,12 +39,12 @@ from unified_ic.analysis import (
 )
 from unified_ic.analysis import stability_borders as _stability_borders
 from unified_ic.analysis.sampled_plants import ImplicitContactPlant
-from unified_ic.analysis.sampled_system import period_maps
+from unified_ic.analysis.sampled_system import sampled_stability_map
 from unified_ic.exceptions import InvalidParameterError
 from unified_ic.gains import InertiaShapedGains, PositionLoopGains, TargetImpedance
 from unified_ic.plants.table import default_damping
 from unified_ic.scenarios.spec import ScenarioSpec
-from unified_ic.validation import FloatArray, samples_in
+from unified_ic.validation import FloatArray
 
 __all__ = [
     "ANALYSED_KINDS",
@@ -149,29 +148,9 @@ class ArmContactModel:
     ) -> StabilityMap:
         """The predicted :math:`\\rho(\\Phi_s)` of the hybrid on the grid deltas x ns x
         stiffnesses (the table's), with the stiffness where plain admittance loses
-        stability."""
-        k_values = np.asarray(stiffnesses, dtype=float).reshape(-1)
-        n_values = np.asarray(ns, dtype=float).reshape(-1)
-        d_values = np.asarray(deltas, dtype=float).reshape(-1)
-        radius = np.empty((d_values.size, n_values.size, k_values.size))
-        admittance = np.empty(k_values.size, dtype=bool)
-        for index, stiffness in enumerate(k_values):
-            system = self.system(float(stiffness))
-            periods = [samples_in("delta", delta, system.dt) for delta in d_values]
-            radii = [self.radius_of(m) for m in period_maps(system, periods, n_values)]
-            radius[:, :, index] = np.reshape(radii, (d_values.size, n_values.size))
-            admittance[index] = self.radius_of(system.admittance_step) < 1.0
-        plain = dataclasses.replace(
-            self, spec=dataclasses.replace(
-                self.spec, controller=dataclasses.replace(self.spec.controller, kind="admittance")
-            ),
-        )  # fmt: skip
-        limit = math.nan
-        changes = np.flatnonzero(admittance[:-1] & ~admittance[1:])
-        if changes.size:
-            low, high = k_values[changes[0]], k_values[changes[0] + 1]
-            limit = plain.borders(float(low), float(high)).first_unstable_ke or math.nan
-        return StabilityMap(d_values, n_values, k_values, radius, limit)
+        stability (:func:`~unified_ic.analysis.sampled_stability_map`, the invariants left
+        out)."""
+        return sampled_stability_map(self.system, stiffnesses, ns, deltas, radius_of=self.radius_of)
 
     def borders(
         self, ke_min: float = 1e2, ke_max: float = 1e7, *, rtol: float = 1e-4
