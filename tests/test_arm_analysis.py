@@ -136,3 +136,24 @@ def test_the_verdict_calls_the_arm_s_contact_ringing_oscillating():
     assert summary["contact_ringing_end_ptp_N"] > 0.5 * summary["contact_force_mean_N"]
     assert summary["contact_decay_rate_per_s"] > -0.5  # it holds: no settling
     assert verdict(summary) == "oscillating" and summary["stable"] is False
+
+
+def test_the_arm_s_map_is_its_per_point_radius_and_reports_progress(admittance):
+    """The map's spectral radius at each (n, k_e) is the hybrid's period radius, sticking
+    invariants left out, and it reports one step per stiffness."""
+    calls = []
+    ns, stiffnesses = np.array([0.5, 0.9]), np.array([5e3, 1e5, 2e5])
+    smap = admittance.stability_map(ns, stiffnesses, np.array([0.02]), progress=calls.append)
+    assert calls == [1, 1, 1]
+    for j, n in enumerate(ns):
+        spec = dataclasses.replace(
+            admittance.spec,
+            controller=dataclasses.replace(admittance.spec.controller, kind="hybrid", n=n),
+        )
+        hybrid = dataclasses.replace(admittance, spec=spec)
+        for k, stiffness in enumerate(stiffnesses):
+            expected = hybrid.spectral_radius(stiffness)
+            assert smap.spectral_radius[0, j, k] == pytest.approx(expected, rel=1e-12)
+    # n = 0.9 at delta = 20 ms: stable at 1e5, unstable at 2e5 (its border is about 1.45e5)
+    assert smap.stable[0, 1].tolist() == [True, True, False]
+    assert 7e3 < smap.admittance_limit < 9e3

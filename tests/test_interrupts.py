@@ -86,10 +86,13 @@ def test_the_command_exits_143_when_sigterm_was_swallowed(tmp_path, monkeypatch,
 
 
 def test_a_live_replay_ended_by_ctrl_c_is_not_a_stop():
+    caught = False
     with interrupts.handling_stops():
         try:
             _signal_inside_a_ctypes_callback(signal.SIGINT)
             interrupts.raise_if_requested()
         except KeyboardInterrupt:
+            caught = True
             interrupts.acknowledge()
         interrupts.raise_if_requested()  # acknowledged: nothing left to raise
+    assert caught  # the swallowed Ctrl-C was raised again, then forgotten

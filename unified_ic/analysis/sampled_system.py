@@ -300,6 +300,7 @@ def sampled_stability_map(
     deltas: npt.ArrayLike,
     *,
     radius_of: Callable[[FloatArray], float] = spectral_radius_of,
+    progress: Callable[[int], object] | None = None,
 ) -> StabilityMap:
     """:math:`\\rho(\\Phi_s)` on the grid deltas x ns x stiffnesses (spectral radius of shape
         (D, N, K)), with the stiffness where plain sampled admittance control loses stability.
@@ -319,6 +320,8 @@ def sampled_stability_map(
         periods = [samples_in("delta", delta, system.dt) for delta in d_values]
         radii = [radius_of(m) for m in period_maps(system, periods, n_values)]
         radius[:, :, index] = np.reshape(radii, (d_values.size, n_values.size))
+        if progress is not None:
+            progress(1)
 
     def margin(stiffness: float) -> float:
         system = system_for(stiffness)

@@ -15,6 +15,7 @@ from unified_ic.cli.arguments import (
 )
 from unified_ic.cli.output import print_json
 from unified_ic.cli.stability import (
+    SAMPLED_PARAMETERS,
     add_analysis_options,
     add_delta_option,
     analysis_parameters,
@@ -32,9 +33,6 @@ _DEFAULT_DELTA, _DEFAULT_N = 0.02, 0.5
 _RTOL = 1e-4
 
 
-_ONE_DOF_ONLY = ("m", "m_hat", "c_v", "k_p", "k_d", "M_d", "K_d", "D_d", "dt", "delay")
-
-
 def arm_model(args: argparse.Namespace) -> ArmContactModel:
     """The linearized arm of ``--scenario`` (with ``--set``, ``--controller``, ``--n`` and
     ``--delta``); the 1-DoF model's options and ``--analysis continuous`` are errors."""
@@ -45,7 +43,7 @@ def arm_model(args: argparse.Namespace) -> ArmContactModel:
     )
     from unified_ic.scenarios.analysis import arm_contact_model
 
-    for name in _ONE_DOF_ONLY:
+    for name in SAMPLED_PARAMETERS:  # the 1-DoF model's options
         if getattr(args, name) is not None:
             option = OPTION_NAMES[name]
             value = format_number(getattr(args, name))

@@ -101,7 +101,15 @@ def _stability_map(args: argparse.Namespace) -> int:
     with output_target(args.prog, args.out, directory=False) as temporary:
         with quiet_floating_point():
             if arm is not None:
-                smap = arm.stability_map(ns, stiffnesses, np.array(args.delta))
+                from tqdm import tqdm
+
+                with tqdm(
+                    total=len(stiffnesses), desc="stability map", unit="k_e", delay=1.0,
+                    disable=args.quiet,
+                ) as bar:  # fmt: skip
+                    smap = arm.stability_map(
+                        ns, stiffnesses, np.array(args.delta), progress=bar.update
+                    )
                 admittance = _limit_line(smap.admittance_limit) or (
                     "plain admittance: no stable-to-unstable border on the grid"
                 )

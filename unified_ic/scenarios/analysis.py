@@ -27,6 +27,7 @@ and lift-off.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -144,13 +145,20 @@ class ArmContactModel:
         return float(np.abs(values).max())
 
     def stability_map(
-        self, ns: FloatArray, stiffnesses: FloatArray, deltas: FloatArray
+        self,
+        ns: FloatArray,
+        stiffnesses: FloatArray,
+        deltas: FloatArray,
+        *,
+        progress: Callable[[int], object] | None = None,
     ) -> StabilityMap:
         """The predicted :math:`\\rho(\\Phi_s)` of the hybrid on the grid deltas x ns x
         stiffnesses (the table's), with the stiffness where plain admittance loses
         stability (:func:`~unified_ic.analysis.sampled_stability_map`, the invariants left
-        out)."""
-        return sampled_stability_map(self.system, stiffnesses, ns, deltas, radius_of=self.radius_of)
+        out). ``progress(1)`` is called after each stiffness."""
+        return sampled_stability_map(
+            self.system, stiffnesses, ns, deltas, radius_of=self.radius_of, progress=progress
+        )
 
     def borders(
         self, ke_min: float = 1e2, ke_max: float = 1e7, *, rtol: float = 1e-4
