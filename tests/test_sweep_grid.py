@@ -8,7 +8,7 @@ import pytest
 
 from unified_ic.exceptions import InvalidParameterError, UnknownNameError
 from unified_ic.scenarios.library import load_scenario
-from unified_ic.sweep_grid import MAX_POINTS, GridAxis, grid_points, parse_axis
+from unified_ic.sweep.grid import MAX_POINTS, GridAxis, grid_points, parse_axis
 
 
 def test_values_and_ranges_parse_to_the_numbers_they_name():

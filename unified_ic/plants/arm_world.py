@@ -37,7 +37,7 @@ from unified_ic.plants.table import Table
 from unified_ic.task import WrenchMeasurement
 from unified_ic.validation import FloatArray, check_nonnegative, check_positive
 
-__all__ = ["GRAVITY", "ArmTableWorld", "SimulatorError"]
+__all__ = ["GRAVITY", "ArmTableWorld", "SimulatorError", "table_placement"]
 
 #: Gravitational acceleration [m/s^2] along world z.
 GRAVITY = -9.81
@@ -45,6 +45,11 @@ GRAVITY = -9.81
 
 class SimulatorError(UnifiedICError, RuntimeError):
     """PyBullet could not be started or used as asked."""
+
+
+def table_placement(table: Table | None) -> tuple[object, ...] | None:
+    """A table's height, centre, size and thickness (what its body in PyBullet is built of)."""
+    return None if table is None else (table.height, table.center, table.size, table.thickness)
 
 
 class ArmTableWorld(Plant):
@@ -84,12 +89,7 @@ class ArmTableWorld(Plant):
         self.settings = robot.settings
         self.table = table
         self.dt = check_positive("dt", dt)
-        self.sensor = sensor if sensor is not None else WrenchSensor(self.dt, dimension=6)
-        if self.sensor.dimension != 6 or abs(self.sensor.dt - self.dt) > 1e-12:
-            raise InvalidParameterError(
-                "sensor", f"{self.sensor.dimension} axes at dt {self.sensor.dt}",
-                f"6 axes at the world's dt = {self.dt}",
-            )  # fmt: skip
+        self.sensor = self._fitting(sensor if sensor is not None else WrenchSensor(self.dt, 6))
         self.friction_scale = (
             check_nonnegative("friction_scale", friction_scale) if friction else 0.0
         )
@@ -133,11 +133,41 @@ class ArmTableWorld(Plant):
         self._surface: tuple[float, float, float] | None = None
         self._tool_center: tuple[float, float, float] = (0.0, 0.0, 0.0)
         self._tool_weight = self.settings.tool.mass * GRAVITY  # its z component [N], a float
+        self._built_state = pybullet.saveState(physicsClientId=client)
 
     @property
     def client(self) -> int:
         """PyBullet's physics client of this world (for queries beyond this interface)."""
         return self._client
+
+    def _fitting(self, sensor: WrenchSensor) -> WrenchSensor:
+        if sensor.dimension != 6 or abs(sensor.dt - self.dt) > 1e-12:
+            raise InvalidParameterError(
+                "sensor", f"{sensor.dimension} axes at dt {sensor.dt}",
+                f"6 axes at the world's dt = {self.dt}",
+            )  # fmt: skip
+        return sensor
+
+    def rebuild(self, table: Table | None, sensor: WrenchSensor) -> None:
+        """Make this world the one a new build with ``table`` and ``sensor`` (and the same
+        robot, friction, payload and time step) would make, at a fraction of its cost: the
+        simulator goes back to the state saved when it was built (contact caches included),
+        the table takes the new contact properties and patches, the sensor is replaced, and
+        the arm is reset.
+
+        Raises:
+            InvalidParameterError: ``table`` is placed or sized differently, or the sensor
+                does not fit the world.
+        """
+        built = table_placement(self.table)
+        if table_placement(table) != built:
+            raise InvalidParameterError(
+                "table", table_placement(table), f"this world's placement and size {built}"
+            )
+        sensor = self._fitting(sensor)
+        pybullet.restoreState(stateId=self._built_state, physicsClientId=self._client)
+        self.table, self.sensor = table, sensor
+        self.reset()
 
     # -- Plant interface ---------------------------------------------------------------
     @property

@@ -13,17 +13,18 @@ from unified_ic.controllers import (
     InteractionController,
 )
 from unified_ic.controllers.arm import ArmController, NullspacePosture, TorqueLimits
+from unified_ic.exceptions import InvalidParameterError
 from unified_ic.gains import InertiaShapedGains, TargetImpedance, damping_for_ratio
 from unified_ic.models.robot import RobotModel
 from unified_ic.plants import SurfacePatch, Table, WrenchSensor
-from unified_ic.plants.arm_world import ArmTableWorld
+from unified_ic.plants.arm_world import ArmTableWorld, table_placement
 from unified_ic.robots import load_robot
 from unified_ic.scenarios.kinds import LawParts, controller_kind
 from unified_ic.scenarios.motion import Waypoint, WaypointMotion
 from unified_ic.scenarios.spec import ScenarioSpec
 from unified_ic.spaces import PoseSpace
 
-__all__ = ["CONTACT_NORMAL", "ScenarioSetup", "build_scenario", "law_parts"]
+__all__ = ["CONTACT_NORMAL", "ScenarioSetup", "WorldCache", "build_scenario", "law_parts"]
 
 #: Direction into the table (world -z): the contact normal of the stiffness estimate.
 CONTACT_NORMAL = (0.0, 0.0, -1.0)
@@ -77,14 +78,76 @@ def _interaction_controller(
     return controller_kind(spec.controller.kind).build(spec.controller, law_parts(spec, model))
 
 
-def build_scenario(spec: ScenarioSpec, *, gui: bool = False) -> ScenarioSetup:
-    """Create the simulation, the controller model and the controller of ``spec``."""
-    true_model = load_robot(spec.robot)
-    model = (
-        true_model
-        if spec.model_inertia_scale == 1.0
-        else load_robot(spec.robot, inertia_scale=spec.model_inertia_scale)
-    )
+class WorldCache:
+    """The robot models and simulated worlds of earlier builds, kept for the next ones (one
+    per process or thread: a sweep's worker builds its world once).
+
+    A world is reused when the new scenario has the same robot, joint friction, payload, time
+    step and table placement (:func:`~unified_ic.plants.arm_world.table_placement`): it goes
+    back to the state saved when it was built and takes the new table properties and sensor,
+    so a run in a reused world is the run in a new one, to the bit (the tests compare them).
+
+    Args:
+        size: The most worlds kept (the least recently used one is closed beyond it).
+    """
+
+    def __init__(self, size: int = 2) -> None:
+        self.size = size
+        self._robots: dict[tuple[str, float], RobotModel] = {}
+        self._worlds: dict[tuple[object, ...], ArmTableWorld] = {}
+
+    def robot(self, name: str, inertia_scale: float = 1.0) -> RobotModel:
+        """The robot model ``name`` with its inertias scaled by ``inertia_scale``."""
+        key = (name, inertia_scale)
+        if key not in self._robots:
+            self._robots[key] = (
+                load_robot(name) if inertia_scale == 1.0
+                else load_robot(name, inertia_scale=inertia_scale)
+            )  # fmt: skip
+        return self._robots[key]
+
+    def world(self, spec: ScenarioSpec, table: Table, sensor: WrenchSensor) -> ArmTableWorld:
+        """The world of ``spec`` with ``table`` and ``sensor``: a kept one made so, or a new
+        one (kept)."""
+        key = (spec.robot, spec.friction_scale, spec.payload_mass, spec.dt,
+               table_placement(table))  # fmt: skip
+        world = self._worlds.pop(key, None)
+        if world is None:
+            world = _new_world(spec, self.robot(spec.robot), table, sensor)
+        else:
+            world.rebuild(table, sensor)
+        self._worlds[key] = world  # the most recently used last
+        while len(self._worlds) > self.size:
+            self._worlds.pop(next(iter(self._worlds))).close()
+        return world
+
+    def close(self) -> None:
+        """Close every kept world."""
+        for world in self._worlds.values():
+            world.close()
+        self._worlds.clear()
+
+
+def _new_world(
+    spec: ScenarioSpec, robot: RobotModel, table: Table, sensor: WrenchSensor, gui: bool = False
+) -> ArmTableWorld:
+    return ArmTableWorld(
+        robot, table, dt=spec.dt, sensor=sensor, friction=spec.friction_scale > 0.0,
+        friction_scale=spec.friction_scale, payload_mass=spec.payload_mass, gui=gui,
+    )  # fmt: skip
+
+
+def build_scenario(
+    spec: ScenarioSpec, *, gui: bool = False, cache: WorldCache | None = None
+) -> ScenarioSetup:
+    """Create the simulation, the controller model and the controller of ``spec``; with a
+    ``cache``, its robot models and worlds are reused where that is exact (the world then
+    belongs to the cache: do not close it)."""
+    if cache is not None and gui:
+        raise InvalidParameterError("gui", gui, "False with a cache (a kept world is headless)")
+    robots = cache if cache is not None else WorldCache()
+    true_model = robots.robot(spec.robot)
+    model = robots.robot(spec.robot, spec.model_inertia_scale)
     settings = model.settings
     table = Table(
         height=spec.table_height, center=spec.table_center, size=spec.table_size,
@@ -99,9 +162,9 @@ def build_scenario(spec: ScenarioSpec, *, gui: bool = False) -> ScenarioSetup:
         spec.dt, 6, delay=spec.sensor_delay, noise_power=spec.sensor_noise_power,
         bias=spec.sensor_bias, seed=spec.sensor_seed,
     )  # fmt: skip
-    world = ArmTableWorld(
-        true_model, table, dt=spec.dt, sensor=sensor, friction=spec.friction_scale > 0.0,
-        friction_scale=spec.friction_scale, payload_mass=spec.payload_mass, gui=gui,
+    world = (
+        cache.world(spec, table, sensor) if cache is not None
+        else _new_world(spec, true_model, table, sensor, gui)
     )  # fmt: skip
     interaction, estimator = _interaction_controller(spec, model)
     c = spec.controller

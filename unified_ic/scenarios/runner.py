@@ -18,7 +18,7 @@ from unified_ic.scenarios.metrics import summarize
 from unified_ic.scenarios.spec import ScenarioSpec
 from unified_ic.simulation import Stop, closed_loop
 
-__all__ = ["DIVERGENCE_ERROR_M", "ScenarioResult", "run_scenario"]
+__all__ = ["DIVERGENCE_ERROR_M", "ScenarioResult", "run_scenario", "summary_keys"]
 
 #: A run is stopped as diverged when the probe is farther than this from x_0 [m] ...
 DIVERGENCE_ERROR_M = 0.3
@@ -155,6 +155,14 @@ def run_scenario(
     result.summary = summarize(spec, log, diverged=diverged, wall_time=wall)
     result.summary["kernels_backend"] = KERNELS_BACKEND  # which backend ran (see kernels)
     return result
+
+
+def summary_keys(spec: ScenarioSpec) -> list[str]:
+    """The keys of a run's summary, in order (those of :func:`run_scenario`'s summary; known
+    before any run: the summary of a run stopped before its first sample)."""
+    empty = {name: np.zeros((0, size) if size else 0) for name, size in _LOG_SHAPES.items()}
+    empty["t"] = np.zeros(0)
+    return [*summarize(spec, empty, diverged=True, wall_time=0.0), "kernels_backend"]
 
 
 def _orientation_errors(rotations: np.ndarray, reference: np.ndarray) -> np.ndarray:

@@ -1,0 +1,194 @@
+"""``unified-ic sweep``: a scenario over a grid of its keys, on local workers or a Dask
+cluster, into a folder that a stopped sweep can be resumed from."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+from unified_ic.cli.arguments import MAX_JOBS, fail, jobs
+from unified_ic.cli.output import print_json
+
+__all__ = ["register"]
+
+
+def _overrides(args: argparse.Namespace) -> list[str]:
+    """``--set`` items plus the ``--controller`` and ``--robot`` shortcuts."""
+    overrides = list(args.set or [])
+    if args.controller:
+        overrides.append(f"controller.kind={args.controller}")
+    if args.robot:
+        overrides.append(f'robot.name="{args.robot}"')
+    return overrides
+
+
+def _plan(args: argparse.Namespace) -> Any:
+    """The sweep's plan, every axis value and the grid's first and last points checked
+    (a point that fails later for its combination of values is recorded with its error)."""
+    from unified_ic import __version__
+    from unified_ic.robots import robot_settings
+    from unified_ic.scenarios.library import load_scenario_table
+    from unified_ic.scenarios.runner import summary_keys
+    from unified_ic.scenarios.spec import apply_overrides, parse_scenario
+    from unified_ic.sweep.grid import grid_points, parse_axis
+    from unified_ic.sweep.results import SweepPlan
+
+    def check_spec(spec: Any) -> Any:
+        robot_settings(spec.robot)  # an unknown robot is bad input too, not a failed point
+        return spec
+
+    table, source = load_scenario_table(args.scenario, _overrides(args))
+    base = check_spec(parse_scenario(table, source))
+    axes = tuple(parse_axis(item) for item in args.grid)
+    points = grid_points(axes)
+    for overrides in [*([o] for axis in axes for o in axis.overrides()), points[0], points[-1]]:
+        check_spec(parse_scenario(apply_overrides(table, overrides), source))
+    return SweepPlan(
+        args.scenario, source, table, tuple(_overrides(args)), axes,
+        tuple(summary_keys(base)), __version__,
+    )  # fmt: skip
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from unified_ic.outputs import output_problem
+    from unified_ic.sweep.engines import cluster_outcomes, connect, local_outcomes
+    from unified_ic.sweep.results import RESULTS_FILE, SWEEP_FILE, SweepFolder
+
+    plan = _plan(args)
+    folder = Path(args.out)
+    problem = output_problem(folder, directory=True)
+    if problem is not None:
+        fail(args.prog, f"argument --out: {args.out} is not allowed: {problem}")
+    done = SweepFolder.check(folder, plan, resume=args.resume)
+    client = connect(args.scheduler) if args.scheduler else None  # before the folder is made
+    try:
+        sweep = SweepFolder.open(folder, plan, resume=args.resume)
+    except OSError:
+        if client is not None:
+            client.close()
+        raise
+    total = len(plan.points())
+    missing = [index for index in range(total) if index not in done]
+    tasks = plan.tasks(missing, keep_log=args.keep_logs)
+    outcomes = (
+        local_outcomes(tasks, args.jobs) if client is None else cluster_outcomes(tasks, client)
+    )
+    start = time.perf_counter()
+    bar = tqdm(total=total, initial=total - len(missing), unit="point", disable=args.quiet,
+               desc=plan.scenario, leave=False)  # fmt: skip
+    try:
+        with bar:
+            for outcome in outcomes:
+                sweep.add(outcome)
+                bar.update(1)
+    except BaseException:  # Ctrl-C, SIGTERM, a lost scheduler: the finished points stay
+        outcomes.close()
+        sys.stderr.write(
+            f"{args.prog}: stopped with {len(sweep.done)} of {total} points done in "
+            f"{folder / RESULTS_FILE}; continue with --resume\n"
+        )
+        raise
+    wall = time.perf_counter() - start
+    rows = sweep.finish()
+    written = [RESULTS_FILE, SWEEP_FILE]
+    map_path = _write_map(args, plan, rows, folder)
+    if map_path is not None:
+        written.append(map_path.name)
+    verdicts = Counter(row["verdict"] or "failed" for row in rows)
+    failed = [row for row in rows if row["error"]]
+    result = {
+        "out": str(folder), "points": total, "ran": len(missing), "wall_time_s": wall,
+        "verdicts": dict(verdicts), "failed": len(failed),
+        "map": None if map_path is None else str(map_path),
+    }  # fmt: skip
+    if args.json:
+        print_json(result)
+    else:
+        counts = ", ".join(f"{count} {name}" for name, count in verdicts.most_common())
+        print(f"{plan.scenario}: {total} points ({len(missing)} run now, in {wall:.1f} s): "
+              f"{counts}")  # fmt: skip
+        print(f"wrote {folder}/{', '.join(written)}")
+    if failed:
+        first = failed[0]
+        sys.stderr.write(
+            f"{args.prog}: {len(failed)} of {total} points failed (their error column in "
+            f"{folder / RESULTS_FILE} says why; point {first['point']}: {first['error']})\n"
+        )
+        return 1
+    return 0
+
+
+def _write_map(args: argparse.Namespace, plan: Any, rows: list[dict[str, str]], folder: Path
+               ) -> Path | None:  # fmt: skip
+    """map.png for a grid of the table's stiffness and n (or delta), else nothing."""
+    from unified_ic.exceptions import UnifiedICError
+    from unified_ic.outputs import atomic_file
+    from unified_ic.sweep.maps import MAP_FILE, map_keys, plot_sweep_map, predicted_map
+
+    if map_keys(plan) is None:
+        return None
+    try:
+        predicted = predicted_map(plan)
+    except UnifiedICError as error:  # e.g. a scenario whose impedance run misses the table
+        predicted = f"no predicted border: {' '.join(str(error).split())}"
+    spec_name = plan.scenario if "/" not in plan.scenario else Path(plan.scenario).stem
+    path = folder / MAP_FILE
+    with atomic_file(path) as staged:
+        plot_sweep_map(plan, rows, staged, predicted, f"{spec_name}: simulated verdicts")
+    return path
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``sweep``."""
+    from unified_ic.scenarios.kinds import controller_kinds
+
+    p = subparsers.add_parser(
+        "sweep",
+        help="run a scenario over a grid of its keys (local workers or a Dask cluster)",
+        description="Runs SCENARIO at every point of the product of the --grid axes and writes "
+        "DIR/sweep.json, DIR/results.csv (one row per point, written as it finishes) and, for a "
+        "grid of world.table.stiffness and controller.n or controller.delta, DIR/map.png with "
+        "the predicted stability border. A stopped sweep continues with --resume.",
+    )
+    p.add_argument("scenario", help="a scenario name (see 'unified-ic list') or a .toml file")
+    p.add_argument(
+        "--grid", action="append", metavar="KEY=V1,V2,...", required=True,
+        help="an axis: a scenario key and its values, or a range log:START:STOP:COUNT or "
+        "lin:START:STOP:COUNT (repeatable; the points are the product of the axes)",
+    )  # fmt: skip
+    p.add_argument(
+        "--set", action="append", metavar="KEY=VALUE", default=[],
+        help="override a scenario entry at every point (repeatable)",
+    )  # fmt: skip
+    p.add_argument("--controller", choices=controller_kinds(), default=None,
+                   help="the controller (default: the scenario's)")  # fmt: skip
+    p.add_argument("--robot", default=None, help="the robot (default: the scenario's)")
+    engine = p.add_mutually_exclusive_group()
+    engine.add_argument(
+        "--jobs", type=jobs, default=-1,
+        help=f"local worker processes: -1 for all cores (default) or 1 to {MAX_JOBS}",
+    )  # fmt: skip
+    engine.add_argument(
+        "--scheduler", metavar="tcp://HOST:PORT", default=None,
+        help="run on the workers of this dask.distributed scheduler instead",
+    )  # fmt: skip
+    p.add_argument("--out", required=True, metavar="DIR", help="the sweep's folder")
+    p.add_argument(
+        "--resume",
+        action="store_true",
+        help="run only the points missing from DIR (which must hold this sweep)",
+    )
+    p.add_argument(
+        "--keep-logs",
+        action="store_true",
+        help="also write each point's log as DIR/logs/point-NNNNNN.npz",
+    )
+    p.add_argument("--json", action="store_true", help="print the outcome as JSON")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(handler=_sweep)

@@ -1,0 +1,99 @@
+"""Where a sweep's points run: worker processes on this machine (joblib), or the workers of
+an existing dask.distributed scheduler. Both run :func:`~unified_ic.sweep.point.run_point`
+on the same tasks, so they give the same numbers; both yield the outcomes as they finish."""
+
+from __future__ import annotations
+
+from collections.abc import Generator, Sequence
+from typing import Any
+
+from unified_ic.exceptions import UnifiedICError
+from unified_ic.sweep.point import PointOutcome, PointTask, run_point, worker_version
+
+__all__ = ["CONNECT_TIMEOUT_S", "ClusterError", "cluster_outcomes", "connect", "local_outcomes"]
+
+#: How long to wait for the scheduler to answer, and for a first worker to join [s].
+CONNECT_TIMEOUT_S = 10.0
+
+
+class ClusterError(UnifiedICError):
+    """The Dask scheduler cannot be reached, has no workers, or runs another version."""
+
+
+def local_outcomes(tasks: Sequence[PointTask], jobs: int) -> Generator[PointOutcome, None, None]:
+    """Run ``tasks`` on ``jobs`` worker processes (-1: one per core; 1: in this process),
+    one point per dispatch; each worker keeps its world between points."""
+    if jobs == 1 or len(tasks) <= 1:
+        for task in tasks:
+            yield run_point(task)
+        return
+    from joblib import Parallel, delayed
+
+    parallel = Parallel(n_jobs=jobs, return_as="generator_unordered", batch_size=1)
+    yield from parallel(delayed(run_point)(task) for task in tasks)
+
+
+def connect(address: str) -> Any:
+    """A client of the scheduler at ``address`` with at least one worker, all of them running
+    this version of unified_ic.
+
+    Raises:
+        ClusterError: No answer within :data:`CONNECT_TIMEOUT_S`, no worker, or a worker
+            that runs another version.
+    """
+    from distributed import Client
+
+    from unified_ic import __version__
+
+    try:
+        client = Client(address, timeout=CONNECT_TIMEOUT_S, set_as_default=False)
+    except (OSError, TimeoutError, ValueError) as error:
+        raise ClusterError(
+            f"cannot reach the Dask scheduler at {address} within {CONNECT_TIMEOUT_S:g} s "
+            f"({type(error).__name__}: {error}); start one with 'dask scheduler' and its "
+            "workers with 'dask worker ADDRESS'"
+        ) from None
+    try:
+        client.wait_for_workers(1, timeout=CONNECT_TIMEOUT_S)
+        versions = client.run(worker_version)
+    except (OSError, TimeoutError) as error:
+        client.close()
+        raise ClusterError(
+            f"the Dask scheduler at {address} has no worker after {CONNECT_TIMEOUT_S:g} s "
+            f"({type(error).__name__}); start one with 'dask worker {address}'"
+        ) from None
+    other = {worker: version for worker, version in versions.items() if version != __version__}
+    if other:
+        worker, version = next(iter(other.items()))
+        client.close()
+        raise ClusterError(
+            f"the Dask worker {worker} runs unified_ic {version}, this is {__version__}: "
+            "install the same version on every worker"
+        )
+    return client
+
+
+def cluster_outcomes(tasks: Sequence[PointTask], client: Any) -> Generator[PointOutcome, None, None]:
+    """Run ``tasks`` on the workers of ``client``'s scheduler (see :func:`connect`); the
+    client is closed at the end. A worker lost in
+    the middle of a point is replaced: the scheduler runs the point again elsewhere, and it
+    is yielded once. A point that kills every worker it is given (Dask's
+    ``allowed-failures``) is yielded with its error."""
+    from distributed import as_completed
+
+    futures: dict[Any, int] = {}
+    try:
+        submitted = client.map(run_point, list(tasks), pure=False)
+        futures = {future: task.index for future, task in zip(submitted, tasks, strict=True)}
+        for future in as_completed(submitted):
+            try:
+                outcome = future.result()
+            except Exception as error:  # e.g. KilledWorker: the point failed, not the sweep
+                message = " ".join(f"{type(error).__name__}: {error}".split())
+                outcome = PointOutcome(futures[future], error=f"internal error: {message}")
+            future.release()
+            yield outcome
+    finally:
+        if futures:
+            client.cancel(list(futures))
+        client.close()

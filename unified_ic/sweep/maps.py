@@ -1,0 +1,146 @@
+"""``map.png`` of a sweep over the table's stiffness and the hybrid's n (or delta): the
+simulated verdicts, and over them the border the sampled analysis of the arm predicts
+(:mod:`unified_ic.scenarios.analysis`), where it applies (the hybrid with a fixed n)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from unified_ic.sweep.results import SweepPlan
+
+__all__ = ["MAP_FILE", "PredictedMap", "map_keys", "plot_sweep_map", "predicted_map"]
+
+MAP_FILE = "map.png"
+STIFFNESS_KEY = "world.table.stiffness"
+#: The keys a map can have on its other axis.
+SWITCHING_KEYS = ("controller.n", "controller.delta")
+#: How each verdict is drawn: marker, colour, label.
+_STYLES = {
+    "stable": ("o", "tab:green", "stable"),
+    "settling": ("o", "yellowgreen", "settling (ringing dies out)"),
+    "oscillating": ("s", "tab:orange", "oscillating"),
+    "diverged": ("X", "tab:red", "diverged (stopped)"),
+    "no contact": ("^", "tab:gray", "no contact"),
+    "": ("*", "k", "failed (see its error)"),
+}
+#: The most switching periods [samples] or duty cycles the predicted border is drawn over.
+_PREDICTED_STEPS = 41
+_PREDICTED_STIFFNESSES = 49
+
+
+def map_keys(plan: SweepPlan) -> tuple[str, str] | None:
+    """``(switching key, stiffness key)`` when the grid is the table's stiffness and n or
+    delta (in either order), else ``None``."""
+    keys = [axis.key for axis in plan.axes]
+    if len(keys) != 2 or STIFFNESS_KEY not in keys:
+        return None
+    other = keys[1 - keys.index(STIFFNESS_KEY)]
+    return (other, STIFFNESS_KEY) if other in SWITCHING_KEYS else None
+
+
+@dataclass(frozen=True)
+class PredictedMap:
+    """The predicted spectral radius over the map's plane.
+
+    Attributes:
+        key: The switching key (``controller.n`` or ``controller.delta``).
+        values: Its values, shape (S,).
+        stiffnesses: The table's stiffnesses [N/m], shape (K,).
+        radius: :math:`\\rho(\\Phi_s)`, shape (S, K), stable below 1.
+    """
+
+    key: str
+    values: np.ndarray
+    stiffnesses: np.ndarray
+    radius: np.ndarray
+
+
+def predicted_map(plan: SweepPlan, progress: Callable[[int], object] | None = None
+                  ) -> PredictedMap | str:  # fmt: skip
+    """The analysis' radius over the plane of the sweep's map, or why there is none.
+
+    The arm is linearized at the contact posture of the scenario with the sweep's overrides
+    (not the grid's), as :func:`~unified_ic.scenarios.analysis.arm_contact_model` does;
+    the duty cycles (or periods) are every whole number of samples within the grid's range.
+    """
+    from unified_ic.scenarios.analysis import arm_contact_model
+    from unified_ic.scenarios.spec import parse_scenario
+    from unified_ic.validation import samples_in
+
+    keys = map_keys(plan)
+    assert keys is not None
+    key = keys[0]
+    spec = parse_scenario(plan.table, plan.source)
+    if spec.controller.kind != "hybrid":
+        return f"no predicted border: the analysis covers the hybrid ({spec.controller.kind} here)"
+    grid = {axis.key: np.array(axis.values, dtype=float) for axis in plan.axes}
+    ks = grid[STIFFNESS_KEY]
+    stiffnesses = np.geomspace(ks.min() / 1.25, ks.max() * 1.25, _PREDICTED_STIFFNESSES)
+    switching = grid[key]
+    if key == "controller.n":
+        period = samples_in("delta", spec.controller.delta, spec.dt)
+        steps = np.arange(period + 1) / period
+        ns = steps[(steps >= switching.min() - 1e-12) & (steps <= switching.max() + 1e-12)]
+        ns = ns[:: max(1, math.ceil(len(ns) / _PREDICTED_STEPS))]
+        deltas, values = np.array([spec.controller.delta]), ns
+    else:
+        low, high = (samples_in("delta", d, spec.dt) for d in (switching.min(), switching.max()))
+        periods = np.unique(np.geomspace(low, high, _PREDICTED_STEPS).round().astype(int))
+        ns, deltas = np.array([spec.controller.n]), periods * spec.dt
+        values = deltas
+    model = arm_contact_model(spec)
+    smap = model.stability_map(ns, stiffnesses, deltas, progress=progress)
+    radius = smap.spectral_radius[0] if key == "controller.n" else smap.spectral_radius[:, 0]
+    return PredictedMap(key, values, stiffnesses, radius)
+
+
+def plot_sweep_map(
+    plan: SweepPlan,
+    rows: Sequence[dict[str, str]],
+    path: Path,
+    predicted: PredictedMap | str | None,
+    title: str,
+) -> None:
+    """The verdict of every row at (n or delta, stiffness), with ``predicted``'s border
+    (rho = 1) over them (or its reason, if a text)."""
+    from matplotlib.figure import Figure
+
+    keys = map_keys(plan)
+    assert keys is not None
+    key, _ = keys
+    scale = 1e3 if key == "controller.delta" else 1.0
+    fig = Figure(figsize=(7.5, 4.8))
+    ax = fig.subplots()
+    for verdict, (marker, color, label) in _STYLES.items():
+        chosen = [row for row in rows if row["verdict"] == verdict]
+        if chosen:
+            x = [float(row[key]) * scale for row in chosen]
+            y = [float(row[STIFFNESS_KEY]) for row in chosen]
+            ax.scatter(x, y, marker=marker, color=color, s=46, label=label, zorder=3)
+    note = ""
+    if isinstance(predicted, PredictedMap):
+        radius = np.ma.masked_invalid(predicted.radius.T)
+        if len(predicted.values) >= 2 and radius.count() and radius.min() < 1.0 < radius.max():
+            ax.contour(predicted.values * scale, predicted.stiffnesses, radius, levels=[1.0],
+                       colors="k", linewidths=1.5, zorder=2)  # fmt: skip
+            ax.plot([], [], "k-", label="predicted border (sampled analysis)")
+        else:
+            stable = bool(radius.count() and radius.max() < 1.0)
+            note = f"predicted: {'stable' if stable else 'unstable'} everywhere on the map"
+    elif isinstance(predicted, str):
+        note = predicted
+    if note:
+        ax.text(0.01, 0.01, note, transform=ax.transAxes, fontsize=8, va="bottom")
+    ax.set_yscale("log")
+    ax.set_xlabel("duty cycle n [-]" if key == "controller.n" else "switching period δ [ms]")
+    ax.set_ylabel("table stiffness [N/m]")
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
