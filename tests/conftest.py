@@ -53,3 +53,30 @@ def make_hybrid(params: CaseStudyParameters, dt: float, delta: float, n, **kwarg
         target, PositionLoopGains(params.k_p, params.position_damping), dt
     )
     return HybridController(impedance, admittance, delta, n, **kwargs)
+
+
+#: A short table press (3 s: rest, down into the table, hold): the sweeps' test scenario.
+QUICK_MOTION = """waypoints = [
+    { time = 0.0, position = [0.0, 0.0, 0.0] },
+    { time = 0.3, position = [0.0, 0.0, 0.0] },
+    { time = 1.3, position = [0.0, 0.0, -0.09] },
+    { time = 3.0, position = [0.0, 0.0, -0.09] },
+]
+"""
+
+
+@pytest.fixture(scope="session")
+def quick_press(tmp_path_factory: pytest.TempPathFactory) -> str:
+    """The path of a 3 s version of scenarios/table_press.toml."""
+    from unified_ic.scenarios.library import scenario_path
+
+    text = scenario_path("table_press").read_text()
+    start = text.index("waypoints = [")
+    end = text.index("\n]\n", start) + 3
+    text = text[:start] + QUICK_MOTION + text[end:]
+    text = text.replace("duration = 8.0", "duration = 3.0")
+    text = text.replace("free_window = [2.0, 2.5]", "free_window = [0.1, 0.3]")
+    text = text.replace("contact_window = [5.0, 6.5]", "contact_window = [2.0, 3.0]")
+    path = tmp_path_factory.mktemp("scenarios") / "quick_press.toml"
+    path.write_text(text)
+    return str(path)

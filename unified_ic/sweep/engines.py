@@ -73,7 +73,9 @@ def connect(address: str) -> Any:
     return client
 
 
-def cluster_outcomes(tasks: Sequence[PointTask], client: Any) -> Generator[PointOutcome, None, None]:
+def cluster_outcomes(
+    tasks: Sequence[PointTask], client: Any
+) -> Generator[PointOutcome, None, None]:
     """Run ``tasks`` on the workers of ``client``'s scheduler (see :func:`connect`); the
     client is closed at the end. A worker lost in
     the middle of a point is replaced: the scheduler runs the point again elsewhere, and it
@@ -83,9 +85,11 @@ def cluster_outcomes(tasks: Sequence[PointTask], client: Any) -> Generator[Point
 
     futures: dict[Any, int] = {}
     try:
-        submitted = client.map(run_point, list(tasks), pure=False)
-        futures = {future: task.index for future, task in zip(submitted, tasks, strict=True)}
-        for future in as_completed(submitted):
+        with client.as_current():
+            submitted = client.map(run_point, list(tasks), pure=False)
+            futures = {future: task.index for future, task in zip(submitted, tasks, strict=True)}
+            completed = as_completed(submitted)
+        for future in completed:
             try:
                 outcome = future.result()
             except Exception as error:  # e.g. KilledWorker: the point failed, not the sweep
