@@ -47,7 +47,8 @@ p.setGravity(0, 0, -9.81, physicsClientId=client)
 p.setTimeStep(scene["dt"], physicsClientId=client)
 p.setPhysicsEngineParameter(solverResidualThreshold=1e-9, contactSlop=0.0,
                             physicsClientId=client)
-body = p.loadURDF(scene["urdf"], useFixedBase=True, flags=p.URDF_USE_INERTIA_FROM_FILE,
+body = p.loadURDF(scene["urdf"], useFixedBase=True,
+                  flags=p.URDF_USE_INERTIA_FROM_FILE | p.URDF_IGNORE_VISUAL_SHAPES,
                   physicsClientId=client)
 names = {p.getJointInfo(body, i, physicsClientId=client)[1].decode(): i
          for i in range(p.getNumJoints(body, physicsClientId=client))}

@@ -4,6 +4,7 @@ the reuse of worlds between points, stops, and bad input refused before any run.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import os
 import signal
@@ -93,8 +94,10 @@ def test_a_folder_of_another_sweep_or_other_files_is_refused(tmp_path):
     with pytest.raises(InvalidParameterError, match="continue it with --resume"):
         SweepFolder.check(tmp_path / "s", plan, resume=False)
     other = _plan("controller.n=0.2,0.6")
-    with pytest.raises(InvalidParameterError, match="differs in grid"):
+    with pytest.raises(InvalidParameterError, match="differs in grid: choose"):
         SweepFolder.check(tmp_path / "s", other, resume=True)
+    moved = dataclasses.replace(plan, source="elsewhere/demo.toml")  # the same table
+    assert SweepFolder.check(tmp_path / "s", moved, resume=True) == set()
     (tmp_path / "files").mkdir()
     (tmp_path / "files" / "notes.txt").write_text("mine")
     with pytest.raises(InvalidParameterError, match="a new or empty folder"):
@@ -246,3 +249,48 @@ def test_a_stopped_sweep_keeps_a_valid_results_file_and_resumes(quick_press, tmp
     assert f"6 points ({6 - len(finished)} run now" in done.stdout
     assert [row["point"] for row in read_results(results)] == [str(i) for i in range(6)]
     assert not [p for p in os.listdir(out) if p.startswith(".")]  # no staging files left
+
+
+def test_a_map_is_drawn_for_the_stiffness_and_n_or_delta_only():
+    from unified_ic.sweep.maps import map_keys
+
+    stiffness = "world.table.stiffness=1e3,1e4"
+    assert map_keys(_plan(stiffness, "controller.n=0.2,0.5")) == (
+        "controller.n", "world.table.stiffness"
+    )  # fmt: skip
+    assert map_keys(_plan("controller.delta=0.01,0.02", stiffness))[0] == "controller.delta"
+    assert map_keys(_plan(stiffness, "sensor.delay=0.001,0.002")) is None
+    assert map_keys(_plan(stiffness)) is None
+    assert map_keys(_plan(stiffness, "controller.n=0.5", "controller.delta=0.02")) is None
+
+
+def test_the_predicted_border_is_for_the_hybrid_only(quick_press):
+    from unified_ic.scenarios.library import load_scenario_table
+    from unified_ic.sweep.maps import predicted_map
+
+    table, source = load_scenario_table(quick_press, ["controller.kind=impedance"])
+    axes = tuple(parse_axis(a) for a in ("world.table.stiffness=1e3,1e4", "controller.n=0,1"))
+    plan = SweepPlan("quick", source, table, (), axes, (), "0")
+    assert predicted_map(plan) == "no predicted border: the analysis covers the hybrid " \
+        "(impedance here)"  # fmt: skip
+
+
+@pytest.mark.slow
+def test_the_predicted_map_crosses_one_at_the_analysis_border(quick_press):
+    from unified_ic.scenarios.analysis import arm_contact_model
+    from unified_ic.scenarios.library import load_scenario_table
+    from unified_ic.scenarios.spec import parse_scenario
+    from unified_ic.sweep.maps import PredictedMap, predicted_map
+
+    table, source = load_scenario_table(quick_press, ["controller.n=0.9"])
+    axes = tuple(parse_axis(a) for a in ("world.table.stiffness=log:2e4:1e6:5",
+                                         "controller.n=0.5,0.9"))  # fmt: skip
+    predicted = predicted_map(SweepPlan("quick", source, table, (), axes, (), "0"))
+    assert isinstance(predicted, PredictedMap)
+    assert predicted.values.tolist() == [i / 20 for i in range(10, 19)]  # whole samples of 20
+    assert predicted.radius.shape == (9, len(predicted.stiffnesses))
+    border = arm_contact_model(parse_scenario(table, source)).borders(1e4, 2e6)
+    row = predicted.radius[-1]  # n = 0.9
+    first = predicted.stiffnesses[np.argmax(row >= 1.0)]
+    step = predicted.stiffnesses[1] / predicted.stiffnesses[0]
+    assert border.first_unstable_ke <= first < border.first_unstable_ke * step

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import argparse
 import sys
+import textwrap
+import threading
 import time
 from collections import Counter
 from pathlib import Path
@@ -54,10 +56,21 @@ def _plan(args: argparse.Namespace) -> Any:
 
 
 def _sweep(args: argparse.Namespace) -> int:
+    from unified_ic.sweep.engines import LocalEngine
+
+    warm = (args.scenario, tuple(_overrides(args)))
+    engine = LocalEngine(args.jobs if args.scheduler is None else 1, warm)  # starting now
+    try:
+        return _run(args, engine)
+    finally:
+        engine.close()
+
+
+def _run(args: argparse.Namespace, engine: Any) -> int:
     from tqdm import tqdm
 
     from unified_ic.outputs import output_problem
-    from unified_ic.sweep.engines import cluster_outcomes, connect, local_outcomes
+    from unified_ic.sweep.engines import cluster_outcomes, connect
     from unified_ic.sweep.results import RESULTS_FILE, SWEEP_FILE, SweepFolder
 
     plan = _plan(args)
@@ -73,12 +86,11 @@ def _sweep(args: argparse.Namespace) -> int:
         if client is not None:
             client.close()
         raise
+    prediction = _Prediction(plan)  # in the background, while the points run
     total = len(plan.points())
     missing = [index for index in range(total) if index not in done]
     tasks = plan.tasks(missing, keep_log=args.keep_logs)
-    outcomes = (
-        local_outcomes(tasks, args.jobs) if client is None else cluster_outcomes(tasks, client)
-    )
+    outcomes = engine.outcomes(tasks) if client is None else cluster_outcomes(tasks, client)
     start = time.perf_counter()
     bar = tqdm(total=total, initial=total - len(missing), unit="point", disable=args.quiet,
                desc=plan.scenario, leave=False)  # fmt: skip
@@ -97,7 +109,7 @@ def _sweep(args: argparse.Namespace) -> int:
     wall = time.perf_counter() - start
     rows = sweep.finish()
     written = [RESULTS_FILE, SWEEP_FILE]
-    map_path = _write_map(args, plan, rows, folder)
+    map_path = _write_map(plan, rows, folder, prediction)
     if map_path is not None:
         written.append(map_path.name)
     verdicts = Counter(row["verdict"] or "failed" for row in rows)
@@ -124,23 +136,55 @@ def _sweep(args: argparse.Namespace) -> int:
     return 0
 
 
-def _write_map(args: argparse.Namespace, plan: Any, rows: list[dict[str, str]], folder: Path
+class _Prediction:
+    """The predicted map of a sweep, computed in a thread of its own from the start (its
+    matrices and the contact posture's run overlap the points; a daemon: a stopped sweep
+    does not wait for it)."""
+
+    def __init__(self, plan: Any) -> None:
+        from unified_ic.sweep.maps import map_keys
+
+        self.result: Any = None
+        self.thread: threading.Thread | None = None
+        if map_keys(plan) is not None:
+            self.thread = threading.Thread(target=self._run, args=(plan,), daemon=True)
+            self.thread.start()
+
+    def _run(self, plan: Any) -> None:
+        from matplotlib.figure import Figure  # noqa: F401  (imported here, off the main path)
+
+        from unified_ic.exceptions import UnifiedICError
+        from unified_ic.sweep.maps import predicted_map
+
+        try:
+            self.result = predicted_map(plan)
+        except UnifiedICError as error:  # e.g. a scenario whose impedance run misses the table
+            self.result = f"no predicted border: {' '.join(str(error).split())}"
+        except Exception as error:  # the map still shows the simulated verdicts
+            self.result = f"no predicted border: internal error: {type(error).__name__}: {error}"
+
+    def get(self) -> Any:
+        """The prediction (a :class:`~unified_ic.sweep.maps.PredictedMap` or why there is
+        none), once computed."""
+        assert self.thread is not None
+        self.thread.join()
+        return self.result
+
+
+def _write_map(plan: Any, rows: list[dict[str, str]], folder: Path, prediction: _Prediction
                ) -> Path | None:  # fmt: skip
     """map.png for a grid of the table's stiffness and n (or delta), else nothing."""
-    from unified_ic.exceptions import UnifiedICError
     from unified_ic.outputs import atomic_file
-    from unified_ic.sweep.maps import MAP_FILE, map_keys, plot_sweep_map, predicted_map
+    from unified_ic.sweep.maps import MAP_FILE, map_keys, plot_sweep_map
 
     if map_keys(plan) is None:
         return None
-    try:
-        predicted = predicted_map(plan)
-    except UnifiedICError as error:  # e.g. a scenario whose impedance run misses the table
-        predicted = f"no predicted border: {' '.join(str(error).split())}"
-    spec_name = plan.scenario if "/" not in plan.scenario else Path(plan.scenario).stem
+    title = f"{Path(plan.scenario).stem}: simulated verdicts"
+    if plan.overrides:
+        title += "\n" + textwrap.shorten(", ".join(plan.overrides), 110, placeholder=" ...")
     path = folder / MAP_FILE
     with atomic_file(path) as staged:
-        plot_sweep_map(plan, rows, staged, predicted, f"{spec_name}: simulated verdicts")
+        plot_sweep_map(plan, rows, staged, prediction.get(), title)
     return path
 
 

@@ -28,19 +28,27 @@ class ArmBody(NamedTuple):
 
 
 def load_arm(
-    client: int, robot: RobotModel, *, coulomb: FloatArray, payload_mass: float = 0.0
+    client: int,
+    robot: RobotModel,
+    *,
+    coulomb: FloatArray,
+    payload_mass: float = 0.0,
+    visual: bool = False,
 ) -> ArmBody:
     r"""Load ``robot``'s derived URDF with the file's inertias, fixed base, and prepare it:
     PyBullet's default joint and link damping zeroed, the probe's friction neutral (PyBullet
     multiplies the two bodies' coefficients), ``payload_mass`` [kg] added to the probe, the
     velocity motors turned into Coulomb friction (target 0, maximum force ``coulomb``
     [N m], a constraint, so the arm truly sticks), and the probe mount's force/torque sensor
-    on."""
+    on. Its visual meshes are loaded only when ``visual`` (for PyBullet's own window): they
+    do not take part in the physics and cost most of the loading time."""
     settings = robot.settings
+    flags = pybullet.URDF_USE_INERTIA_FROM_FILE
+    if not visual:
+        flags |= pybullet.URDF_IGNORE_VISUAL_SHAPES
     body = pybullet.loadURDF(
-        str(robot.urdf_path), useFixedBase=True, flags=pybullet.URDF_USE_INERTIA_FROM_FILE,
-        physicsClientId=client,
-    )  # fmt: skip
+        str(robot.urdf_path), useFixedBase=True, flags=flags, physicsClientId=client
+    )
     joints: dict[str, int] = {}
     links: dict[str, int] = {}
     for index in range(pybullet.getNumJoints(body, physicsClientId=client)):

@@ -103,7 +103,7 @@ class ArmTableWorld(Plant):
         self.coulomb = self.friction_scale * np.array(self.settings.coulomb_friction)
         self.viscous = self.friction_scale * np.array(self.settings.viscous_friction)
         self._client = self._connect(gui)
-        self._setup(check_positive("solver_residual", solver_residual))
+        self._setup(check_positive("solver_residual", solver_residual), gui)
         self.reset()
 
     # -- set-up ------------------------------------------------------------------------
@@ -117,7 +117,7 @@ class ArmTableWorld(Plant):
             raise SimulatorError("could not start a PyBullet physics server")
         return int(client)
 
-    def _setup(self, solver_residual: float) -> None:
+    def _setup(self, solver_residual: float, visual: bool) -> None:
         client = self._client
         pybullet.resetSimulation(physicsClientId=client)
         pybullet.setGravity(0.0, 0.0, GRAVITY, physicsClientId=client)
@@ -126,8 +126,9 @@ class ArmTableWorld(Plant):
             solverResidualThreshold=solver_residual, contactSlop=0.0, physicsClientId=client
         )
         self.body, self.arm_indices, self.tool_link = load_arm(
-            client, self.robot, coulomb=self.coulomb, payload_mass=self.payload_mass
-        )
+            client, self.robot, coulomb=self.coulomb, payload_mass=self.payload_mass,
+            visual=visual,
+        )  # fmt: skip
         self._queried_joints = [*self.arm_indices, self.tool_link]
         self.table_body = -1 if self.table is None else contacts.table_body(client, self.table)
         self._surface: tuple[float, float, float] | None = None

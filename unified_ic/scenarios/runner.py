@@ -18,7 +18,7 @@ from unified_ic.scenarios.metrics import summarize
 from unified_ic.scenarios.spec import ScenarioSpec
 from unified_ic.simulation import Stop, closed_loop
 
-__all__ = ["DIVERGENCE_ERROR_M", "ScenarioResult", "run_scenario", "summary_keys"]
+__all__ = ["DIVERGENCE_ERROR_M", "ScenarioResult", "run_scenario", "summary_keys", "warm_up"]
 
 #: A run is stopped as diverged when the probe is farther than this from x_0 [m] ...
 DIVERGENCE_ERROR_M = 0.3
@@ -74,6 +74,14 @@ def _warm_up(setup: ScenarioSetup, dt: float, steps: int) -> None:
     period = getattr(controller.controller, "samples_per_period", 1)
     for k in range(min(steps, max(WARM_UP_SAMPLES, 2 * period + 2))):
         controller.step(k * dt, q, v, motion(k * dt), measurement)
+
+
+def warm_up(setup: ScenarioSetup) -> None:
+    """Compile (or load from their cache) the kernels ``setup``'s controller runs, as
+    :func:`run_scenario` does before its clock starts (a sweep's worker does it ahead)."""
+    spec = setup.spec
+    with threadpool_limits(limits=1, user_api="blas"):
+        _warm_up(setup, spec.dt, round(spec.duration / spec.dt) + 1)
 
 
 def run_scenario(

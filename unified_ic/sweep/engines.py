@@ -8,9 +8,22 @@ from collections.abc import Generator, Sequence
 from typing import Any
 
 from unified_ic.exceptions import UnifiedICError
-from unified_ic.sweep.point import PointOutcome, PointTask, run_point, worker_version
+from unified_ic.sweep.point import (
+    PointOutcome,
+    PointTask,
+    run_point,
+    warm_worker,
+    worker_version,
+)
 
-__all__ = ["CONNECT_TIMEOUT_S", "ClusterError", "cluster_outcomes", "connect", "local_outcomes"]
+__all__ = [
+    "CONNECT_TIMEOUT_S",
+    "ClusterError",
+    "LocalEngine",
+    "cluster_outcomes",
+    "connect",
+    "local_outcomes",
+]
 
 #: How long to wait for the scheduler to answer, and for a first worker to join [s].
 CONNECT_TIMEOUT_S = 10.0
@@ -20,17 +33,56 @@ class ClusterError(UnifiedICError):
     """The Dask scheduler cannot be reached, has no workers, or runs another version."""
 
 
-def local_outcomes(tasks: Sequence[PointTask], jobs: int) -> Generator[PointOutcome, None, None]:
-    """Run ``tasks`` on ``jobs`` worker processes (-1: one per core; 1: in this process),
-    one point per dispatch; each worker keeps its world between points."""
-    if jobs == 1 or len(tasks) <= 1:
-        for task in tasks:
-            yield run_point(task)
-        return
-    from joblib import Parallel, delayed
+class LocalEngine:
+    """Worker processes on this machine (joblib's loky executor), started at once: they
+    import the simulation's modules while the command checks its input.
 
-    parallel = Parallel(n_jobs=jobs, return_as="generator_unordered", batch_size=1)
-    yield from parallel(delayed(run_point)(task) for task in tasks)
+    Args:
+        jobs: Worker processes; -1 for one per core; 1 runs the points in this process.
+        warm: The scenario and overrides whose world the workers build and whose kernels
+            they load before the first point (see :func:`~unified_ic.sweep.point.warm_worker`).
+    """
+
+    def __init__(self, jobs: int, warm: tuple[str, tuple[str, ...]] | None = None) -> None:
+        from joblib import cpu_count
+
+        self.workers = cpu_count() if jobs == -1 else jobs
+        self._executor: Any = None
+        if self.workers > 1:
+            from joblib.externals.loky import get_reusable_executor
+
+            self._executor = get_reusable_executor(max_workers=self.workers)
+            for _ in range(self.workers):
+                self._executor.submit(warm_worker, *(warm or ("table_press", ())))
+
+    def outcomes(self, tasks: Sequence[PointTask]) -> Generator[PointOutcome, None, None]:
+        """Run ``tasks``, one point per dispatch, and yield their outcomes as they finish; a
+        stop (Ctrl-C, SIGTERM) kills the workers."""
+        if self._executor is None:
+            for task in tasks:
+                yield run_point(task)
+            return
+        from concurrent.futures import as_completed
+
+        futures = [self._executor.submit(run_point, task) for task in tasks]
+        try:
+            for future in as_completed(futures):
+                yield future.result()
+        except BaseException:
+            self.close(kill=True)
+            raise
+
+    def close(self, *, kill: bool = False) -> None:
+        """Let the workers go (they stop when idle), or stop them now (``kill``), whatever
+        they do."""
+        if self._executor is not None:
+            self._executor.shutdown(wait=False, kill_workers=kill)
+            self._executor = None
+
+
+def local_outcomes(tasks: Sequence[PointTask], jobs: int) -> Generator[PointOutcome, None, None]:
+    """Run ``tasks`` on ``jobs`` local worker processes (see :class:`LocalEngine`)."""
+    yield from LocalEngine(jobs).outcomes(tasks)
 
 
 def connect(address: str) -> Any:

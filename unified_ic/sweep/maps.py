@@ -114,33 +114,41 @@ def plot_sweep_map(
     assert keys is not None
     key, _ = keys
     scale = 1e3 if key == "controller.delta" else 1.0
-    fig = Figure(figsize=(7.5, 4.8))
+    fig = Figure(figsize=(7.0, 5.2))
     ax = fig.subplots()
+    note = ""
+    if isinstance(predicted, PredictedMap):
+        radius = np.ma.masked_invalid(predicted.radius.T)
+        if len(predicted.values) >= 2 and radius.count() and radius.min() < 1.0 < radius.max():
+            plane = predicted.values * scale
+            ax.contourf(plane, predicted.stiffnesses, radius.filled(np.inf), levels=[1.0, np.inf],
+                        colors=["tab:red"], alpha=0.12, zorder=1)  # fmt: skip
+            ax.contour(plane, predicted.stiffnesses, radius, levels=[1.0], colors="k",
+                       linewidths=1.5, zorder=2)  # fmt: skip
+            ax.plot([], [], "k-", label="predicted border (sampled analysis)")
+            ax.fill_between([], [], color="tab:red", alpha=0.12, label="predicted unstable")
+        else:
+            stable = bool(radius.count() and radius.max() < 1.0)
+            note = f"predicted: {'stable' if stable else 'unstable'} everywhere on the map"
+    elif isinstance(predicted, str):
+        note = predicted
     for verdict, (marker, color, label) in _STYLES.items():
         chosen = [row for row in rows if row["verdict"] == verdict]
         if chosen:
             x = [float(row[key]) * scale for row in chosen]
             y = [float(row[STIFFNESS_KEY]) for row in chosen]
             ax.scatter(x, y, marker=marker, color=color, s=46, label=label, zorder=3)
-    note = ""
-    if isinstance(predicted, PredictedMap):
-        radius = np.ma.masked_invalid(predicted.radius.T)
-        if len(predicted.values) >= 2 and radius.count() and radius.min() < 1.0 < radius.max():
-            ax.contour(predicted.values * scale, predicted.stiffnesses, radius, levels=[1.0],
-                       colors="k", linewidths=1.5, zorder=2)  # fmt: skip
-            ax.plot([], [], "k-", label="predicted border (sampled analysis)")
-        else:
-            stable = bool(radius.count() and radius.max() < 1.0)
-            note = f"predicted: {'stable' if stable else 'unstable'} everywhere on the map"
-    elif isinstance(predicted, str):
-        note = predicted
     if note:
         ax.text(0.01, 0.01, note, transform=ax.transAxes, fontsize=8, va="bottom")
+    values = [float(row[key]) * scale for row in rows] or [0.0]
+    pad = 0.04 * (max(values) - min(values)) or 0.05 * abs(values[0]) or 0.05
+    ax.set_xlim(min(values) - pad, max(values) + pad)
     ax.set_yscale("log")
     ax.set_xlabel("duty cycle n [-]" if key == "controller.n" else "switching period δ [ms]")
     ax.set_ylabel("table stiffness [N/m]")
     ax.set_title(title, fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    fig.tight_layout()
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=3)
+    top = 0.94 - 0.035 * title.count("\n")
+    fig.subplots_adjust(left=0.11, right=0.97, bottom=0.22, top=top)
     fig.savefig(path, dpi=120)

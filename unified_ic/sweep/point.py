@@ -9,6 +9,7 @@ point after the first reuses the robot models and the simulated world where that
 
 from __future__ import annotations
 
+import contextlib
 import io
 import threading
 import time
@@ -19,7 +20,7 @@ import numpy as np
 
 from unified_ic.exceptions import UnifiedICError
 
-__all__ = ["PointOutcome", "PointTask", "run_point", "worker_version"]
+__all__ = ["PointOutcome", "PointTask", "run_point", "warm_worker", "worker_version"]
 
 _local = threading.local()
 
@@ -102,6 +103,18 @@ def run_point(task: PointTask) -> PointOutcome:
     outcome.wall_time = time.perf_counter() - start
     outcome.startup = outcome.wall_time - loop
     return outcome
+
+
+def warm_worker(scenario: str, overrides: tuple[str, ...]) -> None:
+    """A worker's first job, while the command checks its input: import what a point runs,
+    build the world of ``scenario`` with ``overrides`` (kept for the points) and load its
+    controller's compiled kernels. Bad input is left for the command to report."""
+    from unified_ic.scenarios.build import build_scenario
+    from unified_ic.scenarios.library import load_scenario
+    from unified_ic.scenarios.runner import warm_up
+
+    with contextlib.suppress(Exception):  # the command reports it, once, as bad input
+        warm_up(build_scenario(load_scenario(scenario, overrides), cache=_cache()))
 
 
 def worker_version() -> str:

@@ -30,6 +30,9 @@ __all__ = ["RESULTS_FILE", "SWEEP_FILE", "SweepFolder", "SweepPlan", "read_resul
 SWEEP_FILE = "sweep.json"
 RESULTS_FILE = "results.csv"
 LOGS_FOLDER = "logs"
+#: Entries of sweep.json that may differ in a resumed sweep: where the scenario's file is
+#: (its content, the table, must be the same).
+_WHEREVER = {"source"}
 #: Columns of results.csv after the grid values and before the summary's metrics ...
 _LEAD = ("point",)
 #: ... and after them.
@@ -169,10 +172,11 @@ class SweepFolder:
                 "--out", str(folder), f"a readable {SWEEP_FILE} (it is not: {error})"
             ) from None
         expected = json.loads(json_text(plan.record()))
-        if stored != expected:
-            keys = sorted(set(stored) | set(expected)) if isinstance(stored, dict) else ["all"]
-            differs = [k for k in keys if not isinstance(stored, dict)
-                       or stored.get(k) != expected.get(k)]  # fmt: skip
+        if not isinstance(stored, dict):
+            stored = {"sweep.json": stored}
+        keys = sorted((set(stored) | set(expected)) - _WHEREVER)
+        differs = [key for key in keys if stored.get(key) != expected.get(key)]
+        if differs:
             raise InvalidParameterError(
                 "--out", str(folder), f"a folder holding this sweep (its {SWEEP_FILE} differs "
                 f"in {', '.join(differs)}: choose another --out for another sweep)",
