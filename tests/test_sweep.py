@@ -223,22 +223,33 @@ def test_a_stiffness_and_n_sweep_draws_its_map_and_resumes_what_is_missing(
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("number", [signal.SIGTERM, signal.SIGINT])
-def test_a_stopped_sweep_keeps_a_valid_results_file_and_resumes(quick_press, tmp_path, number):
+@pytest.mark.parametrize(("number", "group"), [(signal.SIGTERM, False), (signal.SIGINT, True)])
+def test_a_stopped_sweep_keeps_a_valid_results_file_and_resumes(
+    quick_press, tmp_path, number, group
+):
+    """SIGTERM to the command, or a terminal's Ctrl-C (SIGINT to its whole process group,
+    its workers too): the finished points stay, stderr says so in two lines, and --resume
+    runs the others."""
     out = tmp_path / "stopped"
-    command = [sys.executable, "-m", "unified_ic", "sweep", quick_press, "--jobs", "1",
+    command = [sys.executable, "-m", "unified_ic", "sweep", quick_press, "--jobs", "2",
                "--grid", "controller.n=lin:0.1:0.9:6", "--out", str(out), "--quiet"]  # fmt: skip
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True, start_new_session=True)  # fmt: skip
     results = out / "results.csv"
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and process.poll() is None:
         if results.exists() and len(read_results(results)) >= 2:
             break
         time.sleep(0.05)
-    process.send_signal(number)
+    if group:
+        os.killpg(process.pid, number)
+    else:
+        process.send_signal(number)
     _, err = process.communicate(timeout=60)
     assert process.returncode == (143 if number == signal.SIGTERM else 130), err
-    assert "continue with --resume" in err
+    lines = err.splitlines()
+    assert len(lines) == 2 and "continue with --resume" in lines[0], err
+    assert lines[1].endswith("terminated" if number == signal.SIGTERM else "interrupted")
     with results.open(newline="") as handle:
         rows = list(csv.reader(handle))
     assert all(len(row) == len(rows[0]) for row in rows)  # a valid CSV: no row cut short

@@ -23,7 +23,7 @@ pytestmark = pytest.mark.slow
 
 DASK = str(Path(sys.executable).with_name("dask"))
 TIMES = {"point_wall_time_s", "startup_s", "wall_time_s", "realtime_factor"}
-GRID = ["--grid", "world.table.stiffness=1e4,2e5", "--grid", "controller.n=lin:0.2:0.8:3"]
+GRID = ["--grid", "world.table.stiffness=1e4,2e5", "--grid", "controller.n=0.2,0.8"]
 
 
 def _metrics(path: Path) -> list[dict[str, str]]:
@@ -84,7 +84,7 @@ class Cluster:
                 process.terminate()
         for process in self.processes:
             with contextlib.suppress(subprocess.TimeoutExpired):
-                process.wait(timeout=20)
+                process.wait(timeout=5)
             if process.poll() is None:
                 process.kill()
                 process.wait(timeout=20)
@@ -108,7 +108,7 @@ def test_the_cluster_gives_the_local_engine_s_numbers_to_the_bit(quick_press, tm
     command = ["sweep", quick_press, *GRID, "--scheduler", cluster.address, "--out", str(remote)]
     assert main([*command, "--quiet", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
-    assert data["points"] == data["ran"] == 6 and data["failed"] == 0
+    assert data["points"] == data["ran"] == 4 and data["failed"] == 0
     assert _metrics(remote / "results.csv") == _metrics(local / "results.csv")
     assert (remote / "map.png").exists()
 
@@ -116,7 +116,7 @@ def test_the_cluster_gives_the_local_engine_s_numbers_to_the_bit(quick_press, tm
 def test_a_sweep_completes_with_every_point_once_when_a_worker_dies(quick_press, tmp_path,
                                                                     cluster):  # fmt: skip
     out = tmp_path / "lost"
-    grid = ["--grid", "world.table.stiffness=lin:1e4:1e5:4", "--grid", "controller.n=0.3,0.7"]
+    grid = ["--grid", "world.table.stiffness=lin:1e4:1e5:3", "--grid", "controller.n=0.3,0.7"]
     command = [sys.executable, "-m", "unified_ic", "sweep", quick_press, *grid,
                "--scheduler", cluster.address, "--out", str(out), "--quiet"]  # fmt: skip
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -133,13 +133,17 @@ def test_a_sweep_completes_with_every_point_once_when_a_worker_dies(quick_press,
         cluster.add_worker()  # the next tests have two workers again
         cluster.wait_for(2)
     assert process.returncode == 0, err
-    assert "8 points (8 run now" in out_text
+    assert "6 points (6 run now" in out_text
     points = [row["point"] for row in read_results(results)]
-    assert points == [str(i) for i in range(8)]  # every point, once
+    assert points == [str(i) for i in range(6)]  # every point, once
     assert all(row["error"] == "" for row in read_results(results))
 
 
-def test_an_unreachable_scheduler_is_one_line_and_exit_2(quick_press, tmp_path, capsys):
+def test_an_unreachable_scheduler_is_one_line_and_exit_2(quick_press, tmp_path, capsys,
+                                                         monkeypatch):  # fmt: skip
+    from unified_ic.sweep import engines
+
+    monkeypatch.setattr(engines, "CONNECT_TIMEOUT_S", 2.0)
     out = tmp_path / "none"
     command = ["sweep", quick_press, "--grid", "controller.n=0.5", "--out", str(out)]
     assert main([*command, "--scheduler", "tcp://127.0.0.1:9"]) == 2

@@ -61,9 +61,12 @@ def _sweep(args: argparse.Namespace) -> int:
     warm = (args.scenario, tuple(_overrides(args)))
     engine = LocalEngine(args.jobs if args.scheduler is None else 1, warm)  # starting now
     try:
-        return _run(args, engine)
-    finally:
-        engine.close()
+        status = _run(args, engine)
+    except BaseException:  # bad input, a stop: the workers' work is not wanted any more
+        engine.close(kill=True)
+        raise
+    engine.close()
+    return status
 
 
 def _run(args: argparse.Namespace, engine: Any) -> int:

@@ -4,6 +4,9 @@ on the same tasks, so they give the same numbers; both yield the outcomes as the
 
 from __future__ import annotations
 
+import os
+import signal
+import threading
 from collections.abc import Generator, Sequence
 from typing import Any
 
@@ -29,6 +32,16 @@ __all__ = [
 CONNECT_TIMEOUT_S = 10.0
 
 
+_TRACKER_FILTER = "ignore:resource_tracker:UserWarning"
+
+
+def _leave_stops_to_the_command() -> None:
+    """A local worker ignores Ctrl-C and SIGTERM sent to the whole process group (a
+    terminal's Ctrl-C): the command stops and kills its workers itself, cleanly."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+
+
 class ClusterError(UnifiedICError):
     """The Dask scheduler cannot be reached, has no workers, or runs another version."""
 
@@ -51,7 +64,15 @@ class LocalEngine:
         if self.workers > 1:
             from joblib.externals.loky import get_reusable_executor
 
-            self._executor = get_reusable_executor(max_workers=self.workers)
+            # workers stopped by a stop (Ctrl-C, SIGTERM) leave their queues' semaphores to
+            # the resource tracker, which would warn about them on stderr after the command's
+            # own one line; the tracker process takes its warning filters from this variable
+            filters = [f for f in os.environ.get("PYTHONWARNINGS", "").split(",") if f]
+            if _TRACKER_FILTER not in filters:
+                os.environ["PYTHONWARNINGS"] = ",".join([*filters, _TRACKER_FILTER])
+            self._executor = get_reusable_executor(
+                max_workers=self.workers, initializer=_leave_stops_to_the_command
+            )
             for _ in range(self.workers):
                 self._executor.submit(warm_worker, *(warm or ("table_press", ())))
 
@@ -75,9 +96,26 @@ class LocalEngine:
     def close(self, *, kill: bool = False) -> None:
         """Let the workers go (they stop when idle), or stop them now (``kill``), whatever
         they do."""
-        if self._executor is not None:
-            self._executor.shutdown(wait=False, kill_workers=kill)
-            self._executor = None
+        if self._executor is None:
+            return
+        executor, self._executor = self._executor, None
+        if not kill:
+            executor.shutdown(wait=False)
+            return
+        # killing the workers races with loky's manager thread, which may then raise about
+        # the work items it was handing out (its traceback would follow the command's one
+        # line); the thread is joined before the hook is put back
+        previous = threading.excepthook
+
+        def quiet(args: Any) -> None:
+            if args.thread is None or args.thread.name != "ExecutorManagerThread":
+                previous(args)
+
+        threading.excepthook = quiet
+        try:
+            executor.shutdown(wait=True, kill_workers=True)
+        finally:
+            threading.excepthook = previous
 
 
 def local_outcomes(tasks: Sequence[PointTask], jobs: int) -> Generator[PointOutcome, None, None]:
