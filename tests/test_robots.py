@@ -111,3 +111,45 @@ def test_unknown_tool_parent_lists_the_links(tmp_path):
 def test_inertia_scale_must_be_positive():
     with pytest.raises(InvalidParameterError, match="inertia_scale"):
         load_robot("panda", inertia_scale=0.0)
+
+
+def _six_joint_panda(folder) -> str:
+    """A user's robot file in ``folder``: the Panda with its seventh joint locked at the home
+    angle, a 6-DoF arm."""
+    from unified_ic.data import data_folder
+
+    text = (data_folder("robots") / "panda.toml").read_text()
+    seven = ["0.7853981633974483]", "12.0]", "1000.0]", "2.61]", "0.56489]", "0.1]"]
+    lines = []
+    for line in text.splitlines():
+        if line.strip().startswith(("home", "torque_limit", "torque_rate_limit",
+                                    "velocity_limit", "coulomb", "viscous")):  # fmt: skip
+            head, _, _ = line.rpartition(",")
+            assert any(line.endswith(end) for end in seven), line
+            line = head + "]"
+        line = line.replace('"panda_joint5", "panda_joint6", "panda_joint7",',
+                            '"panda_joint5", "panda_joint6",')  # fmt: skip
+        line = line.replace('name = "panda"', 'name = "panda_six"')
+        if line.startswith("panda_finger_joint1"):
+            lines.append("panda_joint7 = 0.7853981633974483")
+        lines.append(line)
+    path = folder / "panda_six.toml"
+    path.write_text("\n".join(lines) + "\n")
+    return str(path)
+
+
+def test_a_robot_file_from_any_folder_loads_and_runs_with_its_own_joint_count(
+    tmp_path, quick_press
+):
+    from unified_ic.scenarios.library import load_scenario
+    from unified_ic.scenarios.runner import run_scenario
+
+    path = _six_joint_panda(tmp_path)
+    robot = load_robot(path)
+    assert robot.settings.name == "panda_six" and robot.nq == robot.nv == 6
+    result = run_scenario(load_scenario(quick_press, [f'robot.name="{path}"']))
+    assert not result.diverged
+    assert result.log["q"].shape[1] == result.log["tau"].shape[1] == 6
+    assert result.summary["in_contact"]
+    with pytest.raises(SettingsFileError, match="no such robot file"):
+        load_robot(str(tmp_path / "missing.toml"))

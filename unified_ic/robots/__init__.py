@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 from unified_ic._lazy import lazy_attributes
@@ -44,9 +45,16 @@ def available_robots() -> list[str]:
 
 
 def robot_settings(name: str) -> RobotSettings:
-    """The parsed settings of robot ``name``; an unknown name lists the available ones."""
+    """The parsed settings of robot ``name`` (one of :func:`available_robots`), or of the
+    robot file at the path ``name`` (ending in ``.toml``, or with a folder: a user's own
+    robot); an unknown name lists the available ones."""
+    candidate = Path(name)
+    if name and (candidate.suffix == ".toml" or candidate.parent != Path(".")):
+        if not candidate.is_file():
+            raise SettingsFileError(candidate, "no such robot file")
+        return parse_robot_settings(candidate)
     path = data_folder("robots") / f"{name}.toml"
-    if not name or "/" in name or not path.is_file():
+    if not name or not path.is_file():
         raise UnknownNameError("robot", name, available_robots())
     return parse_robot_settings(path)
 
@@ -61,7 +69,7 @@ def load_robot(
     """Load robot ``name`` as a :class:`RobotModel` (its ``.model`` is the pinocchio.Model).
 
     Args:
-        name: One of :func:`available_robots`.
+        name: One of :func:`available_robots`, or the path of a robot file.
         inertia_scale: Scale every link's mass and inertia (a controller model with
             uncertainty, like the paper's m_hat = 0.8 m).
         max_task_mass: Largest apparent mass [kg] of the task frame: the bound on the task

@@ -25,11 +25,15 @@ DIVERGENCE_ERROR_M = 0.3
 #: ... or a joint moves faster than this multiple of its velocity limit.
 DIVERGENCE_VELOCITY_FACTOR = 2.0
 
-_LOG_SHAPES = {
-    "q": 7, "dq": 7, "tau": 7, "tau_raw": 7, "x_ee": 3, "x0": 3, "orientation_error": 3,
-    "f_contact": 3, "f_contact_true": 3, "wrench_measured": 6, "k_estimate": 0, "n": 0,
-    "mode": 0, "switched": 0, "saturated": 0, "penetration": 0,
-}  # fmt: skip
+
+def _log_shapes(nq: int, nv: int) -> dict[str, int]:
+    """The width of every logged array (0: one value per sample) of an arm with ``nq``
+    joint coordinates and ``nv`` velocities."""
+    return {
+        "q": nq, "dq": nv, "tau": nv, "tau_raw": nv, "x_ee": 3, "x0": 3,
+        "orientation_error": 3, "f_contact": 3, "f_contact_true": 3, "wrench_measured": 6,
+        "k_estimate": 0, "n": 0, "mode": 0, "switched": 0, "saturated": 0, "penetration": 0,
+    }  # fmt: skip
 
 
 @dataclass
@@ -56,7 +60,7 @@ class ScenarioResult:
 #: orientation_error (log of R R0^T) [rad], f_contact (measured contact force, world) and
 #: f_contact_true (from the simulator) [N], wrench_measured [N, N m], k_estimate [N/m],
 #: n, mode (0 impedance, 1 admittance), switched, saturated, penetration [m].
-LOG_FIELDS = ("t", *_LOG_SHAPES)
+LOG_FIELDS = ("t", *_log_shapes(0, 0))
 
 
 #: Samples of the warm-up before the clock starts (at least two switching periods).
@@ -98,8 +102,9 @@ def run_scenario(
     setup = setup if setup is not None else build_scenario(spec)
     world, controller, motion = setup.world, setup.controller, setup.motion
     steps = round(spec.duration / spec.dt) + 1
+    shapes = _log_shapes(setup.model.nq, setup.model.nv)
     log: dict[str, np.ndarray] = {
-        name: np.zeros((steps, size) if size else steps) for name, size in _LOG_SHAPES.items()
+        name: np.zeros((steps, size) if size else steps) for name, size in shapes.items()
     }
     log["t"] = np.arange(steps) * spec.dt
     velocity_limit = (
@@ -168,7 +173,7 @@ def run_scenario(
 def summary_keys(spec: ScenarioSpec) -> list[str]:
     """The keys of a run's summary, in order (those of :func:`run_scenario`'s summary; known
     before any run: the summary of a run stopped before its first sample)."""
-    empty = {name: np.zeros((0, size) if size else 0) for name, size in _LOG_SHAPES.items()}
+    empty = {name: np.zeros((0, size) if size else 0) for name, size in _log_shapes(0, 0).items()}
     empty["t"] = np.zeros(0)
     return [*summarize(spec, empty, diverged=True, wall_time=0.0), "kernels_backend"]
 
