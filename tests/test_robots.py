@@ -153,3 +153,24 @@ def test_a_robot_file_from_any_folder_loads_and_runs_with_its_own_joint_count(
     assert result.summary["in_contact"]
     with pytest.raises(SettingsFileError, match="no such robot file"):
         load_robot(str(tmp_path / "missing.toml"))
+
+
+def test_the_robots_command_and_robot_by_path_on_the_command_line(tmp_path, quick_press, capsys):
+    import numpy as np
+
+    from unified_ic.cli import main
+
+    assert main(["robots"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    expected = [[name, str(robot_settings(name).dof), "joints"] for name in available_robots()]
+    assert [line.split()[:3] for line in lines] == expected
+    path = _six_joint_panda(tmp_path)
+    out = tmp_path / "run"
+    assert main(["run", quick_press, "--robot", path, "--out", str(out), "--quiet"]) == 0
+    capsys.readouterr()
+    assert np.load(out / "log.npz")["q"].shape[1] == 6
+    missing = str(tmp_path / "missing.toml")
+    assert main(["run", quick_press, "--robot", missing, "--out", str(tmp_path / "no")]) == 2
+    error = capsys.readouterr().err
+    assert error.count("\n") == 1 and "no such robot file" in error
+    assert not (tmp_path / "no").exists()

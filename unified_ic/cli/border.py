@@ -14,6 +14,7 @@ from unified_ic.cli.arguments import (
     parameter_summary,
 )
 from unified_ic.cli.output import print_json
+from unified_ic.cli.scenario_commands import add_robot_option
 from unified_ic.cli.stability import (
     SAMPLED_PARAMETERS,
     add_analysis_options,
@@ -52,8 +53,10 @@ def arm_model(args: argparse.Namespace) -> ArmContactModel:
     if args.analysis != "sampled":
         fail(args.prog, f"argument --analysis: {args.analysis} is not allowed with --scenario: "
              "the arm has the sampled analysis only")  # fmt: skip
-    mapping = isinstance(args.delta, list)  # a map: n and delta are its axes, of the hybrid
-    overrides = [*args.set, "controller.kind=hybrid"] if mapping else scenario_overrides(args)
+    mapping = isinstance(args.delta, list)  # a map
+    overrides = scenario_overrides(args)
+    if mapping:  # n and delta are the map's axes, of the hybrid
+        overrides.append("controller.kind=hybrid")
     _, spec = load_run_spec(args, overrides)
     if not mapping:
         check_switching_options(args, spec.controller.kind, spec.dt)
@@ -158,6 +161,7 @@ def add_arm_options(parser: argparse.ArgumentParser, *, controller: bool) -> Non
         "--set", action="append", metavar="KEY=VALUE", default=[],
         help="override a scenario entry (repeatable)",
     )  # fmt: skip
+    add_robot_option(arm)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

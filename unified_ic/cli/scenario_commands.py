@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import sys
 from typing import Any
@@ -16,6 +17,7 @@ from unified_ic.outputs import json_text
 from unified_ic.validation import format_number
 
 __all__ = [
+    "add_robot_option",
     "add_scenario_options",
     "check_switching_options",
     "load_run_spec",
@@ -26,14 +28,17 @@ __all__ = [
 
 
 def scenario_overrides(args: argparse.Namespace) -> list[str]:
-    """``--set`` items plus the ``--controller``, ``--n`` and ``--delta`` shortcuts."""
+    """``--set`` items plus the ``--robot``, ``--controller``, ``--n`` and ``--delta``
+    shortcuts (those the command has; a list of n or delta is a grid's, not an override)."""
     overrides = list(args.set or [])
+    if getattr(args, "robot", None):
+        overrides.append(f"robot.name={json.dumps(args.robot)}")
     if getattr(args, "controller", None):
         overrides.append(f"controller.kind={args.controller}")
-    if getattr(args, "n", None) is not None and not isinstance(args.n, list):
-        overrides.append(f"controller.n={args.n!r}")
-    if args.delta is not None:
-        overrides.append(f"controller.delta={args.delta!r}")
+    for name in ("n", "delta"):
+        value = getattr(args, name, None)
+        if value is not None and not isinstance(value, list):
+            overrides.append(f"controller.{name}={value!r}")
     return overrides
 
 
@@ -109,6 +114,20 @@ def _list(args: argparse.Namespace) -> int:
     return 0
 
 
+def _robots(args: argparse.Namespace) -> int:
+    from unified_ic.data import data_folder
+    from unified_ic.robots import available_robots, robot_settings
+
+    names = available_robots()
+    if not names:
+        fail(args.prog, f"no robot files in {data_folder('robots')} (a broken install?)")
+    width = max(len(name) for name in names)
+    for name in names:
+        settings = robot_settings(name)
+        print(f"{name:<{width}}  {settings.dof} joints  {settings.description}")
+    return 0
+
+
 def _run(args: argparse.Namespace) -> int:
     from unified_ic.cli.viewing import check_html, html_target, start_viewer
     from unified_ic.data import cache_folder
@@ -180,8 +199,18 @@ def add_scenario_options(
     )  # fmt: skip
     p.add_argument("--delta", type=bounded("delta"), default=None,
                    help=flag_help("delta", "switching period", "the scenario's"))  # fmt: skip
+    add_robot_option(p)
     p.add_argument("--json", action="store_true", help=json_help)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def add_robot_option(p: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
+    """``--robot NAME|PATH``."""
+    p.add_argument(
+        "--robot", default=None, metavar="NAME|PATH",
+        help="the robot: a name (see 'unified-ic robots') or a robot file (default: the "
+        "scenario's)",
+    )  # fmt: skip
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -194,6 +223,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="The scenarios in scenarios/, one line each.",
     )
     p.set_defaults(handler=_list)
+    p = subparsers.add_parser(
+        "robots",
+        help="list the robots",
+        description="The robot files in robots/, one line each (a robot file elsewhere is "
+        "named by its path: --robot path/to/arm.toml).",
+    )
+    p.set_defaults(handler=_robots)
     p = subparsers.add_parser(
         "run",
         help="run a table-contact scenario on the simulated Panda (headless)",

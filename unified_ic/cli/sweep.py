@@ -14,18 +14,9 @@ from typing import Any
 
 from unified_ic.cli.arguments import MAX_JOBS, fail, jobs
 from unified_ic.cli.output import print_json
+from unified_ic.cli.scenario_commands import add_robot_option, scenario_overrides
 
 __all__ = ["register"]
-
-
-def _overrides(args: argparse.Namespace) -> list[str]:
-    """``--set`` items plus the ``--controller`` and ``--robot`` shortcuts."""
-    overrides = list(args.set or [])
-    if args.controller:
-        overrides.append(f"controller.kind={args.controller}")
-    if args.robot:
-        overrides.append(f'robot.name="{args.robot}"')
-    return overrides
 
 
 def _plan(args: argparse.Namespace) -> Any:
@@ -43,14 +34,14 @@ def _plan(args: argparse.Namespace) -> Any:
         robot_settings(spec.robot)  # an unknown robot is bad input too, not a failed point
         return spec
 
-    table, source = load_scenario_table(args.scenario, _overrides(args))
+    table, source = load_scenario_table(args.scenario, scenario_overrides(args))
     base = check_spec(parse_scenario(table, source))
     axes = tuple(parse_axis(item) for item in args.grid)
     points = grid_points(axes)
     for overrides in [*([o] for axis in axes for o in axis.overrides()), points[0], points[-1]]:
         check_spec(parse_scenario(apply_overrides(table, overrides), source))
     return SweepPlan(
-        args.scenario, source, table, tuple(_overrides(args)), axes,
+        args.scenario, source, table, tuple(scenario_overrides(args)), axes,
         tuple(summary_keys(base)), __version__,
     )  # fmt: skip
 
@@ -58,7 +49,7 @@ def _plan(args: argparse.Namespace) -> Any:
 def _sweep(args: argparse.Namespace) -> int:
     from unified_ic.sweep.engines import LocalEngine
 
-    warm = (args.scenario, tuple(_overrides(args)))
+    warm = (args.scenario, tuple(scenario_overrides(args)))
     engine = LocalEngine(args.jobs if args.scheduler is None else 1, warm)  # starting now
     try:
         status = _run(args, engine)
@@ -215,7 +206,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )  # fmt: skip
     p.add_argument("--controller", choices=controller_kinds(), default=None,
                    help="the controller (default: the scenario's)")  # fmt: skip
-    p.add_argument("--robot", default=None, help="the robot (default: the scenario's)")
+    add_robot_option(p)
     engine = p.add_mutually_exclusive_group()
     engine.add_argument(
         "--jobs", type=jobs, default=-1,
