@@ -91,8 +91,13 @@ def main() -> None:
                 "mean_point_wall_time_s": point, "verdicts": verdicts,
                 "agreement": _agreement(overrides, rows),
             }  # fmt: skip
-        one = _sweep(CASES["friction off"], 1, Path(scratch) / "one-worker")
+        alone = Path(scratch) / "one-worker"
+        one = _sweep(CASES["friction off"], 1, alone)
+        rows = read_results(alone / "results.csv")
         results["friction off"]["wall_time_1_worker_s"] = one
+        results["friction off"]["mean_point_wall_time_1_worker_s"] = sum(
+            float(row["point_wall_time_s"]) for row in rows
+        ) / len(rows)
         results["friction off"]["one_over_two_workers"] = one / walls["friction off"]
     if args.json:
         print(json.dumps(results, indent=2))

@@ -188,7 +188,7 @@ def _run(args: argparse.Namespace) -> int:
 def add_scenario_options(
     p: argparse.ArgumentParser, json_help: str = "print the summary as JSON"
 ) -> None:
-    """SCENARIO, --set, --delta, --json and --quiet."""
+    """SCENARIO, --set, --delta, --robot, --json and --quiet."""
     p.add_argument(
         "scenario", nargs="?", default="table_press",
         help="a scenario name (see 'unified-ic list') or a .toml file (default table_press)",

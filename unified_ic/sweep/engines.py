@@ -74,7 +74,7 @@ class LocalEngine:
                 max_workers=self.workers, initializer=_leave_stops_to_the_command
             )
             for _ in range(self.workers):
-                self._executor.submit(warm_worker, *(warm or ("table_press", ())))
+                self._executor.submit(warm_worker, *(warm or ()))
 
     def outcomes(self, tasks: Sequence[PointTask]) -> Generator[PointOutcome, None, None]:
         """Run ``tasks``, one point per dispatch, and yield their outcomes as they finish; a

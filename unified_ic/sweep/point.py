@@ -105,14 +105,17 @@ def run_point(task: PointTask) -> PointOutcome:
     return outcome
 
 
-def warm_worker(scenario: str, overrides: tuple[str, ...]) -> None:
-    """A worker's first job, while the command checks its input: import what a point runs,
-    build the world of ``scenario`` with ``overrides`` (kept for the points) and load its
-    controller's compiled kernels. Bad input is left for the command to report."""
+def warm_worker(scenario: str | None = None, overrides: tuple[str, ...] = ()) -> None:
+    """A worker's first job, while the command checks its input: import what a point runs
+    and, given a ``scenario`` (with ``overrides``), build its world (kept for the points)
+    and load its controller's compiled kernels. Bad input is left for the command to
+    report."""
     from unified_ic.scenarios.build import build_scenario
     from unified_ic.scenarios.library import load_scenario
     from unified_ic.scenarios.runner import warm_up
 
+    if scenario is None:
+        return
     with contextlib.suppress(Exception):  # the command reports it, once, as bad input
         warm_up(build_scenario(load_scenario(scenario, overrides), cache=_cache()))
 
