@@ -66,7 +66,7 @@ def main() -> None:
             "measured_N_per_m": result.stiffness,
             "relative_error": result.stiffness / k - 1.0,
             "sensor_minus_contact_max_N": float(np.abs(result.sensor_forces - result.forces).max()),
-            "other_contact_points": world.other_contacts(),
+            "other_contact_links": sorted(world.other_contacts()),
         }
         world.close()
     report = {

@@ -17,6 +17,7 @@ from unified_ic.controllers.arm import ArmController, NullspacePosture, TorqueLi
 from unified_ic.exceptions import DimensionError
 from unified_ic.gains import InertiaShapedGains, TargetImpedance
 from unified_ic.robots import load_robot
+from unified_ic.scenarios.build import build_scenario
 from unified_ic.scenarios.library import load_scenario
 from unified_ic.scenarios.runner import run_scenario
 from unified_ic.spaces import PoseSpace
@@ -29,10 +30,12 @@ def test_impedance_in_contact_settles_to_the_force_its_stiffness_predicts():
     """x_0 is d below where the probe touches: K_d and the table act in series,
     F = K_d d k_e / (K_d + k_e) (no friction, exact model)."""
     spec = load_scenario("table_press", [*IDEAL, "controller.kind=impedance"])
-    result = run_scenario(spec)
+    setup = build_scenario(spec)
+    result = run_scenario(spec, setup=setup)
     stiffness_d, stiffness_e = spec.controller.impedance_stiffness[2], spec.table_stiffness
-    radius = 0.015  # the probe's, robots/panda.toml
-    depth = spec.table_height + radius - result.log["x0"][-2000, 2]  # about 14.7 mm
+    radius = setup.model.settings.tool.radius
+    assert setup.world.table is not None
+    depth = setup.world.table.height + radius - result.log["x0"][-2000, 2]  # about 15 mm
     expected = stiffness_d * depth * stiffness_e / (stiffness_d + stiffness_e)
     assert result.summary["contact_force_mean_N"] == pytest.approx(expected, rel=1e-3)
     assert result.summary["contact_force_std_N"] < 0.01 * expected

@@ -103,7 +103,7 @@ def test_probe_feels_the_stiffness_that_is_set(panda, stiffness, forces):
     world = ArmTableWorld(panda, Table(height=TABLE_HEIGHT, stiffness=stiffness), friction=False)
     result = measure_probe_stiffness(world, forces)
     assert result.stiffness == pytest.approx(stiffness, rel=0.05)
-    assert world.other_contacts() == 0  # only the probe touches the table
+    assert world.other_contacts() == {}  # only the probe touches the table
     # the wrist sensor reads the contact force at rest
     np.testing.assert_allclose(result.sensor_forces, result.forces, atol=1e-3)
     world.close()

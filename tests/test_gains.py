@@ -78,7 +78,7 @@ def test_errors_survive_pickling_across_processes():
     for error in (
         InvalidParameterError("n", 1.5, "0 <= n <= 1"),
         DimensionError("q", (3,), "(7,)"),
-        UnknownNameError("robot", "ur5", ["panda"]),
+        UnknownNameError("robot", "ur7", ["panda", "ur5"]),
         SettingsFileError("robots/x.toml", "is not valid TOML"),
     ):
         copy = pickle.loads(pickle.dumps(error))

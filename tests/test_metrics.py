@@ -28,6 +28,7 @@ def _log(samples: int, *, force: float = 8.0, ripple: float = 0.0) -> dict[str, 
         "t": t, "x0": x0, "x_ee": x_ee, "f_contact_true": contact, "tau": tau,
         "tau_raw": tau.copy(), "mode": mode, "switched": switched,
         "saturated": np.zeros(samples, bool), "n": np.full(samples, 0.5),
+        "f_other": np.zeros(samples),
     }  # fmt: skip
 
 
@@ -123,3 +124,18 @@ def test_a_slow_change_of_the_contact_force_is_not_ringing():
     summary = summarize(SPEC, _ringing_log(0.0, 0.0, ramp=3.0), diverged=False, wall_time=1.0)
     assert summary["contact_force_ptp_N"] == pytest.approx(3.0 * 1.5, rel=1e-2)
     assert summary["contact_ringing_end_ptp_N"] < 0.5 and verdict(summary) == "stable"
+
+
+@pytest.mark.parametrize(("start", "end", "stable"), [(0.5, 4.5, True), (4.5, 6.0, False)])
+def test_a_load_on_another_link_in_the_contact_window_is_not_stable(start, end, stable):
+    """A gripper resting on the table (2 N on another link) in the contact window [5, 6.5] s
+    makes the run's verdict "other contact"; the same load before the window is reported."""
+    log = _log(8001)
+    t = log["t"]
+    log["f_other"] = np.where((t >= start) & (t < end), 2.0, 0.0)
+    summary = summarize(SPEC, log, diverged=False, wall_time=1.0, other_contacts=["gripper_finger"])
+    assert summary["other_contacts"] == ["gripper_finger"]
+    assert summary["max_other_contact_force_N"] == pytest.approx(2.0)
+    assert summary["other_contact_in_window"] is not stable
+    assert summary["stable"] is stable
+    assert verdict(summary) == ("stable" if stable else "other contact")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+import numpy as np
 import pinocchio as pin
 import pytest
 
@@ -57,9 +58,10 @@ def test_locked_finger_sits_at_its_locked_opening(panda):
 
 def test_unknown_robot_lists_the_available_ones():
     with pytest.raises(UnknownNameError) as info:
-        load_robot("ur5")
-    assert "panda" in str(info.value) and "ur5" in str(info.value)
-    assert "panda" in available_robots()
+        load_robot("ur7")
+    assert "'ur7'" in str(info.value)
+    assert all(name in str(info.value) for name in available_robots())
+    assert {"panda", "ur5", "xarm7", "kinova", "z1"} <= set(available_robots())
 
 
 def test_unknown_frame_lists_the_frames(panda):
@@ -174,3 +176,127 @@ def test_the_robots_command_and_robot_by_path_on_the_command_line(tmp_path, quic
     error = capsys.readouterr().err
     assert error.count("\n") == 1 and "no such robot file" in error
     assert not (tmp_path / "no").exists()
+
+
+def test_a_urdf_given_by_path_with_its_meshes_by_package_and_relative_path(tmp_path):
+    """A user's own arm: the URDF is a file beside the robot file; its meshes are found in
+    the ROS package folder above it (``package://``) and relative to it; the derived URDF
+    (in the cache folder) names them by absolute paths, and the arm is the same one."""
+    panda = robot_settings("panda")
+    meshes = source_urdf(panda).parents[1] / "meshes"
+    package = tmp_path / "my_arm_description"
+    (package / "urdf").mkdir(parents=True)
+    (package / "meshes").symlink_to(meshes)
+    text = source_urdf(panda).read_text()
+    text = text.replace("package://example-robot-data/robots/panda_description/meshes/visual",
+                        "package://my_arm_description/meshes/visual")  # fmt: skip
+    text = text.replace("package://example-robot-data/robots/panda_description/meshes/collision",
+                        "../meshes/collision")  # fmt: skip
+    (package / "urdf" / "arm.urdf").write_text(text)
+    robot_file = (ROOT / "robots" / "panda.toml").read_text()
+    robot_file = robot_file.replace('package = "example-robot-data"\n', "")
+    robot_file = robot_file.replace(
+        'file = "robots/panda_description/urdf/panda.urdf"',
+        'path = "my_arm_description/urdf/arm.urdf"',
+    ).replace('name = "panda"', 'name = "my_arm"')
+    (tmp_path / "my_arm.toml").write_text(robot_file)
+    robot = load_robot(str(tmp_path / "my_arm.toml"))
+    files = [m.get("filename", "") for m in ET.parse(robot.urdf_path).getroot().iter("mesh")]
+    assert files and all(Path(f).is_absolute() and Path(f).is_file() for f in files)
+    reference = load_robot("panda")
+    q = reference.home + 0.1
+    assert np.allclose(robot.joint_terms(q)[0], reference.joint_terms(q)[0], rtol=0, atol=1e-12)
+    # a package that is nowhere above the URDF is named in the error
+    (package / "urdf" / "arm.urdf").write_text(text.replace("my_arm_description", "elsewhere"))
+    with pytest.raises(SettingsFileError, match="no folder 'elsewhere'"):
+        load_robot(str(tmp_path / "my_arm.toml"))
+
+
+OTHER_ROBOTS = [name for name in available_robots() if name != "panda"]
+
+
+@pytest.mark.parametrize("name", OTHER_ROBOTS)
+def test_every_robot_file_loads_with_a_tool_down_home_inside_its_limits(name):
+    robot = load_robot(name)
+    settings = robot.settings
+    assert robot.nq == robot.nv == settings.dof == len(settings.torque_limit)
+    assert np.all(robot.home >= robot.lower_limits) and np.all(robot.home <= robot.upper_limits)
+    # the probe hangs straight below its mount at home: the tool points down
+    probe = robot.frame_pose(robot.home)
+    mount = robot.frame_pose(robot.home, settings.tool.parent)
+    offset = mount.translation - probe.translation
+    assert offset[2] == pytest.approx(np.linalg.norm(settings.tool.position), abs=1e-4)
+    assert np.hypot(offset[0], offset[1]) < 1e-4
+    # the gravity torques at home are within the limits, with room for the task
+    gravity = robot.joint_terms(robot.home)[1]
+    assert np.all(np.abs(gravity) < 0.5 * np.array(settings.torque_limit))
+
+
+@pytest.mark.parametrize("name", available_robots())
+def test_pybullet_agrees_with_pinocchio_on_every_robot(name):
+    """Mass matrix, gravity and one step against ABA, near home (continuous joints and links
+    without inertial included: the two load the same derived URDF)."""
+    from unified_ic.plants.agreement import model_agreement
+
+    agreement = model_agreement(load_robot(name), postures=5)
+    assert agreement.mass_matrix < 1e-8
+    assert agreement.gravity < 1e-12
+    assert agreement.one_step < 1e-7
+
+
+def test_continuous_joints_take_one_angle_and_two_pinocchio_coordinates():
+    """The Kinova's three continuous joints: 6 angles, Pinocchio's nq = 9 (cos, sin); the
+    model's terms are Pinocchio's at that configuration, for angles a turn apart too."""
+    kinova = load_robot("kinova")
+    assert kinova.coordinates.continuous.sum() == 3 and kinova.model.nq == 9
+    assert np.all(np.isinf(kinova.lower_limits[kinova.coordinates.continuous]))
+    q = kinova.home + 0.2
+    configuration = kinova.configuration(q)
+    assert configuration.shape == (9,)
+    assert pin.isNormalized(kinova.model, configuration)
+    wrapped = np.angle(np.exp(1j * q))
+    circle = kinova.coordinates.continuous
+    np.testing.assert_allclose(kinova.coordinates.angles(configuration)[circle], wrapped[circle])
+    turned = q + 2 * np.pi * circle
+    data = kinova.model.createData()
+    mass = pin.crba(kinova.model, data, configuration)
+    np.testing.assert_allclose(kinova.joint_terms(turned)[0], mass, rtol=0, atol=1e-12)
+    d = kinova.compute(turned, np.zeros(6))
+    np.testing.assert_allclose(d.position, kinova.frame_pose(q).translation, atol=1e-12)
+
+
+def test_a_link_without_inertial_gets_zero_inertia_in_both_models_and_one_warning():
+    """The xArm7's link_eef: zero mass in the derived URDF (PyBullet would give it 1 kg), one
+    warning line on stderr per process, and nothing on stdout (PyBullet's loader included)."""
+    import subprocess
+    import sys
+
+    code = (
+        "from unified_ic.robots import load_robot\n"
+        "from unified_ic.plants.arm_world import ArmTableWorld\n"
+        "for _ in range(2):\n"
+        "    ArmTableWorld(load_robot('xarm7'), None).close()\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout == ""
+    lines = done.stderr.splitlines()
+    assert len(lines) == 1 and "xarm7" in lines[0] and "link_eef" in lines[0], lines
+    root = ET.parse(derived_urdf(robot_settings("xarm7"))).getroot()
+    link = next(link for link in root.findall("link") if link.get("name") == "link_eef")
+    assert float(link.find("inertial/mass").get("value")) == 0.0
+
+
+@pytest.mark.parametrize("name", OTHER_ROBOTS)
+def test_every_robot_presses_on_the_table_placed_below_its_probe(name, quick_press):
+    """The 3 s press (the table placed relative to the probe at home): in contact, stable, no
+    other link on the table."""
+    from unified_ic.scenarios.library import load_scenario
+    from unified_ic.scenarios.runner import run_scenario
+
+    result = run_scenario(
+        load_scenario(quick_press, [f'robot.name="{name}"', "robot.friction_scale=0"])
+    )
+    assert result.log["q"].shape[1] == load_robot(name).nv
+    assert result.summary["stable"], result.summary
+    assert result.summary["other_contacts"] == []
+    assert result.summary["contact_force_mean_N"] > 5.0

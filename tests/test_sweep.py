@@ -162,7 +162,7 @@ def test_a_reused_world_runs_a_point_bit_for_bit_as_a_new_one(quick_press):
     log = run_scenario(spec, setup=setup).log
     for name, values in expected.items():
         assert np.array_equal(values, log[name], equal_nan=True), name
-    moved = load_scenario(quick_press, ["world.table.height=0.25"])
+    moved = load_scenario(quick_press, ["world.table.height=-0.14"])
     assert build_scenario(moved, cache=cache).world is not setup.world  # another placement
     cache.close()
 

@@ -113,21 +113,24 @@ class ScenarioViewer:
 
     # -- the static scene ------------------------------------------------------------------
     def _draw_world(self) -> None:
-        g, spec, root = self._geometry, self.spec, self.viewer[_ROOT]
+        from unified_ic.scenarios.build import scenario_table
+
+        g, root = self._geometry, self.viewer[_ROOT]
+        top = scenario_table(self.spec, self.robot)  # in world coordinates
         table = root["table"]
         table.set_object(
-            g.Box([spec.table_size[0], spec.table_size[1], spec.table_thickness]),
-            g.MeshLambertMaterial(color=stiffness_color(spec.table_stiffness)),
+            g.Box([top.size[0], top.size[1], top.thickness]),
+            g.MeshLambertMaterial(color=stiffness_color(top.stiffness)),
         )
-        center_z = spec.table_height - 0.5 * spec.table_thickness
-        table.set_transform(translation(spec.table_center[0], spec.table_center[1], center_z))
-        for index, patch in enumerate(spec.patches):
+        center_z = top.height - 0.5 * top.thickness
+        table.set_transform(translation(top.center[0], top.center[1], center_z))
+        for index, patch in enumerate(top.patches):
             node = root["patches"][f"{index}"]
             node.set_object(
                 g.Box([patch.size[0], patch.size[1], 0.002]),
                 g.MeshLambertMaterial(color=stiffness_color(patch.stiffness)),
             )
-            node.set_transform(translation(patch.center[0], patch.center[1], spec.table_height))
+            node.set_transform(translation(patch.center[0], patch.center[1], top.height))
         root["x0"].set_object(g.triad(0.08))
         root["force"].set_object(g.Cylinder(1.0, 0.004), g.MeshLambertMaterial(color=0x10B010))
         place_arrow(root["force"], *arrow_transform(np.zeros(3), np.zeros(3)))
@@ -148,7 +151,7 @@ class ScenarioViewer:
         previous = visualizer.viewer
         visualizer.viewer = target  # pinocchio writes the link transforms into ``target``
         try:
-            visualizer.display(np.asarray(q, dtype=float))
+            visualizer.display(self.robot.configuration(q))  # Pinocchio's nq coordinates
         finally:
             visualizer.viewer = previous
         probe = self.robot.frame_pose(np.asarray(q, dtype=float)).translation

@@ -19,7 +19,8 @@ def build_parser() -> OneLineParser:
     parser = OneLineParser(
         prog="unified-ic",
         description="Unified impedance and admittance control: table-contact scenarios on the "
-        "Panda, the paper's 1-DoF case study and its stability analysis.",
+        "simulated arms (the Panda, UR5, xArm7, Kinova, Z1 or your own), the paper's 1-DoF case "
+        "study and its stability analysis.",
     )
     parser.add_argument("--version", action="version", version=f"unified-ic {__version__}")
     subparsers = parser.add_subparsers(

@@ -90,6 +90,12 @@ def summary_line(summary: dict[str, Any]) -> str:
             return "n/a"
         return f"{value * scale:.3g}{unit}"
 
+    others = summary.get("other_contacts") or []
+    touching = (
+        f"; other links on the table: {', '.join(others)} (up to "
+        f"{number('max_other_contact_force_N', 1, ' N')})"
+        if others else ""
+    )  # fmt: skip
     return (
         f"{state}; free-motion error {number('free_steady_state_error_m', 1e3, ' mm')}, contact "
         f"force {number('contact_force_mean_N', 1, ' N')} (ringing "
@@ -97,7 +103,7 @@ def summary_line(summary: dict[str, Any]) -> str:
         f"{number('contact_decay_rate_per_s', 1, '/s')}), max "
         f"{number('max_contact_force_N', 1, ' N')}, torque jump at switches "
         f"{number('max_torque_jump_at_switch_Nm', 1, ' N m')}, "
-        f"{number('realtime_factor', 1, 'x')} real time"
+        f"{number('realtime_factor', 1, 'x')} real time{touching}"
     )
 
 
@@ -232,8 +238,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=_robots)
     p = subparsers.add_parser(
         "run",
-        help="run a table-contact scenario on the simulated Panda (headless)",
-        description="Run a scenario: the controller drives the Panda in PyBullet at 1 kHz "
+        help="run a table-contact scenario on a simulated arm (headless)",
+        description="Run a scenario: the controller drives the arm in PyBullet at 1 kHz "
         "against the table. Writes log.npz, summary.json and PNG plots into --out. A run that "
         "diverges is stopped and reported as unstable; its log up to then is kept.",
     )

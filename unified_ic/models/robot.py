@@ -21,7 +21,7 @@ from unified_ic.validation import FloatArray, check_positive
 if TYPE_CHECKING:  # the robots package imports this module
     from unified_ic.robots.settings import RobotSettings
 
-__all__ = ["HOME_INERTIA_FACTOR", "RobotModel"]
+__all__ = ["HOME_INERTIA_FACTOR", "JointCoordinates", "RobotModel"]
 
 _WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _empty = np.empty  # a module global: one lookup less per sample
@@ -34,12 +34,77 @@ _empty = np.empty  # a module global: one lookup less per sample
 HOME_INERTIA_FACTOR = 10.0
 
 
+class JointCoordinates:
+    r"""One angle (or displacement) per joint, as encoders and PyBullet give them, and
+    Pinocchio's configuration vector: the same for revolute and prismatic joints, and
+    :math:`(\cos\theta, \sin\theta)` for a continuous (unbounded revolute) joint, which makes
+    Pinocchio's ``nq`` exceed ``nv``.
+
+    Args:
+        model: The Pinocchio model (fixed base, one-degree-of-freedom joints).
+
+    Raises:
+        InvalidParameterError: A joint that is not revolute, prismatic or continuous.
+    """
+
+    def __init__(self, model: pin.Model) -> None:
+        plain_angle, plain_q, circle_angle, circle_q = [], [], [], []
+        for index in range(1, model.njoints):
+            joint = model.joints[index]
+            if joint.nv != 1 or joint.nq not in (1, 2):
+                raise InvalidParameterError(
+                    f"joint {model.names[index]!r}", joint.shortname(),
+                    "a revolute, prismatic or continuous joint (one degree of freedom)",
+                )  # fmt: skip
+            if joint.nq == 1:
+                plain_angle.append(joint.idx_v)
+                plain_q.append(joint.idx_q)
+            else:
+                circle_angle.append(joint.idx_v)
+                circle_q.append(joint.idx_q)
+        self.size, self.configuration_size = model.nv, model.nq
+        self.identity = model.nq == model.nv  # no continuous joint: nothing to convert
+        self._plain = (np.array(plain_angle, int), np.array(plain_q, int))
+        self._circle = (np.array(circle_angle, int), np.array(circle_q, int))
+        #: which joints are continuous (no position limits)
+        self.continuous = np.zeros(model.nv, bool)
+        self.continuous[self._circle[0]] = True
+
+    def configuration(self, angles: FloatArray) -> FloatArray:
+        """Pinocchio's configuration (``nq``) of the joint ``angles`` (``nv``) [rad or m]."""
+        if self.identity:
+            return angles
+        q = _empty(self.configuration_size)
+        plain_angle, plain_q = self._plain
+        circle_angle, circle_q = self._circle
+        q[plain_q] = angles[plain_angle]
+        q[circle_q] = np.cos(angles[circle_angle])
+        q[circle_q + 1] = np.sin(angles[circle_angle])
+        return q
+
+    def angles(self, configuration: FloatArray) -> FloatArray:
+        """The joint angles (``nv``, continuous ones in (-pi, pi]) of Pinocchio's
+        ``configuration`` (``nq``)."""
+        if self.identity:
+            return np.array(configuration, dtype=float)
+        angles = _empty(self.size)
+        plain_angle, plain_q = self._plain
+        circle_angle, circle_q = self._circle
+        angles[plain_angle] = configuration[plain_q]
+        angles[circle_angle] = np.arctan2(configuration[circle_q + 1], configuration[circle_q])
+        return angles
+
+
 class RobotModel(TaskModel):
     r"""A fixed-base arm whose task is the pose of one frame (the probe).
 
     The task Jacobian is expressed in ``LOCAL_WORLD_ALIGNED``: the linear velocity of the
     task frame's origin and the angular velocity, both in world axes, so that task errors
     and wrenches are world-frame vectors at the task frame's origin.
+
+    Joint positions ``q`` are one angle (or displacement) per joint, so ``nq == nv``; the
+    model maps them to Pinocchio's configuration, where a continuous joint takes two
+    coordinates (:class:`JointCoordinates`, :meth:`configuration`).
 
     The task inertia is bounded near singularities by
     :math:`\Lambda \preceq \mathrm{diag}(m_{max} I_3, I_{max} I_3)`
@@ -90,7 +155,10 @@ class RobotModel(TaskModel):
         self.model = model
         self.data = model.createData()
         self._lazy_data = model.createData()  # for M and g on demand, apart from the hot path
-        self.nq, self.nv, self.dimension = model.nq, model.nv, 6
+        # the joint coordinates are one angle per joint (nq = nv here, whatever Pinocchio's nq)
+        self.coordinates = JointCoordinates(model)
+        self._configuration = self.coordinates.configuration
+        self.nq, self.nv, self.dimension = model.nv, model.nv, 6
         names = [model.names[i] for i in range(1, model.njoints)]
         if names != list(settings.arm_joints):
             raise InvalidParameterError(
@@ -102,7 +170,7 @@ class RobotModel(TaskModel):
         self._shapes = ((self.nq,), (self.nv,))
         # Pinocchio 3+ returns M^-1 (and M) with both triangles filled; older bindings filled
         # only the upper one. Check once here instead of symmetrizing every sample.
-        probe = pin.computeMinverse(model, self.data, self.home + 0.1)
+        probe = pin.computeMinverse(model, self.data, self._configuration(self.home + 0.1))
         self._minverse_upper_only = not np.array_equal(probe, probe.T)
         home_inertia = np.linalg.inv(self._unbounded_inverse_inertia(self.home))
         self.home_task_mass = float(np.linalg.eigvalsh(home_inertia[:3, :3])[-1])
@@ -144,11 +212,22 @@ class RobotModel(TaskModel):
 
     @property
     def lower_limits(self) -> FloatArray:
-        return np.array(self.model.lowerPositionLimit)
+        """Lower joint limits [rad or m] (``-inf`` for a continuous joint)."""
+        return self._limits(self.model.lowerPositionLimit, -np.inf)
 
     @property
     def upper_limits(self) -> FloatArray:
-        return np.array(self.model.upperPositionLimit)
+        """Upper joint limits [rad or m] (``inf`` for a continuous joint)."""
+        return self._limits(self.model.upperPositionLimit, np.inf)
+
+    def _limits(self, configuration_limits: FloatArray, unbounded: float) -> FloatArray:
+        limits = self.coordinates.angles(np.asarray(configuration_limits, dtype=float))
+        limits[self.coordinates.continuous] = unbounded
+        return limits
+
+    def configuration(self, q: FloatArray) -> FloatArray:
+        """Pinocchio's configuration vector (``model.nq``) of the joint angles ``q``."""
+        return np.array(self._configuration(self._check("q", q, self.nq)), dtype=float)
 
     def _check(self, name: str, value: FloatArray, size: int) -> FloatArray:
         array = np.asarray(value, dtype=float)
@@ -159,23 +238,25 @@ class RobotModel(TaskModel):
     def frame_pose(self, q: FloatArray, frame: str | None = None) -> pin.SE3:
         """World pose of ``frame`` (default: the task frame) at posture ``q``."""
         frame_index = self.task_frame_id if frame is None else self.frame_id(frame)
-        pin.forwardKinematics(self.model, self.data, self._check("q", q, self.nq))
+        pin.forwardKinematics(self.model, self.data, self.configuration(q))
         return pin.updateFramePlacement(self.model, self.data, frame_index).copy()
 
     def _unbounded_inverse_inertia(self, q: FloatArray) -> FloatArray:
         """:math:`J M^{-1} J^T` at ``q`` (own data: not for the hot path)."""
         data = self.model.createData()
+        configuration = self.configuration(q)
         jacobian = pin.computeFrameJacobian(
-            self.model, data, self._check("q", q, self.nq), self.task_frame_id, _WORLD_ALIGNED
+            self.model, data, configuration, self.task_frame_id, _WORLD_ALIGNED
         )
-        mass = symmetrize_upper(pin.crba(self.model, data, q))
+        mass = symmetrize_upper(pin.crba(self.model, data, configuration))
         return jacobian @ np.linalg.solve(mass, jacobian.T)
 
     def joint_terms(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
         """:math:`(M, g)` at posture ``q`` [kg m^2, N m] (computed apart from the hot path)."""
-        model, lazy = self.model, self._lazy_data
-        mass = symmetrize_upper(pin.crba(model, lazy, q))  # a no-op where both triangles are set
-        return mass, pin.computeGeneralizedGravity(model, lazy, q)
+        model, lazy, configuration = self.model, self._lazy_data, self._configuration(q)
+        # symmetrize: a no-op where both triangles are set
+        mass = symmetrize_upper(pin.crba(model, lazy, configuration))
+        return mass, pin.computeGeneralizedGravity(model, lazy, configuration)
 
     def rigid_body_terms(
         self, q: FloatArray, v: FloatArray
@@ -189,6 +270,7 @@ class RobotModel(TaskModel):
         self, q: FloatArray, v: FloatArray
     ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
         model, data, frame = self.model, self.data, self.task_frame_id
+        q = self._configuration(q)
         pin.forwardKinematics(model, data, q, v, self._zero)
         pin.computeJointJacobians(model, data)
         pose = pin.updateFramePlacement(model, data, frame).homogeneous[:3]

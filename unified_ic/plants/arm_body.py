@@ -7,7 +7,7 @@ from typing import NamedTuple
 import numpy as np
 
 from unified_ic.models.robot import RobotModel
-from unified_ic.plants._pybullet import pybullet
+from unified_ic.plants._pybullet import pybullet, stdout_to_stderr
 from unified_ic.validation import FloatArray
 
 __all__ = ["ArmBody", "load_arm", "wrist_wrench"]
@@ -20,11 +20,13 @@ class ArmBody(NamedTuple):
         body: The multibody's id.
         arm_indices: PyBullet's joint index of each of the robot's arm joints, in its order.
         tool_link: The probe's link index (its joint is the wrist sensor's mount).
+        link_names: Each link's name by PyBullet's link index (-1: the base).
     """
 
     body: int
     arm_indices: list[int]
     tool_link: int
+    link_names: dict[int, str]
 
 
 def load_arm(
@@ -46,11 +48,12 @@ def load_arm(
     flags = pybullet.URDF_USE_INERTIA_FROM_FILE
     if not visual:
         flags |= pybullet.URDF_IGNORE_VISUAL_SHAPES
-    body = pybullet.loadURDF(
-        str(robot.urdf_path), useFixedBase=True, flags=flags, physicsClientId=client
-    )
+    with stdout_to_stderr():  # PyBullet's loader warnings never mix with the output
+        body = pybullet.loadURDF(
+            str(robot.urdf_path), useFixedBase=True, flags=flags, physicsClientId=client
+        )
     joints: dict[str, int] = {}
-    links: dict[str, int] = {}
+    links: dict[str, int] = {pybullet.getBodyInfo(body, physicsClientId=client)[0].decode(): -1}
     for index in range(pybullet.getNumJoints(body, physicsClientId=client)):
         info = pybullet.getJointInfo(body, index, physicsClientId=client)
         joints[info[1].decode()] = index
@@ -72,7 +75,7 @@ def load_arm(
         forces=[float(f) for f in coulomb], physicsClientId=client,
     )  # fmt: skip
     pybullet.enableJointForceTorqueSensor(body, tool_link, True, physicsClientId=client)
-    return ArmBody(body, arm_indices, tool_link)
+    return ArmBody(body, arm_indices, tool_link, {index: name for name, index in links.items()})
 
 
 def wrist_wrench(

@@ -125,7 +125,7 @@ class ArmTableWorld(Plant):
         pybullet.setPhysicsEngineParameter(
             solverResidualThreshold=solver_residual, contactSlop=0.0, physicsClientId=client
         )
-        self.body, self.arm_indices, self.tool_link = load_arm(
+        self.body, self.arm_indices, self.tool_link, self.link_names = load_arm(
             client, self.robot, coulomb=self.coulomb, payload_mass=self.payload_mass,
             visual=visual,
         )  # fmt: skip
@@ -175,14 +175,18 @@ class ArmTableWorld(Plant):
     def time(self) -> float:
         return self._samples * self.dt
 
-    def reset(self, posture: FloatArray | None = None) -> None:
-        """Put the arm at rest at ``posture`` (default: ``initial_posture``) at time 0."""
+    def reset(self, posture: FloatArray | None = None, velocity: FloatArray | None = None) -> None:
+        """Put the arm at ``posture`` (default: ``initial_posture``) with joint ``velocity``
+        (default: at rest) at time 0."""
         q0 = self.initial_posture if posture is None else np.asarray(posture, dtype=float)
         if q0.shape != self.initial_posture.shape:
             raise DimensionError("posture", q0.shape, f"{self.initial_posture.shape}")
-        for index, angle in zip(self.arm_indices, q0, strict=True):
+        v0 = np.zeros_like(q0) if velocity is None else np.asarray(velocity, dtype=float)
+        if v0.shape != q0.shape:
+            raise DimensionError("velocity", v0.shape, f"{q0.shape}")
+        for index, angle, rate in zip(self.arm_indices, q0, v0, strict=True):
             pybullet.resetJointState(
-                self.body, index, float(angle), 0.0, physicsClientId=self._client
+                self.body, index, float(angle), float(rate), physicsClientId=self._client
             )
         self._samples = 0
         self._surface = None
@@ -251,11 +255,15 @@ class ArmTableWorld(Plant):
         force = contacts.probe_force(self._client, self.body, self.table_body, self.tool_link)
         return force, self._depth(self._tool_center[2])
 
-    def other_contacts(self) -> int:
-        """Contact points between the table and robot links other than the probe."""
+    def other_contacts(self) -> dict[str, float]:
+        """The table's normal force [N] on each robot link other than the probe that touches
+        it (by link name; empty when only the probe does), from the last step."""
         if self.table_body < 0:
-            return 0
-        return contacts.other_link_points(self._client, self.body, self.table_body, self.tool_link)
+            return {}
+        forces = contacts.other_link_forces(
+            self._client, self.body, self.table_body, self.tool_link
+        )
+        return {self.link_names[link]: force for link, force in forces.items()}
 
     def penetration(self) -> float:
         """Depth [m] of the probe in the surface (0 when not touching)."""

@@ -9,6 +9,7 @@ import numpy as np
 import pinocchio as pin
 
 from unified_ic.exceptions import InvalidParameterError
+from unified_ic.gains import damping_for_ratio
 from unified_ic.plants.arm_world import ArmTableWorld
 from unified_ic.validation import FloatArray, check_positive
 
@@ -46,7 +47,11 @@ def measure_probe_stiffness(
 
     The arm is gravity compensated with the world's robot model and pushes with
     :math:`\\tau = g + J^T w`, where :math:`w` is the vertical push plus a PD hold of the
-    probe's horizontal position and orientation. After ``settle_time`` [s] at each force
+    probe's horizontal position and orientation. The hold's damping is derived from the
+    robot's task inertia :math:`\\Lambda` at the start (critical damping of
+    :math:`(\\Lambda, K)` with ``lateral_stiffness`` on the three forces and
+    ``rotational_stiffness`` on the three moments), so that it suits a heavy arm and a light
+    wrist alike. After ``settle_time`` [s] at each force
     the contact force (summed contact points), the penetration and the sensor are read.
     Note that joint friction makes the contact force differ from the commanded push; the
     fit uses the measured contact force.
@@ -70,12 +75,12 @@ def measure_probe_stiffness(
     if start.rotation is None:
         raise InvalidParameterError("world.robot", model, "a model with an oriented task frame")
     target_xy, target_rotation = start.position[:2].copy(), start.rotation
-    stiffness = np.diag([lateral_stiffness] * 2 + [0.0] + [rotational_stiffness] * 3)
-    damping = np.diag(
-        [2 * np.sqrt(lateral_stiffness * 3.0)] * 2
-        + [30.0]
-        + [2 * np.sqrt(rotational_stiffness * 0.02)] * 3
-    )
+    lateral = check_positive("lateral_stiffness", lateral_stiffness)
+    rotational = check_positive("rotational_stiffness", rotational_stiffness)
+    design = np.diag([lateral] * 3 + [rotational] * 3)
+    damping = damping_for_ratio(start.task_inertia, design, 1.0)
+    stiffness = design.copy()
+    stiffness[2, 2] = 0.0  # the push sets the vertical force, the table the position
     measured, depth, sensed = [], [], []
     for push in pushes:
         for _ in range(steps):

@@ -8,7 +8,7 @@ from unified_ic.plants._pybullet import pybullet
 from unified_ic.plants.table import Table
 from unified_ic.validation import FloatArray
 
-__all__ = ["other_link_points", "probe_force", "probe_wrench", "table_body"]
+__all__ = ["other_link_forces", "probe_force", "probe_wrench", "table_body"]
 
 
 def table_body(client: int, table: Table) -> int:
@@ -54,7 +54,12 @@ def probe_wrench(
     return wrench
 
 
-def other_link_points(client: int, body: int, table: int, tool_link: int) -> int:
-    """Contact points between the table and the robot's links other than ``tool_link``."""
-    points = pybullet.getContactPoints(body, table, physicsClientId=client)
-    return sum(1 for point in points if point[3] != tool_link)
+def other_link_forces(client: int, body: int, table: int, tool_link: int) -> dict[int, float]:
+    """The table's normal force [N] on each of the robot's links other than ``tool_link``
+    that touches it (by link index; -1 is the base), summed over its contact points."""
+    forces: dict[int, float] = {}
+    for point in pybullet.getContactPoints(body, table, physicsClientId=client):
+        link = point[3]
+        if link != tool_link:
+            forces[link] = forces.get(link, 0.0) + point[9]
+    return forces

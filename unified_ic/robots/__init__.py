@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -59,6 +60,19 @@ def robot_settings(name: str) -> RobotSettings:
     return parse_robot_settings(path)
 
 
+_WARNED: set[str] = set()  # robots whose links without inertia were reported
+
+
+def _warn_massless(settings: RobotSettings, links: list[str]) -> None:
+    """One warning (logger ``unified_ic``, on stderr by default) per robot and process."""
+    if links and settings.source not in _WARNED:
+        _WARNED.add(settings.source)
+        logging.getLogger("unified_ic").warning(
+            "warning: robot %s: link%s %s without <inertial> given zero mass and inertia "
+            "in both models", settings.name, "s" if len(links) > 1 else "", ", ".join(links),
+        )  # fmt: skip
+
+
 def load_robot(
     name: str,
     *,
@@ -80,10 +94,11 @@ def load_robot(
     import pinocchio as pin
 
     from unified_ic.models.robot import RobotModel
-    from unified_ic.robots.urdf import derived_urdf
+    from unified_ic.robots.urdf import derived_urdf, links_without_inertia
 
     settings = robot_settings(name)
     path = derived_urdf(settings)
+    _warn_massless(settings, links_without_inertia(settings))
     model = pin.buildModelFromUrdf(str(path))
     return RobotModel(
         settings, model, path, inertia_scale=inertia_scale, max_task_mass=max_task_mass,

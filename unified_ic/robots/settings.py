@@ -51,8 +51,9 @@ class RobotSettings:
     Attributes:
         name: Robot name (the settings file's stem).
         description: One line for listings.
-        urdf_package: Installed distribution that ships the URDF.
-        urdf_file: URDF path inside that distribution's ``share/<package>`` folder.
+        urdf_package: Installed distribution that ships the URDF ("" for a URDF by path).
+        urdf_file: URDF path inside that distribution's ``share/<package>`` folder, or (without
+            a package) the URDF's path, absolute or relative to the settings file's folder.
         arm_joints: Actuated joints, in order.
         locked_joints: Joints welded at a fixed position [m or rad].
         home: Home posture of the arm joints [rad].
@@ -90,7 +91,7 @@ class RobotSettings:
 
 _SCHEMA: dict[str, tuple[str, ...]] = {
     "": ("name", "description", "urdf", "joints", "friction", "tool", "task"),
-    "urdf": ("package", "file"),
+    "urdf": ("package", "file", "path"),
     "joints": ("arm", "home", "torque_limit", "torque_rate_limit", "velocity_limit", "locked"),
     "friction": ("coulomb", "viscous"),
     "tool": ("name", "parent", "position", "radius", "mass"),
@@ -169,11 +170,20 @@ def parse_robot_settings(path: Path) -> RobotSettings:
     ):
         raise SettingsFileError(path, "[joints.locked] must map joint names to positions")
     position = _numbers(path, tool, "position", "tool", 3, minimum=None)
+    if ("path" in urdf) == ("package" in urdf or "file" in urdf):
+        raise SettingsFileError(
+            path, "[urdf] needs either package and file (an installed URDF) or path (a file)"
+        )
+    if "path" in urdf:
+        package, urdf_file = "", str(path.parent / _string(path, urdf, "path", "urdf"))
+    else:
+        package = _string(path, urdf, "package", "urdf")
+        urdf_file = _string(path, urdf, "file", "urdf")
     return RobotSettings(
         name=_string(path, top, "name", "robot"),
         description=str(top.get("description", "")),
-        urdf_package=_string(path, urdf, "package", "urdf"),
-        urdf_file=_string(path, urdf, "file", "urdf"),
+        urdf_package=package,
+        urdf_file=urdf_file,
         arm_joints=tuple(arm),
         locked_joints=tuple((str(k), float(v)) for k, v in locked.items()),
         home=_numbers(path, joints, "home", "joints", dof, minimum=None),

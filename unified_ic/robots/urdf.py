@@ -1,9 +1,11 @@
 """Find a robot's URDF among installed files and derive the one both simulators load.
 
 The derived URDF (written to a cache folder, never into the repository) differs from the
-original in three ways: mesh URIs ``package://...`` become absolute paths (PyBullet cannot
-resolve package URIs), the locked joints become fixed joints at their locked position, and
-the tool (a spherical probe link) is added on its mount. Pinocchio and PyBullet load the
+original in four ways: mesh URIs ``package://...`` become absolute paths (PyBullet cannot
+resolve package URIs), the locked joints become fixed joints at their locked position, a
+link without ``<inertial>`` gets an explicit zero one (Pinocchio gives such a link no
+inertia, PyBullet 1 kg and 1 kg m^2: the two models would differ), and the tool (a spherical
+probe link) is added on its mount. Pinocchio and PyBullet load the
 same derived file, so their models agree by construction.
 """
 
@@ -23,9 +25,9 @@ from unified_ic.data import cache_folder
 from unified_ic.exceptions import UnknownNameError
 from unified_ic.robots.settings import RobotSettings, SettingsFileError
 
-__all__ = ["derived_urdf", "package_share", "source_urdf"]
+__all__ = ["derived_urdf", "links_without_inertia", "package_share", "source_urdf"]
 
-_FORMAT_VERSION = "1"
+_FORMAT_VERSION = "2"
 
 
 def package_share(package: str) -> Path:
@@ -49,6 +51,11 @@ def package_share(package: str) -> Path:
 
 def source_urdf(settings: RobotSettings) -> Path:
     """The original URDF file named by the settings."""
+    if not settings.urdf_package:  # a URDF by path
+        path = Path(settings.urdf_file)
+        if not path.is_file():
+            raise SettingsFileError(settings.source or settings.name, f"URDF not found: {path}")
+        return path
     path = package_share(settings.urdf_package) / settings.urdf_package / settings.urdf_file
     if not path.is_file():
         raise SettingsFileError(settings.source or settings.name, f"URDF not found: {path}")
@@ -66,14 +73,57 @@ def _vector(text: str | None, default: float = 0.0) -> np.ndarray:
     return np.array([float(v) for v in text.split()]) if text else np.full(3, default)
 
 
+def _moving_links_without_inertial(root: ET.Element) -> list[ET.Element]:
+    """The links that are a joint's child (not the fixed root) and have no ``<inertial>``."""
+    children = {child.get("link") for joint in root.iter("joint") for child in joint.iter("child")}
+    return [
+        link for link in root.findall("link")
+        if link.get("name") in children and link.find("inertial") is None
+    ]  # fmt: skip
+
+
+def links_without_inertia(settings: RobotSettings) -> list[str]:
+    """The links of the robot's URDF that have no ``<inertial>`` (zero inertia in both
+    models: see the module docstring), the root link aside."""
+    root = ET.parse(source_urdf(settings)).getroot()
+    return [str(link.get("name")) for link in _moving_links_without_inertial(root)]
+
+
+def _mesh_path(settings: RobotSettings, source: Path, filename: str) -> Path:
+    """The absolute path of a mesh URI: ``package://NAME/...`` in the installed distribution's
+    share folder, or (a URDF by path) in the folder ``NAME`` found beside the URDF or above
+    it, as ROS lays packages out; ``file://`` and plain paths relative to the URDF's folder."""
+    if filename.startswith("package://"):
+        rest = filename[len("package://") :]
+        if settings.urdf_package:
+            return package_share(settings.urdf_package) / rest
+        name, _, inside = rest.partition("/")
+        for folder in source.resolve().parents:
+            if folder.name == name:
+                return folder / inside
+            if (folder / name).is_dir():
+                return folder / name / inside
+        raise SettingsFileError(
+            source, f"mesh {filename}: no folder {name!r} beside or above the URDF"
+        )
+    if filename.startswith("file://"):
+        filename = filename[len("file://") :]
+    return source.parent / filename  # an absolute path stays as it is
+
+
 def _derive(settings: RobotSettings, source: Path) -> str:
-    tree = ET.parse(source)
+    try:
+        tree = ET.parse(source)
+    except ET.ParseError as error:
+        raise SettingsFileError(source, f"is not valid URDF XML ({error})") from None
     root = tree.getroot()
-    share = package_share(settings.urdf_package)
+    for link in _moving_links_without_inertial(root):
+        inertial = ET.SubElement(link, "inertial")
+        ET.SubElement(inertial, "origin", xyz="0 0 0", rpy="0 0 0")
+        ET.SubElement(inertial, "mass", value="0")
+        ET.SubElement(inertial, "inertia", ixx="0", iyy="0", izz="0", ixy="0", ixz="0", iyz="0")
     for mesh in root.iter("mesh"):
-        filename = mesh.get("filename", "")
-        if filename.startswith("package://"):
-            mesh.set("filename", str(share / filename[len("package://") :]))
+        mesh.set("filename", str(_mesh_path(settings, source, mesh.get("filename", ""))))
     joints = {joint.get("name"): joint for joint in root.findall("joint")}
     links = {link.get("name") for link in root.findall("link")}
     for name, position in settings.locked_joints:

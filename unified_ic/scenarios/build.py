@@ -24,7 +24,14 @@ from unified_ic.scenarios.motion import Waypoint, WaypointMotion
 from unified_ic.scenarios.spec import ScenarioSpec
 from unified_ic.spaces import PoseSpace
 
-__all__ = ["CONTACT_NORMAL", "ScenarioSetup", "WorldCache", "build_scenario", "law_parts"]
+__all__ = [
+    "CONTACT_NORMAL",
+    "ScenarioSetup",
+    "WorldCache",
+    "build_scenario",
+    "law_parts",
+    "scenario_table",
+]
 
 #: Direction into the table (world -z): the contact normal of the stiffness estimate.
 CONTACT_NORMAL = (0.0, 0.0, -1.0)
@@ -49,6 +56,28 @@ class ScenarioSetup:
     controller: ArmController
     motion: WaypointMotion
     estimator: ContactStiffnessEstimator | None
+
+
+def scenario_table(spec: ScenarioSpec, model: RobotModel) -> Table:
+    """The scenario's table in world coordinates: with ``world.table.frame = "start"`` its
+    height, centre and patches are placed relative to the probe centre at the robot's home
+    (so one scenario fits every robot), with ``"world"`` as given."""
+    if spec.table_frame == "start":
+        x, y, z = (float(value) for value in model.frame_pose(model.home).translation)
+    else:
+        x = y = z = 0.0
+    return Table(
+        height=z + spec.table_height, center=(x + spec.table_center[0], y + spec.table_center[1]),
+        size=spec.table_size, thickness=spec.table_thickness, stiffness=spec.table_stiffness,
+        damping=spec.table_damping, lateral_friction=spec.table_friction,
+        patches=tuple(
+            SurfacePatch(
+                p.name, (x + p.center[0], y + p.center[1]), p.size, p.stiffness, p.damping,
+                p.lateral_friction,
+            )
+            for p in spec.patches
+        ),
+    )  # fmt: skip
 
 
 def law_parts(spec: ScenarioSpec, model: RobotModel) -> LawParts:
@@ -149,15 +178,7 @@ def build_scenario(
     true_model = robots.robot(spec.robot)
     model = robots.robot(spec.robot, spec.model_inertia_scale)
     settings = model.settings
-    table = Table(
-        height=spec.table_height, center=spec.table_center, size=spec.table_size,
-        thickness=spec.table_thickness, stiffness=spec.table_stiffness, damping=spec.table_damping,
-        lateral_friction=spec.table_friction,
-        patches=tuple(
-            SurfacePatch(p.name, p.center, p.size, p.stiffness, p.damping, p.lateral_friction)
-            for p in spec.patches
-        ),
-    )  # fmt: skip
+    table = scenario_table(spec, true_model)
     sensor = WrenchSensor(
         spec.dt, 6, delay=spec.sensor_delay, noise_power=spec.sensor_noise_power,
         bias=spec.sensor_bias, seed=spec.sensor_seed,

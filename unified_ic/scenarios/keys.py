@@ -27,8 +27,11 @@ _BASE_SCHEMA: dict[str, Any] = {
     "world": {
         "dt": ("positive", 1e-3),
         "table": {
-            "height": ("float", 0.3),
-            "center": ("vec2", (0.5, 0.0)),
+            # frame "start": height, center and the patches' centres are offsets from the
+            # probe centre at the start posture (the robot's home); "world": world coordinates
+            "frame": ("str", "start"),
+            "height": ("float", -0.09),
+            "center": ("vec2", (0.2, 0.0)),
             "size": ("vec2", (0.6, 0.8)),
             "thickness": ("positive", 0.05),
             "stiffness": ("positive", 5e4),

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -90,11 +91,14 @@ def ringing(
 
 
 def verdict(summary: dict[str, object]) -> str:
-    """``"diverged"``, ``"no contact"``, ``"stable"``, ``"settling"`` (still ringing at the end
-    of the contact window, but dying out faster than :data:`SETTLING_RATE_PER_S`) or
+    """``"diverged"``, ``"other contact"`` (a robot link other than the probe carries load
+    in the contact window), ``"no contact"``, ``"stable"``, ``"settling"`` (still ringing at
+    the end of the contact window, but dying out faster than :data:`SETTLING_RATE_PER_S`) or
     ``"oscillating"`` (chattering, or ringing that holds or grows) for a summary."""
     if summary["diverged"]:
         return "diverged"
+    if summary.get("other_contact_in_window", False):
+        return "other contact"
     if summary["stable"]:
         return "stable"
     if not summary["in_contact"]:
@@ -107,7 +111,12 @@ def verdict(summary: dict[str, object]) -> str:
 
 
 def summarize(
-    spec: ScenarioSpec, log: dict[str, np.ndarray], *, diverged: bool, wall_time: float
+    spec: ScenarioSpec,
+    log: dict[str, np.ndarray],
+    *,
+    diverged: bool,
+    wall_time: float,
+    other_contacts: Sequence[str] = (),
 ) -> dict[str, object]:
     """The run's metrics; non-finite values (empty windows) become ``None``.
 
@@ -149,6 +158,11 @@ def summarize(
       window (``contact_ringing_end_ptp_N``), each at most ``OSCILLATION_FRACTION`` of the
       mean force, or 0.5 N (``contact_force_chatter`` says whether the first failed); not
       stable, it is ``settling`` or ``oscillating`` (see :func:`verdict`);
+    - ``other_contacts``: the robot links other than the probe that pressed on the table
+      with at least ``CONTACT_FORCE_MIN_N`` at some sample (``other_contacts`` of the
+      runner); ``max_other_contact_force_N`` the largest total normal force on them, and
+      ``other_contact_in_window`` whether they carried at least ``CONTACT_FORCE_MIN_N`` in
+      the contact window: such a run is not ``stable`` (its verdict is ``other contact``);
     - ``realtime_factor``: simulated time / wall-clock time of the loop.
     """
     t = log["t"]
@@ -192,6 +206,8 @@ def summarize(
     limit = max(0.5, OSCILLATION_FRACTION * abs(force_mean))
     chatter = not math.isfinite(oscillation) or oscillation > limit
     oscillating = chatter or not math.isfinite(ringing_end) or ringing_end > limit
+    other = log["f_other"]
+    other_in_window = bool(contact.any() and other[contact].max() >= CONTACT_FORCE_MIN_N)
     simulated = float(t[-1]) if len(t) else 0.0
     kind = controller_kind(spec.controller.kind)
     return {
@@ -199,7 +215,7 @@ def summarize(
         "controller": spec.controller.kind,
         "n": spec.controller.n if kind.fixed_duty_cycle else None,
         "delta_s": spec.controller.delta if kind.switches else None,
-        "stable": bool(complete and not oscillating),
+        "stable": bool(complete and not oscillating and not other_in_window),
         "in_contact": bool(in_contact),
         "diverged": bool(diverged),
         "diverged_at_s": simulated if diverged else None,
@@ -234,6 +250,9 @@ def summarize(
         else None,
         "saturated_fraction": float(np.mean(log["saturated"])) if len(t) else None,
         "mean_duty_cycle": float(np.nanmean(log["n"])) if len(t) else None,
+        "other_contacts": list(other_contacts),
+        "max_other_contact_force_N": float(other.max()) if len(t) else None,
+        "other_contact_in_window": other_in_window,
         "simulated_time_s": simulated,
         "wall_time_s": wall_time,
         "realtime_factor": simulated / wall_time if wall_time > 0 else None,

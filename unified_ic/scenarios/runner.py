@@ -14,7 +14,7 @@ from tqdm import tqdm
 from unified_ic.kernels import BACKEND as KERNELS_BACKEND
 from unified_ic.kernels import pose_difference
 from unified_ic.scenarios.build import ScenarioSetup, build_scenario
-from unified_ic.scenarios.metrics import summarize
+from unified_ic.scenarios.metrics import CONTACT_FORCE_MIN_N, summarize
 from unified_ic.scenarios.spec import ScenarioSpec
 from unified_ic.simulation import Stop, closed_loop
 
@@ -33,6 +33,7 @@ def _log_shapes(nq: int, nv: int) -> dict[str, int]:
         "q": nq, "dq": nv, "tau": nv, "tau_raw": nv, "x_ee": 3, "x0": 3,
         "orientation_error": 3, "f_contact": 3, "f_contact_true": 3, "wrench_measured": 6,
         "k_estimate": 0, "n": 0, "mode": 0, "switched": 0, "saturated": 0, "penetration": 0,
+        "f_other": 0,
     }  # fmt: skip
 
 
@@ -59,7 +60,8 @@ class ScenarioResult:
 #: (before) [N m], x_ee (probe centre) and x0 (virtual equilibrium) [m],
 #: orientation_error (log of R R0^T) [rad], f_contact (measured contact force, world) and
 #: f_contact_true (from the simulator) [N], wrench_measured [N, N m], k_estimate [N/m],
-#: n, mode (0 impedance, 1 admittance), switched, saturated, penetration [m].
+#: n, mode (0 impedance, 1 admittance), switched, saturated, penetration [m], f_other (the
+#: table's normal force on robot links other than the probe, summed) [N].
 LOG_FIELDS = ("t", *_log_shapes(0, 0))
 
 
@@ -120,8 +122,9 @@ def run_scenario(
     x_log, x0_log, wrench_log = log["x_ee"], log["x0"], log["wrench_measured"]
     true_log, depth_log, k_log = log["f_contact_true"], log["penetration"], log["k_estimate"]
     n_log, mode_log, switched_log = log["n"], log["mode"], log["switched"]
-    saturated_log = log["saturated"]
+    saturated_log, other_log = log["saturated"], log["f_other"]
     rotations = np.zeros((steps, 3, 3))
+    other_links: set[str] = set()  # links other than the probe that carried load
 
     def one_sample(k: int, t: float) -> np.ndarray | Stop:
         q, v = world.read_state()
@@ -136,6 +139,10 @@ def run_scenario(
         x_log[k], x0_log[k], rotations[k] = dynamics.position, target, dynamics.rotation
         wrench_log[k] = measurement.wrench
         true_log[k], depth_log[k] = world.probe_contact()
+        others = world.other_contacts()
+        if others:
+            other_log[k] = sum(others.values())
+            other_links.update(n for n, f in others.items() if f >= CONTACT_FORCE_MIN_N)
         n_log[k], mode_log[k] = sample.duty_cycle, sample.mode
         switched_log[k], saturated_log[k] = sample.switched, sample.saturated
         if estimator is not None:
@@ -165,7 +172,9 @@ def run_scenario(
     # log(R R0^T) as a rotation vector, all samples at once
     log["orientation_error"] = _orientation_errors(rotations[:count], setup.motion.rotation)
     result = ScenarioResult(spec, log, diverged=diverged, wall_time=wall)
-    result.summary = summarize(spec, log, diverged=diverged, wall_time=wall)
+    result.summary = summarize(
+        spec, log, diverged=diverged, wall_time=wall, other_contacts=sorted(other_links)
+    )
     result.summary["kernels_backend"] = KERNELS_BACKEND  # which backend ran (see kernels)
     return result
 

@@ -80,6 +80,9 @@ class ScenarioSpec:
     payload_mass: float
     friction_scale: float
     dt: float
+    #: "start": table_height, table_center and the patches' centres are offsets from the probe
+    #: centre at the start posture (the same table for every robot); "world": coordinates
+    table_frame: str
     table_height: float
     table_center: tuple[float, float]
     table_size: tuple[float, float]
@@ -148,8 +151,12 @@ def parse_scenario(table: Mapping[str, Any], source: str = "") -> ScenarioSpec:
     controller, robot, world, sensor = v["controller"], v["robot"], v["world"], v["sensor"]
     table_values, motion, metrics = world["table"], v["motion"], v["metrics"]
     controller_kind(controller["kind"])  # an unknown kind lists the registered ones
-    if motion["frame"] not in ("start", "world"):
-        raise UnknownNameError("motion.frame", motion["frame"], ("start", "world"))
+    for key, value in (
+        ("motion.frame", motion["frame"]),
+        ("world.table.frame", table_values["frame"]),
+    ):
+        if value not in ("start", "world"):
+            raise UnknownNameError(key, value, ("start", "world"))
     kinds = [controller_kind(name) for name in controller_kinds()]
     settings = {kind.name: controller[kind.name] for kind in kinds if kind.settings}
     for kind in kinds:
@@ -182,6 +189,7 @@ def parse_scenario(table: Mapping[str, Any], source: str = "") -> ScenarioSpec:
         payload_mass=robot["payload_mass"],
         friction_scale=robot["friction_scale"],
         dt=world["dt"],
+        table_frame=table_values["frame"],
         table_height=table_values["height"],
         table_center=table_values["center"],
         table_size=table_values["size"],

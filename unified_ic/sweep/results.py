@@ -114,6 +114,8 @@ def _cell(value: object) -> str:
         return "true" if value else "false"
     if isinstance(value, float):
         return repr(value)
+    if isinstance(value, list | tuple):  # e.g. other_contacts: link names
+        return ";".join(str(item) for item in value)
     return str(value)
 
 
