@@ -13,9 +13,12 @@ Per robot:
    (``unified-ic border --scenario table_press --robot NAME --controller admittance``) and
    found in simulation, both without joint friction and without sensor noise (the scenario's
    press approached slowly and held, the verdict bisected to 3 %; as
-   benchmarks/measure_arm_borders.py does for the Panda).
+   benchmarks/measure_arm_borders.py does for the Panda), on the scenario's table (lateral
+   friction 0.5: the linear model takes the contact point as sticking) and on a frictionless
+   one.
 
-    python benchmarks/measure_robots.py [--robots panda,ur5,...] [--jobs N]
+    python benchmarks/measure_robots.py [--robots panda,ur5,...] [--jobs N] [--out FOLDER]
+    python benchmarks/measure_robots.py --from-json    # the page again from docs/robots.json
 """
 
 from __future__ import annotations
@@ -57,17 +60,32 @@ def _unstable(spec, stiffness: float) -> bool:
     return simulated_contact(held)[1] in ("oscillating", "diverged")
 
 
-def _border(robot: str) -> dict[str, object]:
-    """Admittance's predicted and simulated border without friction and noise."""
+LOWEST = 1e2  # [N/m]: the lowest stiffness of the predicted borders
+
+
+def _border(robot: str, table_friction: float) -> dict[str, object]:
+    """Admittance's predicted and simulated border without joint friction and noise."""
     from unified_ic.scenarios.analysis import arm_contact_model
     from unified_ic.scenarios.library import load_scenario
 
     spec = load_scenario(
-        "table_press", [f'robot.name="{robot}"', "controller.kind=admittance", *QUIET]
-    )
-    predicted = arm_contact_model(spec).borders(1e2, 1e7).first_unstable_ke
-    if predicted is None:
-        return {"predicted": None, "simulated": None}
+        "table_press",
+        [f'robot.name="{robot}"', "controller.kind=admittance", *QUIET,
+         f"world.table.lateral_friction={table_friction}"],
+    )  # fmt: skip
+    model = arm_contact_model(spec)
+    predicted = model.borders(LOWEST, 1e7).first_unstable_ke
+    if predicted is None:  # stable to 1e7 N/m: is the simulation, on the scenario's table?
+        verdicts = {f"{k:g}": not _unstable(spec, k) for k in (spec.table_stiffness,)}
+        return {"predicted": None, "simulated": None, "simulated_stable_at": verdicts}
+    if predicted <= LOWEST:  # unstable at every stiffness: is the simulation?
+        verdicts = {f"{k:g}": not _unstable(spec, k) for k in (3e2, 2e3)}
+        return {
+            "predicted": predicted, "simulated": None,
+            "radius_at_lowest": model.spectral_radius(LOWEST),
+            "predicted_frequency_Hz": _unstable_frequency(model, 2e3),
+            "simulated_stable_at": verdicts, "tangential_at_2000": _tangential(spec, 2e3),
+        }  # fmt: skip
     low, high = 0.7 * predicted, 1.3 * predicted
     if _unstable(spec, low) or not _unstable(spec, high):
         return {"predicted": predicted, "simulated": None, "bracket": "not found at 0.7x / 1.3x"}
@@ -76,6 +94,40 @@ def _border(robot: str) -> dict[str, object]:
         low, high = (low, middle) if _unstable(spec, middle) else (middle, high)
     simulated = math.sqrt(low * high)
     return {"predicted": predicted, "simulated": simulated, "error": predicted / simulated - 1}
+
+
+def _unstable_frequency(model, stiffness: float) -> float:
+    """The frequency [Hz] of the admittance loop's largest eigenvalue at ``stiffness``."""
+    import numpy as np
+
+    values = np.linalg.eigvals(model.system(stiffness).admittance_step)
+    value = values[np.argmax(np.abs(values))]
+    return float(abs(np.angle(value)) / (2 * np.pi * model.spec.dt))
+
+
+def _tangential(spec, stiffness: float) -> dict[str, float]:
+    """Of the held press at ``stiffness``: the largest tangential contact force over the
+    friction cone's limit (mu times the mean normal force), the peak to peak of the probe's
+    tangential motion [m] and its strongest frequency [Hz]."""
+    import numpy as np
+
+    from unified_ic.scenarios.analysis import held_contact
+    from unified_ic.scenarios.runner import run_scenario
+
+    held = dataclasses.replace(held_contact(spec), table_stiffness=stiffness)
+    log = run_scenario(held).log
+    window = log["t"] > held.metrics.contact_window[0]
+    force, x = log["f_contact_true"][window], log["x_ee"][window, 0]
+    x = x - x.mean()
+    spectrum = np.abs(np.fft.rfft(x))[1:]
+    frequencies = np.fft.rfftfreq(len(x), spec.dt)[1:]
+    return {
+        "tangential_over_cone": float(
+            np.hypot(force[:, 0], force[:, 1]).max() / (spec.table_friction * force[:, 2].mean())
+        ),
+        "tangential_ptp_m": float(np.ptp(x)),
+        "frequency_Hz": float(frequencies[np.argmax(spectrum)]),
+    }
 
 
 def _physics(robot: str) -> dict[str, object]:
@@ -142,11 +194,26 @@ def markdown(results: dict[str, dict[str, object]]) -> str:
         p = row["physics"]
         a, felt = p["agreement"], p["felt_stiffness_relative_error"]
         lines.append(
-            f"| {name} | {p['dof']} ({p['pinocchio_nq']}) | {p['home_probe_m']} |"
+            f"| {name} | {p['dof']} ({p['pinocchio_nq']}) |"
+            f" ({', '.join(f'{v + 0.0:.3f}' for v in p['home_probe_m'])}) |"
             f" {p['home_task_mass_kg']:.3g} | {a['mass_matrix']:.1e} | {a['gravity']:.1e} |"
             f" {a['one_step']:.1e} | {felt['50000']:+.1e} | {felt['3000']:+.1e} |"
         )
     lines += [
+        "",
+        "What each robot's model sets, and what is the same on every robot: the inner position"
+        " loop of admittance is K_p = w^2 Lambda(q), K_v = 2 zeta w Lambda(q) (w = 100 rad/s,"
+        " zeta = 0.7: the same bandwidth in every direction of every arm, its gains scaled by"
+        " the arm's inertia at every sample); the target impedance's M_d = Lambda and its"
+        " damping D_d (ratio 0.7) come from Lambda at home; Lambda is bounded near"
+        " singularities at 10 times its home value (the task mass column); the calibration"
+        " press's hold is damped from Lambda. K_d (800 N/m, 30 N m/rad), the null-space posture"
+        " gains (10 N m/rad, 1 N m s/rad; they act on the 7-joint arms only) and the sampling"
+        " (1 kHz) are the scenario's, the same on every arm. The table is placed relative to"
+        ' the probe at home (`world.table.frame = "start"`): its top 9 cm below the probe'
+        " centre, so the Z1, whose tool-down home keeps the probe at the height of its base"
+        " (its wrist pitch is limited to +-87 deg), presses on a table below its mounting"
+        " plate, as on a pedestal.",
         "",
         "## table_press on every robot",
         "",
@@ -166,6 +233,18 @@ def markdown(results: dict[str, dict[str, object]]) -> str:
                 f" {_cell(s['contact_force_oscillation_N'])}"
             )
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    notes = []
+    for name, row in results.items():
+        for kind, state in row["not_stable_rerun_without_joint_friction"].items():
+            s = row["runs"][kind]
+            notes.append(
+                f"- {name}, {kind}: {s['verdict']} with joint friction (free-motion error"
+                f" {_cell(s['free_steady_state_error_m'], 1e3)} mm; the press goes 15 mm into"
+                f" the table), {state} without it (`--set robot.friction_scale=0`)."
+            )
+    if notes:
+        lines += ["", "The runs that are not stable, run again without joint friction:", ""]
+        lines += notes
     lines += ["", "The paper's findings (Sec. V) on each robot:", ""]
     findings = list(next(iter(results.values()))["findings"])
     lines += ["| robot | " + " | ".join(findings) + " |", "|---|" + "---|" * len(findings)]
@@ -181,27 +260,59 @@ def markdown(results: dict[str, dict[str, object]]) -> str:
         " (`unified-ic border --scenario table_press --robot NAME --controller admittance`), and"
         " found by bisection (to 3 %) on the verdict of the press held for 7 s.",
         "",
-        "| robot | predicted [N/m] | simulated [N/m] | predicted / simulated - 1 |",
-        "|---|---|---|---|",
+        "| robot | table | predicted [N/m] | simulated [N/m] | predicted / simulated - 1 |",
+        "|---|---|---|---|---|",
     ]
     for name, row in results.items():
-        b = row["border"]
-        lines.append(
-            f"| {name} | {_cell(b['predicted'])} | {_cell(b['simulated'])} |"
-            f" {'n/a' if b.get('error') is None else format(b['error'], '+.1%')} |"
-        )
+        for table, key in (
+            ("friction 0.5", "border"),
+            ("frictionless", "border_frictionless_table"),
+        ):
+            b = row[key]
+            if b["predicted"] is None:
+                ((k, ok),) = b["simulated_stable_at"].items()
+                note = (f"stable to 1e7 N/m; the simulation at {k} N/m is"
+                        f" {'stable' if ok else 'unstable'}")  # fmt: skip
+                lines.append(f"| {name} | {table} | {note} | | |")
+                continue
+            if b.get("simulated_stable_at") is not None:
+                stable = [k for k, ok in b["simulated_stable_at"].items() if ok]
+                slip = b["tangential_at_2000"]
+                normal = "stable" if len(stable) == 2 else f"stable at {stable or 'neither'}"
+                note = (f"unstable at every stiffness (rho = {b['radius_at_lowest']:.4f} at"
+                        f" {LOWEST:g} N/m, a {b['predicted_frequency_Hz']:.1f} Hz tangential"
+                        " mode of the sticking contact point); in the simulation at 2000 N/m"
+                        f" the tangential force reaches {slip['tangential_over_cone']:.3f} of"
+                        " the friction cone, a stick-slip of"
+                        f" {slip['tangential_ptp_m'] * 1e6:.0f} um at"
+                        f" {slip['frequency_Hz']:.1f} Hz that sliding bounds, and the normal"
+                        f" force is {normal} at 300 and 2000 N/m")  # fmt: skip
+                lines.append(f"| {name} | {table} | {note} | | |")
+                continue
+            lines.append(
+                f"| {name} | {table} | {_cell(b['predicted'])} | {_cell(b['simulated'])} |"
+                f" {'n/a' if b.get('error') is None else format(b['error'], '+.1%')} |"
+            )
     return "\n".join(lines) + "\n"
 
 
 def measure(robot: str) -> dict[str, object]:
     runs = {kind: _run(robot, overrides) for kind, overrides in KINDS}
+    # the runs not stable with joint friction, again without it (is the friction the cause?)
+    frictionless = {
+        kind: _run(robot, [*overrides, "robot.friction_scale=0"])["verdict"]
+        for kind, overrides in KINDS
+        if kind != "admittance" and runs[kind]["verdict"] != "stable"
+    }
     keep = ("verdict", "free_steady_state_error_m", "contact_force_mean_N",
             "contact_force_oscillation_N", "other_contacts", "saturated_fraction")  # fmt: skip
     return {
         "physics": _physics(robot),
         "runs": {kind: {k: s[k] for k in keep} for kind, s in runs.items()},
         "findings": _findings(runs),
-        "border": _border(robot),
+        "not_stable_rerun_without_joint_friction": frictionless,
+        "border": _border(robot, 0.5),
+        "border_frictionless_table": _border(robot, 0.0),
     }
 
 
@@ -212,12 +323,20 @@ def main() -> None:
     parser.add_argument("--robots", default=",".join(available_robots()))
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--out", type=Path, default=ROOT / "docs")
+    parser.add_argument(
+        "--from-json", action="store_true", help="the page from robots.json, measuring nothing"
+    )
     args = parser.parse_args()
+    if args.from_json:
+        results = json.loads((args.out / "robots.json").read_text())
+        (args.out / "robots.md").write_text(markdown(results))
+        return
     robots = args.robots.split(",")
     with ProcessPoolExecutor(args.jobs) as pool:
         results = dict(zip(robots, pool.map(measure, robots), strict=True))
     for name, row in results.items():
-        print(name, json.dumps(row["findings"]), json.dumps(row["border"]), file=sys.stderr)
+        borders = [row["border"], row["border_frictionless_table"]]
+        print(name, json.dumps(row["findings"]), json.dumps(borders), file=sys.stderr)
     (args.out / "robots.json").write_text(json.dumps(results, indent=2) + "\n")
     (args.out / "robots.md").write_text(markdown(results))
 

@@ -300,3 +300,46 @@ def test_every_robot_presses_on_the_table_placed_below_its_probe(name, quick_pre
     assert result.summary["stable"], result.summary
     assert result.summary["other_contacts"] == []
     assert result.summary["contact_force_mean_N"] > 5.0
+
+
+def test_a_gripper_on_the_table_is_reported_and_not_called_stable(tmp_path, quick_press):
+    """The probe mounted 9 cm below the hand, inside the fingers' reach (they end 11.3 cm
+    below it): the fingers land on the table and carry the press. The summary names them and
+    the verdict is "other contact", not "stable" or "no contact"."""
+    from unified_ic.scenarios.library import load_scenario
+    from unified_ic.scenarios.metrics import verdict
+    from unified_ic.scenarios.runner import run_scenario
+
+    path = _write_variant(tmp_path, "position = [0.0, 0.0, 0.20]", "position = [0.0, 0.0, 0.09]")
+    spec = load_scenario(quick_press, [f'robot.name="{path}"', "robot.friction_scale=0"])
+    result = run_scenario(spec)
+    others = result.summary["other_contacts"]
+    assert others and all("finger" in name for name in others), others
+    assert result.summary["max_other_contact_force_N"] > 5.0
+    assert result.log["f_other"].max() == pytest.approx(result.summary["max_other_contact_force_N"])
+    assert result.summary["stable"] is False
+    assert verdict(result.summary) == "other contact"
+
+
+def test_robots_check_passes_a_sound_robot_and_fails_a_weak_one(tmp_path, capsys):
+    """``unified-ic robots --check``: the Kinova (continuous joints) passes; the Panda with
+    torque limits below its own gravity at home fails, with exit status 1 (a problem of the
+    robot, not bad input) and the problem named."""
+    import json
+
+    from unified_ic.cli import main
+
+    assert main(["robots", "--check", "kinova", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["pinocchio_nq"] == 9 and len(report["continuous_joints"]) == 3
+    assert report["mass_matrix_error"] < 1e-8 and report["problems"] == []
+    assert abs(report["felt_stiffness_n_per_m"] / 5e4 - 1.0) < 0.02
+    weak = _write_variant(
+        tmp_path,
+        "torque_limit = [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]",
+        "torque_limit = [87.0, 1.0, 87.0, 87.0, 12.0, 12.0, 12.0]",
+    )
+    assert main(["robots", "--check", str(weak)]) == 1
+    out = capsys.readouterr().out
+    assert "problem: gravity at home exceeds the torque limit of panda_joint2" in out
+    assert out.rstrip().endswith("NOT OK")

@@ -113,3 +113,30 @@ def test_timing_keys_are_bounded_and_consistent():
     # delta is the switching controllers' only: an impedance run ignores it
     spec = load_scenario("table_press", ["controller.kind=impedance", "controller.delta=0.0205"])
     assert spec.controller.kind == "impedance"
+
+
+@pytest.mark.parametrize("robot", ["panda", "z1"])
+def test_the_table_is_placed_relative_to_the_probe_at_home_or_in_world_coordinates(robot):
+    """world.table.frame = "start" (the default): height, centre and patch centres are offsets
+    from the probe centre at the robot's home; "world" takes them as they are."""
+    from unified_ic.robots import load_robot
+    from unified_ic.scenarios.build import scenario_table
+
+    model = load_robot(robot)
+    x, y, z = model.frame_pose(model.home).translation
+    spec = load_scenario("soft_pad", [f'robot.name="{robot}"'])
+    assert spec.table_frame == "start"
+    table = scenario_table(spec, model)
+    assert table.height == pytest.approx(z + spec.table_height, abs=1e-12)
+    assert table.center == pytest.approx((x + spec.table_center[0], y + spec.table_center[1]))
+    (patch,) = table.patches
+    assert patch.center == pytest.approx((x + 0.05, y))  # the pad under the press, 5 cm out
+    fixed = load_scenario(
+        "soft_pad",
+        [f'robot.name="{robot}"', 'world.table.frame="world"', "world.table.height=0.3"],
+    )
+    placed = scenario_table(fixed, model)
+    assert placed.height == 0.3 and placed.center == fixed.table_center
+    assert placed.patches[0].center == fixed.patches[0].center
+    with pytest.raises(UnknownNameError, match=r"world\.table\.frame"):
+        load_scenario("soft_pad", ['world.table.frame="probe"'])

@@ -327,3 +327,22 @@ def test_replay_log_is_checked_before_it_is_drawn():
         check_replay_log({name: array[:0] for name, array in log.items()}, 7)
     with pytest.raises(ViewerError, match="strictly increasing"):
         check_replay_log({**log, "t": log["t"][::-1]}, 7)
+
+
+def test_the_viewer_draws_an_arm_with_continuous_joints_at_its_posture():
+    """The Kinova's joint angles become Pinocchio's configuration (nq 9) for the drawing: the
+    drawn probe is where the controller's model puts it."""
+    import pinocchio as pin
+
+    from unified_ic.robots import load_robot
+
+    spec = load_scenario("table_press", ['robot.name="kinova"'])
+    model = load_robot("kinova")
+    with ScenarioViewer(spec, model) as viewer:
+        q = model.home + 0.1
+        viewer.show(q, np.zeros(3), np.zeros(3), 0)
+        drawn = viewer._visualizer
+        assert drawn.model.nq == 9
+        pin.updateFramePlacements(drawn.model, drawn.data)
+        probe = drawn.data.oMf[drawn.model.getFrameId("probe")].translation
+    np.testing.assert_allclose(probe, model.frame_pose(q).translation, atol=1e-12)

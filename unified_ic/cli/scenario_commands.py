@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import sys
@@ -120,10 +121,40 @@ def _list(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check_robot(args: argparse.Namespace) -> int:
+    from unified_ic.plants.agreement import check_robot
+    from unified_ic.robots import load_robot
+
+    report = check_robot(load_robot(args.check))
+    if args.json:
+        print_json(dataclasses.asdict(report))
+    else:
+        x, y, z = report.home_probe_position_m
+        print(
+            f"{report.robot}: {report.joints} joints (Pinocchio nq {report.pinocchio_nq},"
+            f" continuous: {', '.join(report.continuous_joints) or 'none'}; links without"
+            f" inertial: {', '.join(report.links_without_inertia) or 'none'})\n"
+            f"  home: probe at ({x:.3f}, {y:.3f}, {z:.3f}) m, task mass"
+            f" {report.home_task_mass_kg:.3g} kg, gravity {report.home_gravity_over_limit:.0%}"
+            f" of {report.home_gravity_joint}'s torque limit\n"
+            f"  PyBullet vs Pinocchio near home: mass matrix {report.mass_matrix_error:.1e},"
+            f" gravity {report.gravity_error:.1e}, one step {report.one_step_error:.1e}"
+            " (relative)\n"
+            f"  the probe feels {report.felt_stiffness_n_per_m:.4g} N/m on a"
+            f" {report.felt_stiffness_set_n_per_m:.4g} N/m table"
+        )
+        for problem in report.problems:
+            print(f"  problem: {problem}")
+        print("  ok" if not report.problems else "  NOT OK")
+    return 1 if report.problems else 0
+
+
 def _robots(args: argparse.Namespace) -> int:
     from unified_ic.data import data_folder
     from unified_ic.robots import available_robots, robot_settings
 
+    if args.check is not None:
+        return _check_robot(args)
     names = available_robots()
     if not names:
         fail(args.prog, f"no robot files in {data_folder('robots')} (a broken install?)")
@@ -233,8 +264,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "robots",
         help="list the robots",
         description="The robot files in robots/, one line each (a robot file elsewhere is "
-        "named by its path: --robot path/to/arm.toml).",
+        "named by its path: --robot path/to/arm.toml). With --check NAME|PATH: check one robot "
+        "before trusting it (its home, PyBullet against Pinocchio, the probe's felt stiffness); "
+        "exit status 1 if a check fails.",
     )
+    p.add_argument("--check", default=None, metavar="NAME|PATH",
+                   help="check this robot (a name or a robot file)")  # fmt: skip
+    p.add_argument("--json", action="store_true", help="with --check: print the report as JSON")
     p.set_defaults(handler=_robots)
     p = subparsers.add_parser(
         "run",

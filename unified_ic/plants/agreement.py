@@ -21,7 +21,7 @@ from unified_ic.plants.calibration import StiffnessMeasurement, measure_probe_st
 from unified_ic.plants.table import Table
 from unified_ic.validation import check_positive
 
-__all__ = ["ModelAgreement", "felt_stiffness", "model_agreement"]
+__all__ = ["ModelAgreement", "RobotCheck", "check_robot", "felt_stiffness", "model_agreement"]
 
 
 @dataclass(frozen=True)
@@ -103,3 +103,90 @@ def felt_stiffness(
         return measure_probe_stiffness(world, forces)
     finally:
         world.close()
+
+
+#: The largest relative errors :func:`check_robot` accepts: the two simulators load the same
+#: file, so anything above rounding means they read it differently.
+AGREEMENT_TOLERANCE = {"mass_matrix": 1e-6, "gravity": 1e-6, "one_step": 1e-5}
+#: ... and the largest relative error of the stiffness the probe feels.
+FELT_STIFFNESS_TOLERANCE = 0.02
+
+
+@dataclass(frozen=True)
+class RobotCheck:
+    """The report of :func:`check_robot` (its fields are JSON-ready).
+
+    Attributes:
+        robot: The robot's name; ``source`` its file.
+        joints: Number of joints; ``pinocchio_nq`` Pinocchio's configuration size.
+        continuous_joints: The joints without position limits.
+        links_without_inertia: Links given zero inertia (they had no ``<inertial>``).
+        home_probe_position_m: The probe centre at home [m].
+        home_task_mass_kg: The largest apparent mass of the probe at home [kg].
+        home_gravity_over_limit: The largest gravity torque at home over its joint's limit,
+            ``home_gravity_joint`` that joint.
+        mass_matrix_error, gravity_error, one_step_error: :class:`ModelAgreement`'s.
+        felt_stiffness_n_per_m: What the probe feels on a table of
+            ``felt_stiffness_set_n_per_m``.
+        problems: What failed, one line each (empty: fit to run the scenarios).
+    """
+
+    robot: str
+    source: str
+    joints: int
+    pinocchio_nq: int
+    continuous_joints: list[str]
+    links_without_inertia: list[str]
+    home_probe_position_m: list[float]
+    home_task_mass_kg: float
+    home_gravity_over_limit: float
+    home_gravity_joint: str
+    mass_matrix_error: float
+    gravity_error: float
+    one_step_error: float
+    felt_stiffness_n_per_m: float
+    felt_stiffness_set_n_per_m: float
+    problems: list[str]
+
+
+def check_robot(robot: RobotModel) -> RobotCheck:
+    """What a new robot file is checked for before it is trusted (``unified-ic robots
+    --check``): its home posture (the probe's place, the task mass, the gravity torques
+    against the limits), PyBullet against Pinocchio (:func:`model_agreement`), and the
+    stiffness the probe feels on a 5e4 N/m table (:func:`felt_stiffness`)."""
+    from unified_ic.robots.urdf import links_without_inertia
+
+    settings = robot.settings
+    gravity = np.abs(robot.joint_terms(robot.home)[1]) / np.array(settings.torque_limit)
+    worst = int(np.argmax(gravity))
+    agreement = model_agreement(robot)
+    stiffness = 5e4
+    felt = felt_stiffness(robot, stiffness, (5.0, 10.0, 20.0)).stiffness
+    problems = [
+        f"{name.replace('_', ' ')}: relative error {getattr(agreement, name):.1e} > {limit:g}"
+        for name, limit in AGREEMENT_TOLERANCE.items()
+        if not getattr(agreement, name) <= limit
+    ]
+    if gravity[worst] >= 1.0:
+        problems.append(f"gravity at home exceeds the torque limit of {settings.arm_joints[worst]}")
+    if not abs(felt / stiffness - 1.0) <= FELT_STIFFNESS_TOLERANCE:
+        problems.append(f"the probe feels {felt:.4g} N/m on a {stiffness:g} N/m table")
+    continuous = zip(settings.arm_joints, robot.coordinates.continuous, strict=True)
+    return RobotCheck(
+        robot=settings.name,
+        source=settings.source,
+        joints=robot.nv,
+        pinocchio_nq=robot.model.nq,
+        continuous_joints=[name for name, flag in continuous if flag],
+        links_without_inertia=links_without_inertia(settings),
+        home_probe_position_m=[float(v) for v in robot.frame_pose(robot.home).translation],
+        home_task_mass_kg=robot.home_task_mass,
+        home_gravity_over_limit=float(gravity[worst]),
+        home_gravity_joint=settings.arm_joints[worst],
+        mass_matrix_error=agreement.mass_matrix,
+        gravity_error=agreement.gravity,
+        one_step_error=agreement.one_step,
+        felt_stiffness_n_per_m=felt,
+        felt_stiffness_set_n_per_m=stiffness,
+        problems=problems,
+    )
