@@ -86,7 +86,7 @@ def main() -> None:
             f"set {k:>6} N/m: felt {row['measured_N_per_m']:.1f} N/m "
             f"({row['relative_error']:+.3%}), "
             f"sensor - contact {row['sensor_minus_contact_max_N']:.1e} N, "
-            f"{row['other_contact_points']} other contacts"
+            f"other links on the table: {', '.join(row['other_contact_links']) or 'none'}"
         )
 
 

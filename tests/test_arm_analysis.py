@@ -114,6 +114,8 @@ def test_border_with_a_scenario_reports_json(capsys):
         (["--scenario", "table_press", "--analysis", "continuous"], "sampled analysis only"),
         (["--scenario", "table_press", "--controller", "admittance", "--n", "0.5"], "--n: 0.5"),
         (["--controller", "admittance"], "not allowed without --scenario"),
+        (["--robot", "ur5"], "--robot: 'ur5' is not allowed without --scenario"),
+        (["--set", "controller.n=0.9"], "--set: 'controller.n=0.9' is not allowed without"),
     ],
 )
 def test_border_with_a_scenario_refuses_bad_input(capsys, args, message):

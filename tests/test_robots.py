@@ -15,6 +15,7 @@ from unified_ic.robots import (
     available_robots,
     derived_urdf,
     load_robot,
+    robot_reference,
     robot_settings,
     source_urdf,
 )
@@ -178,7 +179,7 @@ def test_the_robots_command_and_robot_by_path_on_the_command_line(tmp_path, quic
     assert not (tmp_path / "no").exists()
 
 
-def test_a_urdf_given_by_path_with_its_meshes_by_package_and_relative_path(tmp_path):
+def test_a_urdf_given_by_path_with_its_meshes_by_package_and_relative_path(tmp_path, monkeypatch):
     """A user's own arm: the URDF is a file beside the robot file; its meshes are found in
     the ROS package folder above it (``package://``) and relative to it; the derived URDF
     (in the cache folder) names them by absolute paths, and the arm is the same one."""
@@ -200,12 +201,19 @@ def test_a_urdf_given_by_path_with_its_meshes_by_package_and_relative_path(tmp_p
         'path = "my_arm_description/urdf/arm.urdf"',
     ).replace('name = "panda"', 'name = "my_arm"')
     (tmp_path / "my_arm.toml").write_text(robot_file)
-    robot = load_robot(str(tmp_path / "my_arm.toml"))
+    monkeypatch.chdir(tmp_path.parent)  # a robot file named by a relative path
+    relative = f"{tmp_path.name}/my_arm.toml"
+    assert robot_reference(relative) == str(tmp_path.resolve() / "my_arm.toml")
+    robot = load_robot(relative)
     files = [m.get("filename", "") for m in ET.parse(robot.urdf_path).getroot().iter("mesh")]
     assert files and all(Path(f).is_absolute() and Path(f).is_file() for f in files)
     reference = load_robot("panda")
     q = reference.home + 0.1
     assert np.allclose(robot.joint_terms(q)[0], reference.joint_terms(q)[0], rtol=0, atol=1e-12)
+    # a mesh that is not there is named in a one-line error, before PyBullet sees it
+    (package / "urdf" / "arm.urdf").write_text(text.replace("../meshes/collision", "../none"))
+    with pytest.raises(SettingsFileError, match=r"mesh \.\./none/link0\.stl not found"):
+        load_robot(str(tmp_path / "my_arm.toml"))
     # a package that is nowhere above the URDF is named in the error
     (package / "urdf" / "arm.urdf").write_text(text.replace("my_arm_description", "elsewhere"))
     with pytest.raises(SettingsFileError, match="no folder 'elsewhere'"):
@@ -286,6 +294,45 @@ def test_a_link_without_inertial_gets_zero_inertia_in_both_models_and_one_warnin
     assert float(link.find("inertial/mass").get("value")) == 0.0
 
 
+def test_pybullet_s_loader_warnings_go_to_stderr_not_stdout(tmp_path):
+    """A URDF with a link without inertial makes PyBullet's C loader print a warning on fd 1;
+    inside stdout_to_stderr (which load_arm uses) it goes to stderr, from two threads at once
+    too, and fd 1 is back afterwards."""
+    import subprocess
+    import sys
+
+    urdf = tmp_path / "bare.urdf"
+    urdf.write_text(
+        '<robot name="bare"><link name="base"><inertial><mass value="1"/><inertia ixx="1" '
+        'iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link><link name="tip"/>'
+        '<joint name="j" type="revolute"><parent link="base"/><child link="tip"/>'
+        '<axis xyz="0 0 1"/><limit effort="1" velocity="1" lower="-1" upper="1"/></joint>'
+        "</robot>"
+    )
+    code = (
+        "import sys, threading\n"
+        "from unified_ic.plants._pybullet import pybullet, stdout_to_stderr\n"
+        "client = pybullet.connect(pybullet.DIRECT)\n"
+        "def load():\n"
+        "    with stdout_to_stderr():\n"
+        f"        pybullet.loadURDF({str(urdf)!r}, physicsClientId=client)\n"
+        "if sys.argv[1] == 'plain':\n"
+        f"    pybullet.loadURDF({str(urdf)!r}, physicsClientId=client)\n"
+        "else:\n"
+        "    threads = [threading.Thread(target=load) for _ in range(2)]\n"
+        "    [t.start() for t in threads]; [t.join() for t in threads]\n"
+        "print('the output')\n"
+    )
+    plain, quiet = (
+        subprocess.run([sys.executable, "-c", code, mode], capture_output=True, text=True,
+                       check=True)
+        for mode in ("plain", "quiet")
+    )  # fmt: skip
+    assert "No inertial data" in plain.stdout  # what PyBullet does on its own
+    assert quiet.stdout == "the output\n"
+    assert quiet.stderr.count("No inertial data") == 2
+
+
 @pytest.mark.parametrize("name", OTHER_ROBOTS)
 def test_every_robot_presses_on_the_table_placed_below_its_probe(name, quick_press):
     """The 3 s press (the table placed relative to the probe at home): in contact, stable, no
@@ -343,3 +390,16 @@ def test_robots_check_passes_a_sound_robot_and_fails_a_weak_one(tmp_path, capsys
     out = capsys.readouterr().out
     assert "problem: gravity at home exceeds the torque limit of panda_joint2" in out
     assert out.rstrip().endswith("NOT OK")
+
+
+def test_robots_check_names_a_home_outside_the_limits_and_a_tool_not_pointing_down(tmp_path):
+    from unified_ic.plants.agreement import check_robot
+
+    bent = _write_variant(
+        tmp_path,
+        "home = [0.0, -0.7853981633974483, 0.0, -2.356194490192345,",
+        "home = [0.0, -0.7853981633974483, 0.0, 0.3,",
+    )
+    problems = check_robot(load_robot(str(bent))).problems
+    assert any(p.startswith("home outside the joint limits: panda_joint4 = 0.3") for p in problems)
+    assert any("the tool does not point down" in p for p in problems)

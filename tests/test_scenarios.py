@@ -7,7 +7,7 @@ import pytest
 
 from unified_ic.exceptions import InvalidParameterError, UnknownNameError
 from unified_ic.robots.settings import SettingsFileError
-from unified_ic.scenarios.library import available_scenarios, load_scenario
+from unified_ic.scenarios.library import available_scenarios, load_scenario, scenario_path
 from unified_ic.scenarios.motion import Waypoint, WaypointMotion
 from unified_ic.scenarios.spec import apply_overrides, parse_scenario, read_scenario_table
 
@@ -132,11 +132,16 @@ def test_the_table_is_placed_relative_to_the_probe_at_home_or_in_world_coordinat
     (patch,) = table.patches
     assert patch.center == pytest.approx((x + 0.05, y))  # the pad under the press, 5 cm out
     fixed = load_scenario(
-        "soft_pad",
-        [f'robot.name="{robot}"', 'world.table.frame="world"', "world.table.height=0.3"],
+        "table_press",
+        [f'robot.name="{robot}"', 'world.table.frame="world"', "world.table.height=0.25"],
     )
     placed = scenario_table(fixed, model)
-    assert placed.height == 0.3 and placed.center == fixed.table_center
-    assert placed.patches[0].center == fixed.patches[0].center
+    assert placed.height == 0.25 and placed.center == fixed.table_center == (0.5, 0.0)
+    # a file without a frame is in world coordinates (as files were before frames), its
+    # height and centre defaulting to the world's
+    table = read_scenario_table(scenario_path("table_press"))
+    del table["world"]["table"]["frame"], table["world"]["table"]["height"]
+    plain = parse_scenario(table)
+    assert (plain.table_frame, plain.table_height, plain.table_center) == ("world", 0.3, (0.5, 0))
     with pytest.raises(UnknownNameError, match=r"world\.table\.frame"):
         load_scenario("soft_pad", ['world.table.frame="probe"'])

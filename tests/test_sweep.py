@@ -275,6 +275,13 @@ def test_a_map_is_drawn_for_the_stiffness_and_n_or_delta_only():
     assert map_keys(_plan(stiffness, "controller.n=0.5", "controller.delta=0.02")) is None
 
 
+def test_the_map_draws_every_verdict_a_run_can_have():
+    from unified_ic.scenarios.metrics import VERDICTS
+    from unified_ic.sweep.maps import _STYLES
+
+    assert set(VERDICTS) | {""} == set(_STYLES)
+
+
 def test_the_predicted_border_is_for_the_hybrid_only(quick_press):
     from unified_ic.scenarios.library import load_scenario_table
     from unified_ic.sweep.maps import predicted_map

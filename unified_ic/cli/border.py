@@ -113,10 +113,7 @@ def _border(args: argparse.Namespace) -> int:
         )
     if args.scenario is not None:
         return _arm_border(args)
-    for option, value in (("--controller", args.controller), ("--set", args.set)):
-        if value:
-            fail(args.prog, f"argument {option}: {value if isinstance(value, str) else value[0]} "
-                 "is not allowed without --scenario (the 1-DoF system is the hybrid)")  # fmt: skip
+    refuse_arm_options(args)
     if args.n is None:
         args.n = _DEFAULT_N
     params = analysis_parameters(args)
@@ -140,6 +137,17 @@ def _border(args: argparse.Namespace) -> int:
         return 0
     _print_borders(f"n = {args.n:g}, delta = {delta:g} s ({args.analysis})", borders)
     return 0
+
+
+def refuse_arm_options(args: argparse.Namespace) -> None:
+    """The arm's options (``--controller``, ``--set``, ``--robot``) without ``--scenario``: a
+    one-line error (the 1-DoF system would silently ignore them)."""
+    for option in ("--controller", "--set", "--robot"):
+        value = getattr(args, option[2:], None)
+        if value is not None and value != []:
+            shown = value if isinstance(value, str) else value[0]
+            fail(args.prog, f"argument {option}: {shown!r} is not allowed without --scenario "
+                 "(it sets the arm; the 1-DoF system has its own options)")  # fmt: skip
 
 
 def add_arm_options(parser: argparse.ArgumentParser, *, controller: bool) -> None:

@@ -32,8 +32,14 @@ def scenario_overrides(args: argparse.Namespace) -> list[str]:
     """``--set`` items plus the ``--robot``, ``--controller``, ``--n`` and ``--delta``
     shortcuts (those the command has; a list of n or delta is a grid's, not an override)."""
     overrides = list(args.set or [])
-    if getattr(args, "robot", None):
-        overrides.append(f"robot.name={json.dumps(args.robot)}")
+    robot = getattr(args, "robot", None)
+    if robot is not None:
+        from unified_ic.robots import robot_reference
+
+        if not robot:
+            fail(args.prog, "argument --robot: '' is not allowed: expected a robot name "
+                 "(see 'unified-ic robots') or a robot file")  # fmt: skip
+        overrides.append(f"robot.name={json.dumps(robot_reference(robot))}")
     if getattr(args, "controller", None):
         overrides.append(f"controller.kind={args.controller}")
     for name in ("n", "delta"):
@@ -155,6 +161,8 @@ def _robots(args: argparse.Namespace) -> int:
 
     if args.check is not None:
         return _check_robot(args)
+    if args.json:
+        fail(args.prog, "argument --json: not allowed without --check (the list is text)")
     names = available_robots()
     if not names:
         fail(args.prog, f"no robot files in {data_folder('robots')} (a broken install?)")

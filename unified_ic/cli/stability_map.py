@@ -18,7 +18,7 @@ from unified_ic.cli.arguments import (
     fail,
     flag_help,
 )
-from unified_ic.cli.border import add_arm_options, arm_model
+from unified_ic.cli.border import add_arm_options, arm_model, refuse_arm_options
 from unified_ic.cli.output import output_target, print_json
 from unified_ic.cli.stability import add_analysis_options, analysis_parameters, quiet_floating_point
 from unified_ic.validation import format_number
@@ -89,6 +89,7 @@ def _stability_map(args: argparse.Namespace) -> int:
         arm = arm_model(args)
         dt = arm.spec.dt
     else:
+        refuse_arm_options(args)
         params = analysis_parameters(args)
         dt = params.dt
     for delta in args.delta:

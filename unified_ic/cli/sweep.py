@@ -23,7 +23,7 @@ def _plan(args: argparse.Namespace) -> Any:
     """The sweep's plan, every axis value and the grid's first and last points checked
     (a point that fails later for its combination of values is recorded with its error)."""
     from unified_ic import __version__
-    from unified_ic.robots import robot_settings
+    from unified_ic.robots import robot_settings, warn_links_without_inertia
     from unified_ic.scenarios.library import load_scenario_table
     from unified_ic.scenarios.runner import summary_keys
     from unified_ic.scenarios.spec import apply_overrides, parse_scenario
@@ -36,6 +36,7 @@ def _plan(args: argparse.Namespace) -> Any:
 
     table, source = load_scenario_table(args.scenario, scenario_overrides(args))
     base = check_spec(parse_scenario(table, source))
+    warn_links_without_inertia(base.robot)  # here, once: the workers keep theirs to themselves
     axes = tuple(parse_axis(item) for item in args.grid)
     points = grid_points(axes)
     for overrides in [*([o] for axis in axes for o in axis.overrides()), points[0], points[-1]]:

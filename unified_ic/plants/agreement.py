@@ -8,6 +8,7 @@ stiffness the probe feels on a table.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -110,6 +111,8 @@ def felt_stiffness(
 AGREEMENT_TOLERANCE = {"mass_matrix": 1e-6, "gravity": 1e-6, "one_step": 1e-5}
 #: ... and the largest relative error of the stiffness the probe feels.
 FELT_STIFFNESS_TOLERANCE = 0.02
+#: ... and the largest angle [deg] of the probe off the vertical below its mount at home.
+TOOL_DOWN_TOLERANCE_DEG = 5.0
 
 
 @dataclass(frozen=True)
@@ -152,11 +155,13 @@ class RobotCheck:
 def check_robot(robot: RobotModel) -> RobotCheck:
     """What a new robot file is checked for before it is trusted (``unified-ic robots
     --check``): its home posture (the probe's place, the task mass, the gravity torques
-    against the limits), PyBullet against Pinocchio (:func:`model_agreement`), and the
-    stiffness the probe feels on a 5e4 N/m table (:func:`felt_stiffness`)."""
+    against the limits, inside the joint limits, the tool pointing down), PyBullet against
+    Pinocchio (:func:`model_agreement`), and the stiffness the probe feels on a 5e4 N/m table
+    (:func:`felt_stiffness`)."""
     from unified_ic.robots.urdf import links_without_inertia
 
     settings = robot.settings
+    probe_position = robot.frame_pose(robot.home).translation
     gravity = np.abs(robot.joint_terms(robot.home)[1]) / np.array(settings.torque_limit)
     worst = int(np.argmax(gravity))
     agreement = model_agreement(robot)
@@ -167,6 +172,23 @@ def check_robot(robot: RobotModel) -> RobotCheck:
         for name, limit in AGREEMENT_TOLERANCE.items()
         if not getattr(agreement, name) <= limit
     ]
+    home = robot.home
+    outside = [
+        f"{name} = {angle:.4g} (limits {low:.4g} to {high:.4g})"
+        for name, angle, low, high in zip(
+            settings.arm_joints, home, robot.lower_limits, robot.upper_limits, strict=True
+        )
+        if not low <= angle <= high
+    ]
+    if outside:
+        problems.append(f"home outside the joint limits: {', '.join(outside)}")
+    hang = robot.frame_pose(home, settings.tool.parent).translation - probe_position
+    tilt = math.degrees(math.atan2(math.hypot(hang[0], hang[1]), hang[2]))
+    if np.linalg.norm(settings.tool.position) > 0.0 and tilt > TOOL_DOWN_TOLERANCE_DEG:
+        problems.append(
+            f"the tool does not point down at home: the probe is {tilt:.1f} deg off the "
+            f"vertical below {settings.tool.parent} (the scenarios press along -z)"
+        )
     if gravity[worst] >= 1.0:
         problems.append(f"gravity at home exceeds the torque limit of {settings.arm_joints[worst]}")
     if not abs(felt / stiffness - 1.0) <= FELT_STIFFNESS_TOLERANCE:
@@ -179,7 +201,7 @@ def check_robot(robot: RobotModel) -> RobotCheck:
         pinocchio_nq=robot.model.nq,
         continuous_joints=[name for name, flag in continuous if flag],
         links_without_inertia=links_without_inertia(settings),
-        home_probe_position_m=[float(v) for v in robot.frame_pose(robot.home).translation],
+        home_probe_position_m=[float(v) for v in probe_position],
         home_task_mass_kg=robot.home_task_mass,
         home_gravity_over_limit=float(gravity[worst]),
         home_gravity_joint=settings.arm_joints[worst],

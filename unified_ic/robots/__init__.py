@@ -35,8 +35,10 @@ __all__ = [
     "available_robots",
     "derived_urdf",
     "load_robot",
+    "robot_reference",
     "robot_settings",
     "source_urdf",
+    "warn_links_without_inertia",
 ]
 
 
@@ -45,14 +47,25 @@ def available_robots() -> list[str]:
     return sorted(path.stem for path in data_folder("robots").glob("*.toml"))
 
 
+def robot_reference(name: str) -> str:
+    """``name`` as a robot is referred to everywhere: a name of :func:`available_robots` as
+    it is, a robot file's path (ending in ``.toml``, or with a folder) made absolute, so that
+    it means the same file from any working directory (a sweep's workers, a replay)."""
+    candidate = Path(name)
+    if name and (candidate.suffix == ".toml" or candidate.parent != Path(".")):
+        return str(candidate.resolve())
+    return name
+
+
 def robot_settings(name: str) -> RobotSettings:
     """The parsed settings of robot ``name`` (one of :func:`available_robots`), or of the
     robot file at the path ``name`` (ending in ``.toml``, or with a folder: a user's own
     robot); an unknown name lists the available ones."""
-    candidate = Path(name)
-    if name and (candidate.suffix == ".toml" or candidate.parent != Path(".")):
+    reference = robot_reference(name)
+    if reference != name or Path(reference).is_absolute():
+        candidate = Path(reference)
         if not candidate.is_file():
-            raise SettingsFileError(candidate, "no such robot file")
+            raise SettingsFileError(name, "no such robot file")
         return parse_robot_settings(candidate)
     path = data_folder("robots") / f"{name}.toml"
     if not name or not path.is_file():
@@ -63,10 +76,21 @@ def robot_settings(name: str) -> RobotSettings:
 _WARNED: set[str] = set()  # robots whose links without inertia were reported
 
 
-def _warn_massless(settings: RobotSettings, links: list[str]) -> None:
-    """One warning (logger ``unified_ic``, on stderr by default) per robot and process."""
-    if links and settings.source not in _WARNED:
-        _WARNED.add(settings.source)
+def warn_links_without_inertia(name: str) -> None:
+    """Warn (logger ``unified_ic``, on stderr by default) of the links of robot ``name`` that
+    have no ``<inertial>`` and get zero inertia in both models: once per robot file and
+    process (:func:`load_robot` calls it)."""
+    _warn_massless(robot_settings(name))
+
+
+def _warn_massless(settings: RobotSettings) -> None:
+    from unified_ic.robots.urdf import links_without_inertia
+
+    if settings.source in _WARNED:
+        return
+    _WARNED.add(settings.source)
+    links = links_without_inertia(settings)
+    if links:
         logging.getLogger("unified_ic").warning(
             "warning: robot %s: link%s %s without <inertial> given zero mass and inertia "
             "in both models", settings.name, "s" if len(links) > 1 else "", ", ".join(links),
@@ -94,11 +118,11 @@ def load_robot(
     import pinocchio as pin
 
     from unified_ic.models.robot import RobotModel
-    from unified_ic.robots.urdf import derived_urdf, links_without_inertia
+    from unified_ic.robots.urdf import derived_urdf
 
     settings = robot_settings(name)
     path = derived_urdf(settings)
-    _warn_massless(settings, links_without_inertia(settings))
+    _warn_massless(settings)
     model = pin.buildModelFromUrdf(str(path))
     return RobotModel(
         settings, model, path, inertia_scale=inertia_scale, max_task_mass=max_task_mass,

@@ -126,9 +126,13 @@ def _numbers(
     numbers = []
     for item in value:
         if isinstance(item, bool) or not isinstance(item, int | float) or not math.isfinite(item):
-            raise InvalidParameterError(f"{where}.{key}", value, f"{length} finite numbers")
+            raise InvalidParameterError(
+                f"{where}.{key} of {path.name}", value, f"{length} finite numbers"
+            )
         if minimum is not None and item < minimum:
-            raise InvalidParameterError(f"{where}.{key}", value, f"numbers >= {minimum:g}")
+            raise InvalidParameterError(
+                f"{where}.{key} of {path.name}", value, f"numbers >= {minimum:g}"
+            )
         numbers.append(float(item))
     return tuple(numbers)
 
@@ -136,7 +140,7 @@ def _numbers(
 def _positive(path: Path, table: dict[str, Any], key: str, where: str) -> float:
     value = table.get(key)
     if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
-        raise InvalidParameterError(f"{where}.{key}", value, "a number > 0")
+        raise InvalidParameterError(f"{where}.{key} of {path.name}", value, "a number > 0")
     return float(value)
 
 
@@ -148,6 +152,7 @@ def parse_robot_settings(path: Path) -> RobotSettings:
         UnknownNameError: An unknown key (the message lists the known ones).
         InvalidParameterError: A value out of range (negative friction or limit...).
     """
+    path = path.resolve()  # the URDF's path is relative to the file's real folder
     try:
         data = tomllib.loads(path.read_text())
     except OSError as error:

@@ -123,7 +123,11 @@ def _derive(settings: RobotSettings, source: Path) -> str:
         ET.SubElement(inertial, "mass", value="0")
         ET.SubElement(inertial, "inertia", ixx="0", iyy="0", izz="0", ixy="0", ixz="0", iyz="0")
     for mesh in root.iter("mesh"):
-        mesh.set("filename", str(_mesh_path(settings, source, mesh.get("filename", ""))))
+        filename = mesh.get("filename", "")
+        path = _mesh_path(settings, source, filename)
+        if not path.is_file():
+            raise SettingsFileError(source, f"mesh {filename} not found (looked at {path})")
+        mesh.set("filename", str(path))
     joints = {joint.get("name"): joint for joint in root.findall("joint")}
     links = {link.get("name") for link in root.findall("link")}
     for name, position in settings.locked_joints:

@@ -169,8 +169,10 @@ class ArmContactModel:
 
 
 def contact_posture(spec: ScenarioSpec) -> FloatArray:
-    """:math:`q^*`: the posture of the scenario run with the impedance controller, at the
-    middle of its contact window (impedance holds the contact at every stiffness)."""
+    """:math:`q^*`: the posture of the scenario run with the impedance controller and
+    without joint friction (the linear model has none; friction can hold a light arm off the
+    table), at the middle of its contact window (impedance holds the contact at every
+    stiffness)."""
     from unified_ic.scenarios.runner import run_scenario
 
     start, end = spec.metrics.contact_window
@@ -178,6 +180,7 @@ def contact_posture(spec: ScenarioSpec) -> FloatArray:
     probe = dataclasses.replace(
         spec,
         duration=middle,
+        friction_scale=0.0,
         controller=dataclasses.replace(spec.controller, kind="impedance"),
     )
     log = run_scenario(probe).log

@@ -18,7 +18,7 @@ from unified_ic.gains import InertiaShapedGains, TargetImpedance, damping_for_ra
 from unified_ic.models.robot import RobotModel
 from unified_ic.plants import SurfacePatch, Table, WrenchSensor
 from unified_ic.plants.arm_world import ArmTableWorld, table_placement
-from unified_ic.robots import load_robot
+from unified_ic.robots import load_robot, robot_settings
 from unified_ic.scenarios.kinds import LawParts, controller_kind
 from unified_ic.scenarios.motion import Waypoint, WaypointMotion
 from unified_ic.scenarios.spec import ScenarioSpec
@@ -122,12 +122,13 @@ class WorldCache:
 
     def __init__(self, size: int = 2) -> None:
         self.size = size
-        self._robots: dict[tuple[str, float], RobotModel] = {}
+        self._robots: dict[tuple[object, ...], RobotModel] = {}
         self._worlds: dict[tuple[object, ...], ArmTableWorld] = {}
 
     def robot(self, name: str, inertia_scale: float = 1.0) -> RobotModel:
-        """The robot model ``name`` with its inertias scaled by ``inertia_scale``."""
-        key = (name, inertia_scale)
+        """The robot model ``name`` with its inertias scaled by ``inertia_scale`` (kept by the
+        content of its robot file: an edited file makes a new model)."""
+        key = (name, inertia_scale, robot_settings(name))
         if key not in self._robots:
             self._robots[key] = (
                 load_robot(name) if inertia_scale == 1.0
@@ -138,7 +139,7 @@ class WorldCache:
     def world(self, spec: ScenarioSpec, table: Table, sensor: WrenchSensor) -> ArmTableWorld:
         """The world of ``spec`` with ``table`` and ``sensor``: a kept one made so, or a new
         one (kept)."""
-        key = (spec.robot, spec.friction_scale, spec.payload_mass, spec.dt,
+        key = (robot_settings(spec.robot), spec.friction_scale, spec.payload_mass, spec.dt,
                table_placement(table))  # fmt: skip
         world = self._worlds.pop(key, None)
         if world is None:

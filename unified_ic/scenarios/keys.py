@@ -28,10 +28,12 @@ _BASE_SCHEMA: dict[str, Any] = {
         "dt": ("positive", 1e-3),
         "table": {
             # frame "start": height, center and the patches' centres are offsets from the
-            # probe centre at the start posture (the robot's home); "world": world coordinates
-            "frame": ("str", "start"),
-            "height": ("float", -0.09),
-            "center": ("vec2", (0.2, 0.0)),
+            # probe centre at the start posture (the robot's home, so the table fits every
+            # robot); "world": world coordinates. The defaults of height and center depend
+            # on the frame (TABLE_DEFAULTS of unified_ic.scenarios.spec)
+            "frame": ("str", "world"),
+            "height": ("float_or_none", None),
+            "center": ("vec2", None),
             "size": ("vec2", (0.6, 0.8)),
             "thickness": ("positive", 0.05),
             "stiffness": ("positive", 5e4),

@@ -14,6 +14,7 @@ __all__ = [
     "CONTACT_FORCE_MIN_N",
     "OSCILLATION_FRACTION",
     "SETTLING_RATE_PER_S",
+    "VERDICTS",
     "ringing",
     "summarize",
     "verdict",
@@ -90,6 +91,10 @@ def ringing(
     return ptp_end, ptp_all, float(np.polyfit(centres, np.log(envelope), 1)[0])
 
 
+#: Every verdict :func:`verdict` gives.
+VERDICTS = ("diverged", "other contact", "no contact", "stable", "settling", "oscillating")
+
+
 def verdict(summary: dict[str, object]) -> str:
     """``"diverged"``, ``"other contact"`` (a robot link other than the probe carries load
     in the contact window), ``"no contact"``, ``"stable"``, ``"settling"`` (still ringing at
@@ -158,9 +163,9 @@ def summarize(
       window (``contact_ringing_end_ptp_N``), each at most ``OSCILLATION_FRACTION`` of the
       mean force, or 0.5 N (``contact_force_chatter`` says whether the first failed); not
       stable, it is ``settling`` or ``oscillating`` (see :func:`verdict`);
-    - ``other_contacts``: the robot links other than the probe that pressed on the table
-      with at least ``CONTACT_FORCE_MIN_N`` at some sample (``other_contacts`` of the
-      runner); ``max_other_contact_force_N`` the largest total normal force on them, and
+    - ``other_contacts``: the robot links other than the probe that touched the table at the
+      samples where those links together pressed on it with at least ``CONTACT_FORCE_MIN_N``
+      (``other_contacts`` of the runner); ``max_other_contact_force_N`` the largest total normal force on them, and
       ``other_contact_in_window`` whether they carried at least ``CONTACT_FORCE_MIN_N`` in
       the contact window: such a run is not ``stable`` (its verdict is ``other contact``);
     - ``realtime_factor``: simulated time / wall-clock time of the loop.

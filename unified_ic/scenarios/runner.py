@@ -141,8 +141,9 @@ def run_scenario(
         true_log[k], depth_log[k] = world.probe_contact()
         others = world.other_contacts()
         if others:
-            other_log[k] = sum(others.values())
-            other_links.update(n for n, f in others.items() if f >= CONTACT_FORCE_MIN_N)
+            other_log[k] = total = sum(others.values())
+            if total >= CONTACT_FORCE_MIN_N:  # the rule of the summary's verdict, on f_other
+                other_links.update(others)
         n_log[k], mode_log[k] = sample.duty_cycle, sample.mode
         switched_log[k], saturated_log[k] = sample.switched, sample.saturated
         if estimator is not None:

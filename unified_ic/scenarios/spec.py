@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from unified_ic.exceptions import InvalidParameterError, UnknownNameError
+from unified_ic.robots import robot_reference
 from unified_ic.robots.settings import SettingsFileError
 from unified_ic.scenarios.keys import apply_overrides, scenario_schema
 from unified_ic.scenarios.kinds import controller_kind, controller_kinds
@@ -24,6 +25,7 @@ from unified_ic.scenarios.schema import PatchSpec, section
 __all__ = [
     "DT_RANGE",
     "MAX_SAMPLES",
+    "TABLE_DEFAULTS",
     "ControllerSpec",
     "MetricsSpec",
     "PatchSpec",
@@ -37,6 +39,12 @@ __all__ = [
 DT_RANGE = (1e-5, 0.01)
 #: Most samples (duration / world.dt) of a run: the log holds about 100 numbers a sample.
 MAX_SAMPLES = 2_000_000
+#: The table's height and centre [m] when a scenario does not give them, by its frame: 9 cm
+#: below the probe centre at home and 20 cm beyond it, or the world's 0.3 m and (0.5, 0).
+TABLE_DEFAULTS: dict[str, tuple[float, tuple[float, float]]] = {
+    "start": (-0.09, (0.2, 0.0)),
+    "world": (0.3, (0.5, 0.0)),
+}
 
 
 @dataclass(frozen=True)
@@ -173,6 +181,13 @@ def parse_scenario(table: Mapping[str, Any], source: str = "") -> ScenarioSpec:
             raise InvalidParameterError(
                 f"metrics.{key}", list(metrics[key]), f"at least world.dt = {world['dt']:g} s long"
             )
+    height, center = TABLE_DEFAULTS[table_values["frame"]]
+    table_height = height if table_values["height"] is None else table_values["height"]
+    table_center = center if table_values["center"] is None else table_values["center"]
+    if not robot["name"]:
+        raise InvalidParameterError(
+            "robot.name", "", "a robot name (see 'unified-ic robots') or a robot file"
+        )
     impedance, loop = controller["impedance"], controller["position_loop"]
     nullspace, limits = controller["nullspace"], controller["limits"]
     name = v["name"] or Path(source).stem
@@ -184,14 +199,14 @@ def parse_scenario(table: Mapping[str, Any], source: str = "") -> ScenarioSpec:
         name=name,
         description=v["description"],
         duration=duration,
-        robot=robot["name"],
+        robot=robot_reference(robot["name"]),
         model_inertia_scale=robot["model_inertia_scale"],
         payload_mass=robot["payload_mass"],
         friction_scale=robot["friction_scale"],
         dt=world["dt"],
         table_frame=table_values["frame"],
-        table_height=table_values["height"],
-        table_center=table_values["center"],
+        table_height=table_height,
+        table_center=table_center,
         table_size=table_values["size"],
         table_thickness=table_values["thickness"],
         table_stiffness=table_values["stiffness"],

@@ -26,6 +26,7 @@ _STYLES = {
     "oscillating": ("s", "tab:orange", "oscillating"),
     "diverged": ("X", "tab:red", "diverged (stopped)"),
     "no contact": ("^", "tab:gray", "no contact"),
+    "other contact": ("v", "tab:purple", "another link on the table"),
     "": ("*", "k", "failed (see its error)"),
 }
 #: The most switching periods [samples] or duty cycles the predicted border is drawn over.
