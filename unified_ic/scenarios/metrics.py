@@ -165,7 +165,8 @@ def summarize(
       stable, it is ``settling`` or ``oscillating`` (see :func:`verdict`);
     - ``other_contacts``: the robot links other than the probe that touched the table at the
       samples where those links together pressed on it with at least ``CONTACT_FORCE_MIN_N``
-      (``other_contacts`` of the runner); ``max_other_contact_force_N`` the largest total normal force on them, and
+      (``other_contacts`` of the runner); ``max_other_contact_force_N`` the largest total
+      normal force on them, and
       ``other_contact_in_window`` whether they carried at least ``CONTACT_FORCE_MIN_N`` in
       the contact window: such a run is not ``stable`` (its verdict is ``other contact``);
     - ``realtime_factor``: simulated time / wall-clock time of the loop.
