@@ -247,23 +247,30 @@ class ArmTableWorld(Plant):
             self._client, self.body, self.table_body, self.tool_link, self.tool_pose()[0]
         )
 
-    def probe_contact(self) -> tuple[FloatArray, float]:
-        """True contact force of the table on the probe (world frame) [N] and the probe's
-        penetration [m], both from the last step (cheaper than :meth:`contact_wrench`)."""
+    def table_contact(self) -> tuple[FloatArray, float, dict[str, float]]:
+        """From the last step, in one query: the true contact force of the table on the probe
+        (world frame) [N], the probe's penetration [m], and the table's normal force [N] on
+        each robot link other than the probe that touches it (by link name; empty when only
+        the probe does). Cheaper than :meth:`contact_wrench`."""
         if self.table is None:
-            return np.zeros(3), 0.0
-        force = contacts.probe_force(self._client, self.body, self.table_body, self.tool_link)
-        return force, self._depth(self._tool_center[2])
-
-    def other_contacts(self) -> dict[str, float]:
-        """The table's normal force [N] on each robot link other than the probe that touches
-        it (by link name; empty when only the probe does), from the last step."""
-        if self.table_body < 0:
-            return {}
-        forces = contacts.other_link_forces(
+            return np.zeros(3), 0.0, {}
+        force, others = contacts.table_forces(
             self._client, self.body, self.table_body, self.tool_link
         )
-        return {self.link_names[link]: force for link, force in forces.items()}
+        names = self.link_names
+        return (
+            force, self._depth(self._tool_center[2]),
+            {names[link]: value for link, value in others.items()} if others else {},
+        )  # fmt: skip
+
+    def probe_contact(self) -> tuple[FloatArray, float]:
+        """The first two of :meth:`table_contact`: the probe's contact force and depth."""
+        force, depth, _ = self.table_contact()
+        return force, depth
+
+    def other_contacts(self) -> dict[str, float]:
+        """The last of :meth:`table_contact`: the normal force on each other link."""
+        return self.table_contact()[2]
 
     def penetration(self) -> float:
         """Depth [m] of the probe in the surface (0 when not touching)."""

@@ -8,7 +8,7 @@ from unified_ic.plants._pybullet import pybullet
 from unified_ic.plants.table import Table
 from unified_ic.validation import FloatArray
 
-__all__ = ["other_link_forces", "probe_force", "probe_wrench", "table_body"]
+__all__ = ["probe_wrench", "table_body", "table_forces"]
 
 
 def table_body(client: int, table: Table) -> int:
@@ -26,19 +26,27 @@ def table_body(client: int, table: Table) -> int:
     )  # fmt: skip
 
 
-def probe_force(client: int, body: int, table: int, tool_link: int) -> FloatArray:
-    """The table's force on the probe link (world frame) [N]: normal and both friction forces
-    of every contact point, in plain floats (three values: a fraction of the array form's
-    cost), in the element-wise array form's order of operations."""
+def table_forces(
+    client: int, body: int, table: int, tool_link: int
+) -> tuple[FloatArray, dict[int, float]]:
+    """From one query of the contact points between the robot and the table: the table's
+    force on the probe link (world frame) [N], normal and both friction forces of every point
+    (in plain floats: a fraction of the array form's cost, in its order of operations), and
+    its normal force [N] on each other link that touches it (by link index; -1: the base)."""
     fx = fy = fz = 0.0
-    for contact in pybullet.getContactPoints(body, table, tool_link, -1, physicsClientId=client):
-        normal, (nx, ny, nz) = contact[9], contact[7]
+    others: dict[int, float] = {}
+    for contact in pybullet.getContactPoints(body, table, physicsClientId=client):
+        link, normal = contact[3], contact[9]
+        if link != tool_link:
+            others[link] = others.get(link, 0.0) + normal
+            continue
+        nx, ny, nz = contact[7]
         first, (ax, ay, az) = contact[10], contact[11]
         second, (bx, by, bz) = contact[12], contact[13]
         fx = (fx + normal * nx) + (first * ax + second * bx)
         fy = (fy + normal * ny) + (first * ay + second * by)
         fz = (fz + normal * nz) + (first * az + second * bz)
-    return np.array([fx, fy, fz])
+    return np.array([fx, fy, fz]), others
 
 
 def probe_wrench(
@@ -52,14 +60,3 @@ def probe_wrench(
         wrench[:3] += force
         wrench[3:] += np.cross(np.array(contact[5]) - center, force)
     return wrench
-
-
-def other_link_forces(client: int, body: int, table: int, tool_link: int) -> dict[int, float]:
-    """The table's normal force [N] on each of the robot's links other than ``tool_link``
-    that touches it (by link index; -1 is the base), summed over its contact points."""
-    forces: dict[int, float] = {}
-    for point in pybullet.getContactPoints(body, table, physicsClientId=client):
-        link = point[3]
-        if link != tool_link:
-            forces[link] = forces.get(link, 0.0) + point[9]
-    return forces

@@ -138,8 +138,7 @@ def run_scenario(
         tau_log[k], raw_log[k] = torque, sample.raw_torque
         x_log[k], x0_log[k], rotations[k] = dynamics.position, target, dynamics.rotation
         wrench_log[k] = measurement.wrench
-        true_log[k], depth_log[k] = world.probe_contact()
-        others = world.other_contacts()
+        true_log[k], depth_log[k], others = world.table_contact()
         if others:
             other_log[k] = total = sum(others.values())
             if total >= CONTACT_FORCE_MIN_N:  # the rule of the summary's verdict, on f_other
