@@ -145,3 +145,42 @@ def test_the_table_is_placed_relative_to_the_probe_at_home_or_in_world_coordinat
     assert (plain.table_frame, plain.table_height, plain.table_center) == ("world", 0.3, (0.5, 0))
     with pytest.raises(UnknownNameError, match=r"world\.table\.frame"):
         load_scenario("soft_pad", ['world.table.frame="probe"'])
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ("controller.n=0.5\nrobot.name=1", "on one line, without control characters"),
+        ('name="a\\u0000b"', "or control characters, not '.'"),  # TOML's escape: a NUL
+    ],
+)
+def test_a_value_with_a_newline_or_a_name_with_a_nul_is_refused(override, message):
+    """TOML would read the first line of a multi-line --set value and drop the rest; a NUL
+    in the scenario's name (its output folder) cannot be a file name."""
+    with pytest.raises(InvalidParameterError) as info:
+        load_scenario("table_press", [override])
+    assert message in str(info.value) and "\n" not in str(info.value).strip()
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ("sensor.noise_power=1e306", "sensor.noise_power = 1e+306 is not allowed: expected 0 <="),
+        ("controller.impedance.stiffness=[1e300, 800, 800, 30, 30, 30]",
+         "controller.impedance.stiffness = [1e+300"),
+        ("world.table.stiffness=1e12", "|value| <= 1e+09"),
+        ("world.table.lateral_friction=50", "world.table.lateral_friction = 50"),
+        ("world.table.patches=[{name='p', center=[0.05, 0], size=[0.1, 0.1], stiffness=1e3, "
+         "lateral_friction=50}]", "world.table.patches[0].lateral_friction = 50"),
+        ("motion.waypoints=[{time=0, position=[0, 0, 0]}, {time=1, position=[0, 0, -100]}]",
+         "motion.waypoints[1].position"),
+        ("controller.adaptive.time_constant=1e9", "time_constant = 1000000000.0 is not allowed"),
+        ("sensor.delay=5", "sensor.delay = 5 is not allowed: expected 0 <= value <= 1"),
+    ],
+)  # fmt: skip
+def test_every_scenario_value_has_a_physical_range(override, message):
+    """Not only the sign: a value beyond any physical one (infinite noise, a stiffness whose
+    damping overflows) is bad input, named with its key, before any computation."""
+    with pytest.raises(InvalidParameterError) as info:
+        load_scenario("table_press", [override])
+    assert message in str(info.value), str(info.value)

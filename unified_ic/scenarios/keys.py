@@ -8,7 +8,14 @@ from collections.abc import Iterable, Mapping
 from typing import Any
 
 from unified_ic.exceptions import InvalidParameterError, UnknownNameError
-from unified_ic.scenarios.schema import parse_value
+from unified_ic.scenarios.schema import (
+    DAMPING_N_S_PER_M,
+    FRICTION_COEFFICIENT,
+    PLACE_M,
+    SIZE_M,
+    TIME_S,
+    parse_value,
+)
 
 __all__ = ["apply_overrides", "controller_keys", "scenario_schema"]
 
@@ -17,56 +24,57 @@ __all__ = ["apply_overrides", "controller_keys", "scenario_schema"]
 _BASE_SCHEMA: dict[str, Any] = {
     "name": ("str", ""),
     "description": ("str", ""),
-    "duration": ("positive", None),
+    "duration": ("positive", None, TIME_S),
     "robot": {
         "name": ("str", "panda"),
-        "model_inertia_scale": ("positive", 1.0),
-        "payload_mass": ("nonneg", 0.0),
-        "friction_scale": ("nonneg", 1.0),
+        "model_inertia_scale": ("positive", 1.0, (1e-3, 1e3)),
+        "payload_mass": ("nonneg", 0.0, (0.0, 1e3)),  # [kg]
+        "friction_scale": ("nonneg", 1.0, (0.0, 1e3)),
     },
     "world": {
-        "dt": ("positive", 1e-3),
+        "dt": ("positive", 1e-3),  # DT_RANGE of unified_ic.scenarios.spec
         "table": {
             # frame "start": height, center and the patches' centres are offsets from the
             # probe centre at the start posture (the robot's home, so the table fits every
             # robot); "world": world coordinates. The defaults of height and center depend
             # on the frame (TABLE_DEFAULTS of unified_ic.scenarios.spec)
             "frame": ("str", "world"),
-            "height": ("float_or_none", None),
-            "center": ("vec2", None),
-            "size": ("vec2", (0.6, 0.8)),
-            "thickness": ("positive", 0.05),
-            "stiffness": ("positive", 5e4),
-            "damping": ("nonneg_or_none", None),
-            "lateral_friction": ("nonneg", 0.5),
+            "height": ("float_or_none", None, PLACE_M),
+            "center": ("vec2", None, PLACE_M),
+            "size": ("vec2", (0.6, 0.8), SIZE_M),
+            "thickness": ("positive", 0.05, SIZE_M),
+            "stiffness": ("positive", 5e4),  # [N/m], up to MAX_MAGNITUDE
+            "damping": ("nonneg_or_none", None, DAMPING_N_S_PER_M),
+            "lateral_friction": ("nonneg", 0.5, FRICTION_COEFFICIENT),
             "patches": ("patches", ()),
         },
     },
     "sensor": {
-        "delay": ("nonneg", 0.0),
-        "noise_power": ("nonneg", 0.0),
-        "bias": ("float", 0.0),
-        "torque_noise_power": ("nonneg_or_none", None),
-        "torque_bias": ("float_or_none", None),
+        "delay": ("nonneg", 0.0, (0.0, 1.0)),  # [s]
+        "noise_power": ("nonneg", 0.0, (0.0, 1e6)),  # [N^2 s], as --noise-power
+        "bias": ("float", 0.0, (-1e6, 1e6)),  # [N]
+        "torque_noise_power": ("nonneg_or_none", None, (0.0, 1e6)),  # [N^2 m^2 s]
+        "torque_bias": ("float_or_none", None, (-1e6, 1e6)),  # [N m]
         "seed": ("seed", 0),
     },
     "controller": {
         "kind": ("str", "hybrid"),
         "n": ("fraction", 0.5),
-        "delta": ("positive", 0.02),
+        "delta": ("positive", 0.02, (0.0, 100.0)),  # [s], as --delta
         "reset_map": ("str", "continuous"),
         "impedance": {
-            "stiffness": ("vec6_nonneg", (800.0, 800.0, 800.0, 30.0, 30.0, 30.0)),
-            "damping_ratio": ("positive", 0.7),
-            "inertia": ("inertia", "model"),
+            # [N/m, N m/rad]
+            "stiffness": ("vec6_nonneg", (800.0, 800.0, 800.0, 30.0, 30.0, 30.0), (0.0, 1e7)),
+            "damping_ratio": ("positive", 0.7, (0.0, 100.0)),
+            "inertia": ("inertia", "model", (0.0, 1e6)),  # [kg, kg m^2]
         },
         "position_loop": {
-            "bandwidth": ("positive", 100.0),
-            "damping_ratio": ("positive", 0.7),
+            "bandwidth": ("positive", 100.0, (0.0, 1e5)),  # [rad/s]
+            "damping_ratio": ("positive", 0.7, (0.0, 100.0)),
         },
         "nullspace": {
-            "stiffness": ("nonneg", 10.0),
-            "damping": ("nonneg", 1.0),
+            "stiffness": ("nonneg", 10.0, (0.0, 1e6)),  # [N m/rad]
+            "damping": ("nonneg", 1.0, (0.0, 1e5)),  # [N m s/rad]
         },
         "limits": {
             "torque": ("bool", True),
@@ -78,8 +86,8 @@ _BASE_SCHEMA: dict[str, Any] = {
         "waypoints": ("waypoints", None),
     },
     "metrics": {
-        "free_window": ("window", None),
-        "contact_window": ("window", None),
+        "free_window": ("window", None, TIME_S),
+        "contact_window": ("window", None, TIME_S),
     },
 }
 
@@ -132,6 +140,10 @@ def apply_overrides(table: Mapping[str, Any], overrides: Iterable[str]) -> dict[
         key, sep, text = item.partition("=")
         if not sep or not key.strip():
             raise InvalidParameterError("--set", item, "KEY=VALUE, e.g. controller.n=0.65")
+        if any(ord(char) < 32 and char != "\t" for char in item):  # TOML would cut it there
+            raise InvalidParameterError(
+                "--set", item, "KEY=VALUE on one line, without control characters"
+            )
         keys = key.strip().split(".")
         if isinstance(_schema_at(keys), dict):
             raise InvalidParameterError(

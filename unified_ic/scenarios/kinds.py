@@ -86,7 +86,7 @@ class ControllerKind:
     build: Builder
     switches: bool = False
     fixed_duty_cycle: bool = False
-    settings: Mapping[str, tuple[str, Any]] = field(default_factory=dict)
+    settings: Mapping[str, tuple[Any, ...]] = field(default_factory=dict)
     check: Callable[[Mapping[str, Any]], None] | None = None
 
 
@@ -134,10 +134,14 @@ def register_controller_kind(kind: ControllerKind) -> ControllerKind:
             "controller kind", kind.name, f"a name that is none of {sorted(controller_keys())}"
         )
     for key, entry in kind.settings.items():
-        if not (isinstance(entry, tuple) and len(entry) == 2 and entry[0] in VALUE_TYPES):
+        if not (
+            isinstance(entry, tuple) and len(entry) in (2, 3) and entry[0] in VALUE_TYPES
+            and (len(entry) == 2 or (isinstance(entry[2], tuple) and len(entry[2]) == 2))
+        ):  # fmt: skip
             raise InvalidParameterError(
                 f"settings {key!r} of the controller kind {kind.name!r}", entry,
-                f"(type, default) with a type of {', '.join(VALUE_TYPES)}",
+                f"(type, default) or (type, default, (low, high)) with a type of "
+                f"{', '.join(VALUE_TYPES)}",
             )  # fmt: skip
     _KINDS[kind.name] = kind
     return kind
@@ -225,12 +229,12 @@ register_controller_kind(
         _adaptive,
         switches=True,
         settings={
-            "reference_stiffness": ("positive", 1.5e5),
+            "reference_stiffness": ("positive", 1.5e5),  # [N/m]
             "n_min": ("fraction", 0.0),
             "n_max": ("fraction", 1.0),
-            "time_constant": ("positive", 0.05),
-            "prior": ("nonneg", 5e4),
-            "contact_force": ("positive", 2.0),
+            "time_constant": ("positive", 0.05, (0.0, 1e3)),  # [s]
+            "prior": ("nonneg", 5e4),  # [N/m]
+            "contact_force": ("positive", 2.0, (0.0, 1e6)),  # [N]
         },
         check=_check_adaptive,
     )

@@ -1,11 +1,14 @@
 """The value types of scenario files and their strict validation.
 
 A schema is a nested dictionary: a key maps either to a sub-table (a dictionary) or to
-``(type, default)``, with the types ``float``, ``nonneg``, ``positive``, ``fraction``,
-``bool``, ``str``, ``seed``, ``vec2``, ``vec6_nonneg``, ``window``, ``inertia``,
-``nonneg_or_none``, ``float_or_none``, ``patches`` and ``waypoints``. A default of ``None``
-for ``positive``, ``waypoints`` and ``window`` makes the key required. Every error names the
-dotted key, the value and what is allowed, in one line.
+``(type, default)`` or ``(type, default, (low, high))``, with the types ``float``,
+``nonneg``, ``positive``, ``fraction``, ``bool``, ``str``, ``seed``, ``vec2``,
+``vec6_nonneg``, ``window``, ``inertia``, ``nonneg_or_none``, ``float_or_none``, ``patches``
+and ``waypoints``. A default of ``None``
+for ``positive``, ``waypoints`` and ``window`` makes the key required. Every number has a
+physical range: ``(low, high)`` of its entry (for each element of a vector), else
+``|value| <= MAX_MAGNITUDE``. Every error names the dotted key, the value and what is
+allowed, in one line.
 """
 
 from __future__ import annotations
@@ -18,7 +21,29 @@ from typing import Any
 
 from unified_ic.exceptions import InvalidParameterError, UnknownNameError
 
-__all__ = ["VALUE_TYPES", "PatchSpec", "parse_value", "section"]
+__all__ = [
+    "DAMPING_N_S_PER_M",
+    "FRICTION_COEFFICIENT",
+    "MAX_MAGNITUDE",
+    "PLACE_M",
+    "SIZE_M",
+    "TIME_S",
+    "VALUE_TYPES",
+    "PatchSpec",
+    "parse_value",
+    "section",
+]
+
+#: The largest magnitude of a number whose entry gives no range of its own: beyond every
+#: physical quantity of a scenario (N/m, N, m, s) and far from overflow in their products.
+MAX_MAGNITUDE = 1e9
+#: Ranges shared by several keys: a place or offset [m] (a table, a waypoint), a size [m],
+#: a time [s], a damping [N s/m], a Coulomb friction coefficient.
+PLACE_M = (-10.0, 10.0)
+SIZE_M = (1e-3, 10.0)
+TIME_S = (0.0, 1e6)
+DAMPING_N_S_PER_M = (0.0, 1e7)
+FRICTION_COEFFICIENT = (0.0, 10.0)
 
 #: The value types a schema entry may name.
 VALUE_TYPES = (
@@ -66,7 +91,27 @@ def _vector(
     return numbers
 
 
-def _check(kind: str, where: str, value: Any) -> Any:
+def _in_range(where: str, value: Any, checked: Any, bounds: tuple[float, float] | None) -> Any:
+    """``checked`` (a number, a tuple of numbers or other) within ``bounds`` (default
+    ``|x| <= MAX_MAGNITUDE``)."""
+    items = checked if isinstance(checked, tuple) else (checked,)
+    numbers = [x for x in items if isinstance(x, float)]
+    if bounds is None:
+        if any(abs(x) > MAX_MAGNITUDE for x in numbers):
+            raise InvalidParameterError(where, value, f"|value| <= {MAX_MAGNITUDE:g}")
+    else:
+        low, high = bounds
+        if any(not low <= x <= high for x in numbers):
+            raise InvalidParameterError(where, value, f"{low:g} <= value <= {high:g}")
+    return checked
+
+
+def _check(kind: str, where: str, value: Any, bounds: tuple[float, float] | None = None) -> Any:
+    """``value`` of type ``kind``, its numbers within ``bounds`` (see :func:`_in_range`)."""
+    return _in_range(where, value, _typed(kind, where, value), bounds)
+
+
+def _typed(kind: str, where: str, value: Any) -> Any:
     if kind == "str":
         if not isinstance(value, str):
             raise InvalidParameterError(where, value, "a string")
@@ -91,9 +136,9 @@ def _check(kind: str, where: str, value: Any) -> Any:
             raise InvalidParameterError(where, value, "0 <= value <= 1")
         return number
     if kind == "nonneg_or_none":
-        return None if value is None else _check("nonneg", where, value)
+        return None if value is None else _typed("nonneg", where, value)
     if kind == "float_or_none":
-        return None if value is None else _check("float", where, value)
+        return None if value is None else _typed("float", where, value)
     if kind == "vec2":
         return _vector(where, value, 2)
     if kind == "vec6_nonneg":
@@ -127,7 +172,8 @@ def section(data: Any, schema: dict[str, Any], where: str) -> dict[str, Any]:
         if isinstance(entry, dict):
             values[key] = section(data.get(key), entry, name)
             continue
-        kind, default = entry
+        kind, default = entry[:2]
+        bounds = entry[2] if len(entry) > 2 else None
         if key not in data:
             if default is None and kind in ("positive", "waypoints", "window"):
                 raise InvalidParameterError(name, "(missing)", "a value: this key is required")
@@ -137,7 +183,7 @@ def section(data: Any, schema: dict[str, Any], where: str) -> dict[str, Any]:
         elif kind == "waypoints":
             values[key] = _waypoints(data[key], name)
         else:
-            values[key] = _check(kind, name, data[key])
+            values[key] = _check(kind, name, data[key], bounds)
     return values
 
 
@@ -158,12 +204,17 @@ def _patches(value: Any, where: str) -> tuple[PatchSpec, ...]:
         patches.append(
             PatchSpec(
                 name=_check("str", f"{name}.name", item["name"]),
-                center=_vector(f"{name}.center", item["center"], 2),  # type: ignore[arg-type]
-                size=_vector(f"{name}.size", item["size"], 2),  # type: ignore[arg-type]
+                center=_check("vec2", f"{name}.center", item["center"], PLACE_M),
+                size=_check("vec2", f"{name}.size", item["size"], SIZE_M),
                 stiffness=_check("positive", f"{name}.stiffness", item["stiffness"]),
-                damping=_check("nonneg_or_none", f"{name}.damping", item.get("damping")),
+                damping=_check(
+                    "nonneg_or_none", f"{name}.damping", item.get("damping"), DAMPING_N_S_PER_M
+                ),
                 lateral_friction=_check(
-                    "nonneg_or_none", f"{name}.lateral_friction", item.get("lateral_friction")
+                    "nonneg_or_none",
+                    f"{name}.lateral_friction",
+                    item.get("lateral_friction"),
+                    FRICTION_COEFFICIENT,
                 ),
             )
         )
@@ -178,8 +229,11 @@ def _waypoints(value: Any, where: str) -> tuple[tuple[float, tuple[float, float,
         name = f"{where}[{index}]"
         if not isinstance(item, dict) or set(item) != {"time", "position"}:
             raise InvalidParameterError(name, item, "a table {time = t, position = [x, y, z]}")
-        time = _check("nonneg", f"{name}.time", item["time"])
-        position = _vector(f"{name}.position", item["position"], 3)
+        time = _check("nonneg", f"{name}.time", item["time"], TIME_S)
+        position = _in_range(
+            f"{name}.position", item["position"], _vector(f"{name}.position", item["position"], 3),
+            PLACE_M,
+        )  # fmt: skip
         points.append((time, (position[0], position[1], position[2])))
     times = [t for t, _ in points]
     if any(b <= a for a, b in itertools.pairwise(times)):

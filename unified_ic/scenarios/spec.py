@@ -191,10 +191,12 @@ def parse_scenario(table: Mapping[str, Any], source: str = "") -> ScenarioSpec:
     impedance, loop = controller["impedance"], controller["position_loop"]
     nullspace, limits = controller["nullspace"], controller["limits"]
     name = v["name"] or Path(source).stem
-    if "/" in name or "\\" in name or name in (".", ".."):
+    if "/" in name or "\\" in name or name in (".", "..") or any(ord(c) < 32 for c in name):
         raise InvalidParameterError(
-            "name", name, "a folder name without '/' or '\\', not '.' or '..' (it names the output)"
-        )
+            "name", name,
+            "a folder name without '/', '\\' or control characters, not '.' or '..' (it "
+            "names the output)",
+        )  # fmt: skip
     return ScenarioSpec(
         name=name,
         description=v["description"],
