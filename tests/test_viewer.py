@@ -327,6 +327,14 @@ def test_replay_log_is_checked_before_it_is_drawn():
         check_replay_log({name: array[:0] for name, array in log.items()}, 7)
     with pytest.raises(ViewerError, match="strictly increasing"):
         check_replay_log({**log, "t": log["t"][::-1]}, 7)
+    # a diverged run's last samples: replayed up to the first non-finite posture
+    diverged = {name: np.array(array, dtype=float) for name, array in log.items()}
+    diverged["q"][3000:, 2] = np.inf
+    diverged["f_contact"][100] = np.nan  # a faulty sample is drawn without an arrow
+    assert check_replay_log(diverged, 7) == 3000
+    diverged["x0"][0, 0] = np.nan
+    with pytest.raises(ViewerError, match="no sample with a finite posture"):
+        check_replay_log(diverged, 7)
 
 
 def test_the_viewer_draws_an_arm_with_continuous_joints_at_its_posture():

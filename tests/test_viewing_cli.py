@@ -155,6 +155,26 @@ def test_replay_html_reproduces_the_runs_animation(saved_run, tmp_path, capsys):
     assert animation(target.read_text()) == animation(html.read_text())
 
 
+def test_replay_of_a_diverged_log_with_non_finite_values_draws_its_finite_part(
+    saved_run, tmp_path, capsys
+):
+    """A diverged run's log can end in inf or nan: the replay draws the samples before them
+    (a non-finite force as no arrow), no traceback."""
+    import shutil
+
+    out, _, _ = saved_run
+    broken = tmp_path / "diverged"
+    shutil.copytree(out, broken)
+    log = dict(np.load(broken / "log.npz"))
+    log["q"][-3:] = np.nan
+    log["f_contact"][5] = np.inf
+    np.savez(broken / "log.npz", **log)
+    target = tmp_path / "diverged.html"
+    assert main(["replay", str(broken), "--html", str(target)]) == 0
+    assert capsys.readouterr().out.startswith(f"wrote {target} (")
+    assert target.read_text().lstrip().startswith("<!DOCTYPE html>")
+
+
 @pytest.mark.slow
 def test_replay_serves_the_run_until_interrupted(saved_run):
     out, _, _ = saved_run

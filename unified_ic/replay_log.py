@@ -20,15 +20,17 @@ class ViewerError(UnifiedICError, RuntimeError):
 
 def check_replay_log(log: Mapping[str, np.ndarray], nq: int, *, source: str = "the log") -> int:
     """Check that ``log`` can be replayed on a robot with ``nq`` joint coordinates; returns
-    its number of samples. ``source`` names the log in the messages.
+    the number of samples to replay: those before the first one whose posture ``q`` or
+    ``x0`` is not finite (a diverged run's last samples can hold inf or nan; a non-finite
+    force is drawn as none). ``source`` names the log in the messages.
 
     It needs the arrays :data:`REPLAY_ARRAYS`, numeric, with one row per sample: ``t`` [s]
     (strictly increasing), ``q`` (samples, nq) [rad], ``x0`` (samples, 3) [m],
     ``f_contact`` (samples, 3) [N] and ``mode`` (samples,).
 
     Raises:
-        ViewerError: An array is missing or not numeric, there are no samples, or ``t`` does
-            not increase.
+        ViewerError: An array is missing or not numeric, there are no samples (or none with
+            a finite posture), or ``t`` does not increase.
         DimensionError: An array has the wrong shape.
     """
     missing = [name for name in REPLAY_ARRAYS if name not in log]
@@ -52,6 +54,10 @@ def check_replay_log(log: Mapping[str, np.ndarray], nq: int, *, source: str = "t
     for name, shape in expected.items():
         if arrays[name].shape != shape:
             raise DimensionError(f"{name} of {source}", arrays[name].shape, str(shape))
-    if not np.all(np.diff(t) > 0):
+    if not np.all(np.diff(t) > 0):  # nan too
         raise ViewerError(f"the time t of {source} is not strictly increasing")
-    return samples
+    finite = np.isfinite(arrays["q"]).all(axis=1) & np.isfinite(arrays["x0"]).all(axis=1)
+    count = int(np.argmin(finite)) if not finite.all() else samples
+    if count == 0:
+        raise ViewerError(f"{source} has no sample with a finite posture to replay")
+    return count

@@ -157,7 +157,10 @@ class ScenarioViewer:
         probe = self.robot.frame_pose(np.asarray(q, dtype=float)).translation
         target[_ROOT]["x0"].set_transform(translation(*x0))
         contact = probe - np.array([0.0, 0.0, self._probe])
-        transform, length = arrow_transform(contact, np.asarray(force))
+        force = np.asarray(force, dtype=float)
+        if not np.isfinite(force).all():  # a faulty or diverged sample: no arrow
+            force = np.zeros(3)
+        transform, length = arrow_transform(contact, force)
         place_arrow(target[_ROOT]["force"], transform, length)
         # the marker of the current mode sits on the probe, the other one out of view
         active, hidden = ("admittance", "impedance") if int(mode) else ("impedance", "admittance")
