@@ -274,7 +274,13 @@ def test_diverged_text_summary_says_n_a_not_nan(capsys):
     assert "diverged; steady-state error n/a" in line and "nan" not in line
 
 
-def test_sigterm_removes_the_staged_output_and_exits_143(tmp_path):
+@pytest.mark.parametrize(
+    ("stop", "status", "line"),
+    [(signal.SIGTERM, 143, "terminated"), (signal.SIGHUP, 129, "hung up")],
+)
+def test_sigterm_removes_the_staged_output_and_exits_143(tmp_path, stop, status, line):
+    """SIGTERM (and SIGHUP, a closed terminal) stop the command: exit 143 (129), one line,
+    no staging folder and no lock left."""
     # a long sim1d (200 s simulated, several seconds of work) killed while it runs
     command = [sys.executable, "-m", "unified_ic", *_SIM, "--duration", "200", "--quiet",
                "--out", "run"]  # fmt: skip
@@ -283,10 +289,10 @@ def test_sigterm_removes_the_staged_output_and_exits_143(tmp_path):
     while not any(p.name.startswith(".run.partial-") for p in tmp_path.iterdir()):
         assert process.poll() is None and time.monotonic() < deadline, "no staging folder"
         time.sleep(0.05)
-    process.send_signal(signal.SIGTERM)
+    process.send_signal(stop)
     _, err = process.communicate(timeout=60)
-    assert process.returncode == 143, err
-    assert err.strip().endswith("terminated") and "Traceback" not in err
+    assert process.returncode == status, err
+    assert err.strip().endswith(line) and "Traceback" not in err
     assert list(tmp_path.iterdir()) == []
 
 

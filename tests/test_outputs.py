@@ -192,3 +192,48 @@ def test_samples_in_rejects_an_overflowing_ratio():
         samples_in("delta", 1e306, 1e-3)
     with pytest.raises(InvalidParameterError, match="dt"):
         samples_in("delta", 0.02, 0.0)
+
+
+def test_a_second_writer_of_the_same_output_is_refused_while_the_first_works(tmp_path):
+    """Two commands into the same --out would race (the last one's files win, mixed with the
+    first's): while one writes, the other is refused before any work, and the lock leaves
+    nothing behind."""
+    from unified_ic.cli import main
+    from unified_ic.outputs import OutputBusyError
+
+    target = tmp_path / "run"
+    with atomic_directory(target) as staging:
+        (staging / "a.txt").write_text("first")
+        with pytest.raises(OutputBusyError), atomic_directory(target):
+            pass
+        with pytest.raises(OutputBusyError), atomic_file(tmp_path / "run"):
+            pass
+        assert main(["paper", "--out", str(target)]) == 2
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+    assert (target / "a.txt").read_text() == "first"
+    with atomic_directory(target) as staging:  # free again
+        (staging / "b.txt").write_text("second")
+    assert sorted(p.name for p in target.iterdir()) == ["a.txt", "b.txt"]
+
+
+def test_a_broken_symbolic_link_as_the_output_is_named_before_any_work(tmp_path):
+    link = tmp_path / "out"
+    link.symlink_to(tmp_path / "nowhere")
+    assert output_problem(link, directory=True) == "it is a broken symbolic link"
+    assert output_problem(link, directory=False) == "it is a broken symbolic link"
+
+
+def test_staging_left_by_a_killed_command_is_removed_by_the_next_writer(tmp_path):
+    """SIGKILL leaves a staging area nobody removes: the next command for the same output
+    (holding its lock) removes it, and leaves another output's staging alone."""
+    (tmp_path / ".run.partial-0123abcd").mkdir()
+    (tmp_path / ".run.partial-0123abcd" / "log.npz").write_text("half")
+    (tmp_path / ".map.partial-89abcdef.png").write_text("half")
+    (tmp_path / ".map.partial-89abcdef.json").write_text("another output's")
+    with atomic_directory(tmp_path / "run") as staging:
+        (staging / "summary.json").write_text("{}")
+    with atomic_file(tmp_path / "map.png") as temporary:
+        temporary.write_text("png")
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        ".map.partial-89abcdef.json", "map.png", "run",
+    ]  # fmt: skip

@@ -1,4 +1,4 @@
-"""Ctrl-C and SIGTERM that are never lost.
+"""Ctrl-C, SIGTERM and SIGHUP that are never lost.
 
 Python runs a signal's handler between two bytecodes of the main thread and raises what the
 handler raises there. When that moment falls inside a ctypes callback (Numba compiling a
@@ -17,7 +17,7 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from types import FrameType
 
-__all__ = ["Terminated", "acknowledge", "handling_stops", "raise_if_requested"]
+__all__ = ["HungUp", "Terminated", "acknowledge", "handling_stops", "raise_if_requested"]
 
 
 class Terminated(BaseException):
@@ -25,7 +25,16 @@ class Terminated(BaseException):
     staged outputs are removed on the way out."""
 
 
+class HungUp(Terminated):
+    """SIGHUP (the terminal closed, an SSH session lost): a stop like SIGTERM."""
+
+
 _requested: list[type[BaseException]] = []
+
+
+def _on_sighup(signum: int, frame: FrameType | None) -> None:
+    _requested.append(HungUp)
+    raise HungUp
 
 
 def _on_sigterm(signum: int, frame: FrameType | None) -> None:
@@ -53,8 +62,8 @@ def acknowledge() -> None:
 
 @contextmanager
 def handling_stops() -> Iterator[None]:
-    """While the block runs, SIGTERM raises :class:`Terminated` and Ctrl-C
-    :class:`KeyboardInterrupt`, and both are remembered for :func:`raise_if_requested`.
+    """While the block runs, SIGTERM raises :class:`Terminated`, SIGHUP :class:`HungUp` and
+    Ctrl-C :class:`KeyboardInterrupt`, all remembered for :func:`raise_if_requested`.
 
     A signal whose handler is not Python's default (ignored by the parent, or set by the
     caller) is left as it is; so are both from a thread other than the main one (only that
@@ -62,8 +71,12 @@ def handling_stops() -> Iterator[None]:
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    ours = {signal.SIGTERM: _on_sigterm, signal.SIGINT: _on_sigint}
-    defaults = {signal.SIGTERM: signal.SIG_DFL, signal.SIGINT: signal.default_int_handler}
+    ours = {signal.SIGTERM: _on_sigterm, signal.SIGINT: _on_sigint, signal.SIGHUP: _on_sighup}
+    defaults = {
+        signal.SIGTERM: signal.SIG_DFL,
+        signal.SIGINT: signal.default_int_handler,
+        signal.SIGHUP: signal.SIG_DFL,
+    }
     previous = {number: signal.getsignal(number) for number in ours}
     replaced = [number for number in ours if previous[number] is defaults[number]]
     _requested.clear()

@@ -5,13 +5,18 @@ The staging area is made in a folder that already exists (the target folder itse
 nearest existing ancestor of the target), and missing parent folders of the target are made
 only when the result is committed; if that fails, the folders made are removed again. New
 files get the usual mode ``0o666 & ~umask`` (new folders ``0o777 & ~umask``); a replaced
-file keeps its mode. JSON is written strictly (no ``NaN`` or ``Infinity``: non-finite
+file keeps its mode. One output is written by one command at a time: a second command for
+the same target while the first works is refused (an advisory lock, released by the system
+if the first dies). JSON is written strictly (no ``NaN`` or ``Infinity``: non-finite
 numbers become ``null``).
 """
 
 from __future__ import annotations
 
 import contextlib
+import errno
+import fcntl
+import glob
 import json
 import math
 import os
@@ -25,9 +30,17 @@ import numpy as np
 
 from unified_ic.interrupts import raise_if_requested
 
-__all__ = ["atomic_directory", "atomic_file", "finite_json", "json_text", "output_problem"]
+__all__ = [
+    "OutputBusyError",
+    "atomic_directory",
+    "atomic_file",
+    "finite_json",
+    "json_text",
+    "output_problem",
+]
 
 _ATTEMPTS = 100
+_TOKEN_BYTES = 4  # of a staging area's random name
 
 
 def output_problem(target: Path, *, directory: bool) -> str | None:
@@ -42,6 +55,8 @@ def output_problem(target: Path, *, directory: bool) -> str | None:
         return "expected a path ending in a file or folder name"
     if directory and target.exists() and Path.cwd().resolve().is_relative_to(target.resolve()):
         return "it contains the current folder, which the output would replace"
+    if target.is_symlink() and not target.exists():
+        return "it is a broken symbolic link"
     if directory and target.exists() and not target.is_dir():
         return "it is an existing file (expected a folder)"
     if not directory and target.is_dir():
@@ -73,13 +88,52 @@ def _nearest_existing_folder(path: Path) -> Path:
 
 def _unique(folder: Path, prefix: str, suffix: str, create: Callable[[Path], None]) -> Path:
     for _ in range(_ATTEMPTS):
-        candidate = folder / f"{prefix}{secrets.token_hex(4)}{suffix}"
+        candidate = folder / f"{prefix}{secrets.token_hex(_TOKEN_BYTES)}{suffix}"
         try:
             create(candidate)
         except FileExistsError:
             continue
         return candidate
     raise FileExistsError(f"no free staging name in {folder}")
+
+
+class OutputBusyError(BlockingIOError):
+    """Another command is writing the same output now."""
+
+
+@contextlib.contextmanager
+def _exclusive(home: Path, target: Path) -> Iterator[None]:
+    """Hold the advisory lock of ``target`` (a lock file beside its staging area in ``home``)
+    while the body runs; removed after. The system releases it if the process dies."""
+    path = home / f".{target.name}.lock"
+    handle = os.open(path, os.O_WRONLY | os.O_CREAT, 0o666)
+    try:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise OutputBusyError(
+                errno.EBUSY, "another command is writing this output now"
+            ) from None
+        try:
+            yield
+        finally:
+            with contextlib.suppress(OSError):
+                path.unlink()
+    finally:
+        os.close(handle)
+
+
+def _remove_stale(home: Path, prefix: str, suffix: str) -> None:
+    """Remove the staging areas of this output (named as :func:`_unique` names them) that a
+    killed command left (SIGKILL, a power cut): with the output's lock held, no live command
+    is writing them."""
+    pattern = f"{glob.escape(prefix)}{'?' * 2 * _TOKEN_BYTES}{glob.escape(suffix)}"
+    for stale in home.glob(pattern):
+        if stale.is_dir() and not stale.is_symlink():
+            shutil.rmtree(stale, ignore_errors=True)
+        else:
+            with contextlib.suppress(OSError):
+                stale.unlink()
 
 
 def _create_file(path: Path) -> None:
@@ -123,25 +177,27 @@ def atomic_directory(target: Path) -> Iterator[Path]:
     """
     target = _normalized(target)
     home = target if target.is_dir() else _nearest_existing_folder(target.parent)
-    staging = _unique(home, f".{target.name}.partial-", "", lambda p: p.mkdir(0o777))
-    try:
-        yield staging
-        raise_if_requested()
-        if target.is_dir():
-            for item in staging.iterdir():
-                destination = target / item.name
-                if destination.is_dir() and not destination.is_symlink():
-                    shutil.rmtree(destination)
-                os.replace(item, destination)
-        else:
-            created = _make_parents(target.parent)
-            try:
-                os.rename(staging, target)
-            except BaseException:
-                _remove_folders(created)
-                raise
-    finally:
-        shutil.rmtree(staging, ignore_errors=True)
+    with _exclusive(_nearest_existing_folder(target.parent), target):
+        _remove_stale(home, f".{target.name}.partial-", "")
+        staging = _unique(home, f".{target.name}.partial-", "", lambda p: p.mkdir(0o777))
+        try:
+            yield staging
+            raise_if_requested()
+            if target.is_dir():
+                for item in staging.iterdir():
+                    destination = target / item.name
+                    if destination.is_dir() and not destination.is_symlink():
+                        shutil.rmtree(destination)
+                    os.replace(item, destination)
+            else:
+                created = _make_parents(target.parent)
+                try:
+                    os.rename(staging, target)
+                except BaseException:
+                    _remove_folders(created)
+                    raise
+        finally:
+            shutil.rmtree(staging, ignore_errors=True)
 
 
 @contextlib.contextmanager
@@ -156,20 +212,22 @@ def atomic_file(target: Path) -> Iterator[Path]:
     """
     target = _normalized(target)
     home = _nearest_existing_folder(target.parent)
-    temporary = _unique(home, f".{target.stem}.partial-", target.suffix, _create_file)
-    try:
-        yield temporary
-        raise_if_requested()
-        if target.exists():
-            os.chmod(temporary, stat.S_IMODE(os.stat(target).st_mode))
-        created = _make_parents(target.parent)
+    with _exclusive(home, target):
+        _remove_stale(home, f".{target.stem}.partial-", target.suffix)
+        temporary = _unique(home, f".{target.stem}.partial-", target.suffix, _create_file)
         try:
-            os.replace(temporary, target)
-        except BaseException:
-            _remove_folders(created)
-            raise
-    finally:
-        temporary.unlink(missing_ok=True)
+            yield temporary
+            raise_if_requested()
+            if target.exists():
+                os.chmod(temporary, stat.S_IMODE(os.stat(target).st_mode))
+            created = _make_parents(target.parent)
+            try:
+                os.replace(temporary, target)
+            except BaseException:
+                _remove_folders(created)
+                raise
+        finally:
+            temporary.unlink(missing_ok=True)
 
 
 def finite_json(value: object) -> object:

@@ -9,7 +9,7 @@ from unified_ic import __version__
 from unified_ic.cli import casestudy_commands, compare, scenario_commands, sweep, viewing
 from unified_ic.cli.arguments import OneLineParser
 from unified_ic.exceptions import UnifiedICError
-from unified_ic.interrupts import Terminated, handling_stops, raise_if_requested
+from unified_ic.interrupts import HungUp, Terminated, handling_stops, raise_if_requested
 
 __all__ = ["build_parser", "main"]
 
@@ -43,7 +43,8 @@ def _one_line(text: str) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit status (2 for bad input, also from argparse; 130 when
-    interrupted, 143 when terminated; no half-written output is left behind either way)."""
+    interrupted, 143 when terminated, 129 when hung up; no half-written output is left behind
+    either way)."""
     with handling_stops():
         status = _main(argv)
     return status
@@ -77,6 +78,9 @@ def _main(argv: Sequence[str] | None) -> int:
     except KeyboardInterrupt:
         sys.stderr.write(f"{prog}: interrupted\n")
         return 130
+    except HungUp:
+        sys.stderr.write(f"{prog}: hung up\n")
+        return 129
     except Terminated:
         sys.stderr.write(f"{prog}: terminated\n")
         return 143
