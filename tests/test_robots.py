@@ -403,3 +403,17 @@ def test_robots_check_names_a_home_outside_the_limits_and_a_tool_not_pointing_do
     problems = check_robot(load_robot(str(bent))).problems
     assert any(p.startswith("home outside the joint limits: panda_joint4 = 0.3") for p in problems)
     assert any("the tool does not point down" in p for p in problems)
+
+
+def test_an_unwritable_cache_folder_derives_the_urdf_elsewhere_with_one_warning(
+    tmp_path, monkeypatch, caplog
+):
+    blocked = tmp_path / "cache"
+    blocked.write_text("a file, not a folder")
+    monkeypatch.setenv("UNIFIED_IC_CACHE", str(blocked))
+    with caplog.at_level("WARNING", logger="unified_ic"):
+        path = derived_urdf(robot_settings("panda"))
+    assert path.is_file() and not path.is_relative_to(blocked)
+    (record,) = caplog.records
+    assert "cannot write the cache folder" in record.getMessage()
+    assert "UNIFIED_IC_CACHE" in record.getMessage() and "\n" not in record.getMessage()

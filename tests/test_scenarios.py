@@ -184,3 +184,9 @@ def test_every_scenario_value_has_a_physical_range(override, message):
     with pytest.raises(InvalidParameterError) as info:
         load_scenario("table_press", [override])
     assert message in str(info.value), str(info.value)
+
+
+def test_a_scenario_file_with_a_utf8_bom_reads_as_without(tmp_path):
+    path = tmp_path / "bom.toml"
+    path.write_bytes(b"\xef\xbb\xbf" + scenario_path("table_press").read_bytes())
+    assert load_scenario(str(path)).waypoints == load_scenario("table_press").waypoints

@@ -17,8 +17,8 @@ from __future__ import annotations
 import functools
 import hashlib
 import inspect
+import logging
 import os
-import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -122,12 +122,10 @@ def compiled(function: Callable[..., Any]) -> Any:
         except RuntimeError:  # a user's NUMBA_CACHE_LOCATOR_CLASSES found no location
             pass
     if not _uncached:
-        warnings.warn(
-            f"unified_ic: the compiled kernels cannot be cached in {cache_folder() / 'numba'} "
-            "(not a writable folder; set UNIFIED_IC_CACHE to one): they compile anew in "
-            "every process",
-            RuntimeWarning,
-            stacklevel=2,
+        logging.getLogger("unified_ic").warning(  # one line on stderr, as every warning
+            "warning: the compiled kernels cannot be cached in %s (not a writable folder; "
+            "set UNIFIED_IC_CACHE to one): they compile anew in every process",
+            cache_folder() / "numba",
         )
     _uncached.append(function.__name__)
     return njit(nogil=True)(function)

@@ -154,7 +154,7 @@ def parse_robot_settings(path: Path) -> RobotSettings:
     """
     path = path.resolve()  # the URDF's path is relative to the file's real folder
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(path.read_text(encoding="utf-8-sig"))  # a BOM is no error
     except OSError as error:
         raise SettingsFileError(path, f"cannot be read ({error.strerror})") from None
     except tomllib.TOMLDecodeError as error:

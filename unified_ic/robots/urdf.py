@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import hashlib
 import importlib.metadata
+import logging
 import os
 import tempfile
 import xml.etree.ElementTree as ET
@@ -191,10 +192,24 @@ def derived_urdf(settings: RobotSettings) -> Path:
     key.update(_FORMAT_VERSION.encode())
     key.update(source.read_bytes())
     key.update(repr(settings).encode())
-    target = cache_folder() / "urdf" / f"{settings.name}-{key.hexdigest()[:16]}.urdf"
+    name = f"{settings.name}-{key.hexdigest()[:16]}.urdf"
+    target = cache_folder() / "urdf" / name
     if target.is_file():
         return target
     text = _derive(settings, source)
+    try:
+        return _write_atomically(target, text)
+    except OSError as error:  # the cache cannot be written: this process's own folder
+        fallback = Path(tempfile.mkdtemp(prefix="unified_ic-urdf-")) / name
+        logging.getLogger("unified_ic").warning(
+            "warning: cannot write the cache folder %s (%s; set UNIFIED_IC_CACHE to a "
+            "writable folder): the derived URDF goes to %s", target.parent,
+            error.strerror or error, fallback.parent,
+        )  # fmt: skip
+        return _write_atomically(fallback, text)
+
+
+def _write_atomically(target: Path, text: str) -> Path:
     target.parent.mkdir(parents=True, exist_ok=True)
     handle, temporary = tempfile.mkstemp(dir=target.parent, prefix=".partial-", suffix=".urdf")
     with os.fdopen(handle, "w") as stream:

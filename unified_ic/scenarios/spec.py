@@ -115,7 +115,7 @@ class ScenarioSpec:
 def read_scenario_table(path: Path) -> dict[str, Any]:
     """The raw TOML table of a scenario file."""
     try:
-        return tomllib.loads(path.read_text())
+        return tomllib.loads(path.read_text(encoding="utf-8-sig"))  # a BOM is no error
     except OSError as error:
         raise SettingsFileError(path, f"cannot be read ({error.strerror})") from None
     except tomllib.TOMLDecodeError as error:
