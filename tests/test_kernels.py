@@ -231,12 +231,10 @@ def test_pose_difference_and_retract_match_pinocchio_log3_and_exp3(rng, angle):
 
 
 _SATURATE_ONE = (
-    "import warnings, numpy as np\n"
-    "with warnings.catch_warnings(record=True) as caught:\n"
-    "    warnings.simplefilter('always')\n"
-    "    from unified_ic import kernels\n"
-    "    from unified_ic.kernels import _compile\n"
-    "print(len(caught), _compile._uncached[:1])\n"
+    "import numpy as np\n"
+    "from unified_ic import kernels\n"
+    "from unified_ic.kernels import _compile\n"
+    "print(len(_compile._uncached) > 0, _compile._uncached[:1])\n"
     "print(kernels.saturate(np.array([3.0]), np.zeros(1), False, np.ones((2, 1)))[0])\n"
 )
 
@@ -262,7 +260,8 @@ def test_kernels_cache_in_the_user_cache_folder_never_in_the_package(tmp_path):
             cwd=tmp_path,
         )
         assert result.returncode == 0, result.stderr
-        assert result.stdout.splitlines()[:2] == ["0 []", "[1.]"]
+        assert result.stdout.splitlines()[:2] == ["False []", "[1.]"]
+        assert "cannot be cached" not in result.stderr
     cached = sorted(path.name for path in (tmp_path / "cache" / "numba").rglob("*.nbi"))
     assert "arm.saturate-" in " ".join(cached)
     assert _package_cache_files() == before
@@ -296,9 +295,11 @@ def test_kernels_compile_without_a_writable_cache_location(tmp_path):
         cwd=tmp_path,
     )
     assert result.returncode == 0, result.stderr
-    count, saturated = result.stdout.splitlines()[:2]
-    assert count.startswith("1 ['_cholesky']")
+    uncached, saturated = result.stdout.splitlines()[:2]
+    assert uncached.startswith("True ['_cholesky']")
     assert saturated == "[1.]"
+    (line,) = [line for line in result.stderr.splitlines() if "cannot be cached" in line]
+    assert str(tmp_path / "file" / "cache") in line and line.startswith("warning: ")
     assert _package_cache_files() == before
 
 

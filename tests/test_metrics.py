@@ -28,7 +28,7 @@ def _log(samples: int, *, force: float = 8.0, ripple: float = 0.0) -> dict[str, 
         "t": t, "x0": x0, "x_ee": x_ee, "f_contact_true": contact, "tau": tau,
         "tau_raw": tau.copy(), "mode": mode, "switched": switched,
         "saturated": np.zeros(samples, bool), "n": np.full(samples, 0.5),
-        "f_other": np.zeros(samples),
+        "f_other": np.zeros(samples), "fault": np.zeros(samples, int),
     }  # fmt: skip
 
 

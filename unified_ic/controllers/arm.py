@@ -31,6 +31,7 @@ import numpy as np
 import numpy.typing as npt
 
 from unified_ic.controllers.base import ControlMode, InteractionController
+from unified_ic.controllers.faults import FaultState, SensorMonitor
 from unified_ic.exceptions import DimensionError, InvalidParameterError
 from unified_ic.kernels import arm_torque_into as _arm_torque_into
 from unified_ic.kernels import saturate as _saturate
@@ -60,6 +61,8 @@ class ArmSample(NamedTuple):
         mode: The interaction controller's causality (impedance 0, admittance 1).
         duty_cycle: Its admittance fraction n of the current period.
         switched: Whether the admittance filter was reset at this sample.
+        fault: What the sensor monitor made of the sample
+            (:class:`~unified_ic.controllers.faults.FaultState`; 0 without a monitor).
     """
 
     torque: FloatArray
@@ -70,6 +73,7 @@ class ArmSample(NamedTuple):
     mode: ControlMode
     duty_cycle: float
     switched: bool
+    fault: int = 0
 
 
 @dataclass(frozen=True, eq=False, init=False)
@@ -171,6 +175,10 @@ class ArmController:
         controller: A 6-D interaction controller built on :class:`~unified_ic.spaces.PoseSpace`.
         nullspace: Posture control in the null space (``None``: none).
         limits: Torque saturation (``None``: none).
+        monitor: Checks every wrench sample (``None``: the samples are used as they come).
+        fallback: The law run while the monitor says the sensor fails (an impedance
+            controller: it needs no force sensor); required with a monitor. On the way back
+            the scheduled law restarts from the current state (:meth:`InteractionController.reset`).
 
     Attributes:
         last_dynamics: Model quantities of the last step.
@@ -186,7 +194,14 @@ class ArmController:
         *,
         nullspace: NullspacePosture | None = None,
         limits: TorqueLimits | None = None,
+        monitor: SensorMonitor | None = None,
+        fallback: InteractionController | None = None,
     ) -> None:
+        if (monitor is None) != (fallback is None):
+            raise InvalidParameterError(
+                "fallback", fallback, "a fallback law with a monitor, and none without"
+            )
+        self.monitor, self.fallback = monitor, fallback
         if controller.dimension != 6:
             raise DimensionError("controller", (controller.dimension,), "(6,): a pose task")
         sizes = {
@@ -212,6 +227,10 @@ class ArmController:
     def reset(self) -> None:
         """Restart the interaction controller and forget the last torque."""
         self.controller.reset()
+        if self.monitor is not None and self.fallback is not None:
+            self.monitor.reset()
+            self.fallback.reset()
+        self._in_fallback = False
         self._previous: FloatArray | None = None
         self.last_dynamics: TaskSpaceDynamics | None = None
         self.last_task_force: FloatArray = np.zeros(6)
@@ -254,7 +273,19 @@ class ArmController:
         """One sample at time ``t`` [s]: the torques and everything a log needs of it."""
         q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
         state, dynamics = self.task_state(q, v)
-        force = self.controller.step(t, state, reference, measurement)
+        law, fault = self.controller, 0
+        if self.monitor is not None and self.fallback is not None:
+            measurement = self.monitor.check(t, measurement)  # a good sample, or the last one
+            fault = int(self.monitor.state)
+            if fault == FaultState.FALLBACK:
+                if not self._in_fallback:
+                    self.fallback.reset()
+                    self._in_fallback = True
+                law = self.fallback
+            elif self._in_fallback:  # back: the scheduled law restarts from this state
+                self.controller.reset()
+                self._in_fallback = False
+        force = law.step(t, state, reference, measurement)
         previous = self._previous
         # the torque mapping with the null-space posture torque, then the limits: one call,
         # into fresh arrays made here
@@ -280,7 +311,7 @@ class ArmController:
         self.last_raw_torque = raw
         self.saturated = saturated and self.limits is not None
         self._previous = torque
-        law = self.controller
         return ArmSample(
-            torque, raw, force, dynamics, self.saturated, law.mode, law.duty_cycle, law.switched
-        )
+            torque, raw, force, dynamics, self.saturated, law.mode, law.duty_cycle,
+            law.switched, fault,
+        )  # fmt: skip

@@ -1,8 +1,9 @@
-r"""Force sensor model: delay line, band-limited white noise and bias."""
+r"""Force sensor model: delay line, band-limited white noise, bias, and injected faults."""
 
 from __future__ import annotations
 
 from collections import deque
+from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
@@ -11,7 +12,39 @@ from unified_ic.exceptions import InvalidParameterError
 from unified_ic.task import WrenchMeasurement
 from unified_ic.validation import FloatArray, as_vector, check_nonnegative, check_positive
 
-__all__ = ["WrenchSensor"]
+__all__ = ["FAULT_KINDS", "SensorFault", "WrenchSensor"]
+
+#: The kinds of :class:`SensorFault`.
+FAULT_KINDS = ("nan", "dropout", "spike", "bias_step", "delay_spike")
+
+
+@dataclass(frozen=True)
+class SensorFault:
+    """A fault of the sensor over ``[start, start + duration)`` [s]:
+
+    - ``nan``: every axis reads NaN;
+    - ``dropout``: the data stops coming: the last sample is repeated, stamp included;
+    - ``spike``: ``magnitude`` [N] is added to the three forces;
+    - ``bias_step``: ``magnitude`` [N] is added to the three forces (a long fault: a drift);
+    - ``delay_spike``: the data is ``magnitude`` [s] older (a whole number of samples), as a
+      congested bus delivers it; its stamps go back, then repeat.
+    """
+
+    kind: str
+    start: float
+    duration: float
+    magnitude: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.kind not in FAULT_KINDS:
+            raise InvalidParameterError("fault kind", self.kind, f"one of {', '.join(FAULT_KINDS)}")
+        check_nonnegative("fault start", self.start)
+        check_positive("fault duration", self.duration)
+
+    def active(self, t: float) -> bool:
+        """Whether the fault acts at time ``t`` [s]."""
+        return self.start - 1e-12 <= t < self.start + self.duration - 1e-12
+
 
 _NOISE_BLOCK = 1024  # noise values drawn at a time (the same stream as one by one)
 
@@ -41,6 +74,8 @@ class WrenchSensor:
         seed: Seed of the noise generator.
         provide_rate: Also report the (delayed) true force rate. Only an ideal,
             noise-free sensor can do this; it is meant for checks of the reset map.
+        faults: Faults to inject (:class:`SensorFault`); their forces act on the first three
+            axes.
     """
 
     def __init__(
@@ -54,8 +89,19 @@ class WrenchSensor:
         bias: npt.ArrayLike = 0.0,
         seed: int | None = 0,
         provide_rate: bool = False,
+        faults: tuple[SensorFault, ...] = (),
     ) -> None:
         self.dt = check_positive("dt", dt)
+        self.faults = tuple(faults)
+        extra = [round(f.magnitude / dt) for f in self.faults if f.kind == "delay_spike"]
+        if any(n < 1 or abs(n * dt - f.magnitude) > 1e-9 * max(f.magnitude, dt)
+               for n, f in zip(extra, [f for f in self.faults if f.kind == "delay_spike"],
+                               strict=True)):  # fmt: skip
+            raise InvalidParameterError(
+                "delay_spike magnitude", [f.magnitude for f in self.faults],
+                f"a whole number of samples of {dt:g} s, at least one",
+            )  # fmt: skip
+        self._history = max(extra, default=0)
         self.dimension = dimension
         check_nonnegative("delay", delay)
         self.delay_samples = round(delay / self.dt)
@@ -99,8 +145,9 @@ class WrenchSensor:
         """Empty the delay line and restart the noise generator from its seed."""
         self._rng = np.random.default_rng(self.seed)
         self._buffer: deque[tuple[FloatArray, FloatArray | None]] = deque(
-            maxlen=self.delay_samples + 1
+            maxlen=self.delay_samples + 1 + self._history
         )
+        self._last: WrenchMeasurement | None = None
         self._noise = np.zeros(self.dimension)
         self._count = 0
         self._block = np.zeros((0, self.dimension))
@@ -112,12 +159,46 @@ class WrenchSensor:
         The sensor keeps ``wrench`` (and ``rate``) in its delay line: pass arrays that the
         caller does not modify afterwards.
         """
+        k = self._count
+        if self.faults:
+            return self._faulty(k, wrench, rate)
         if self.delay_samples:
             if not self._buffer:
                 self._buffer.extend([(wrench, rate)] * (self.delay_samples + 1))
             else:
                 self._buffer.append((wrench, rate))
             wrench, rate = self._buffer[0]
+        return self._deliver(k, wrench, rate, k - self.delay_samples)
+
+    def _faulty(self, k: int, wrench: FloatArray, rate: FloatArray | None) -> WrenchMeasurement:
+        """:meth:`measure` with the faults acting at sample ``k``."""
+        depth = self.delay_samples + self._history
+        if not self._buffer:
+            self._buffer.extend([(wrench, rate)] * (depth + 1))
+        else:
+            self._buffer.append((wrench, rate))
+        t = k * self.dt
+        active = [fault for fault in self.faults if fault.active(t)]
+        if any(fault.kind == "dropout" for fault in active) and self._last is not None:
+            self._count += 1
+            return self._last  # the same sample again
+        extra = sum(round(f.magnitude / self.dt) for f in active if f.kind == "delay_spike")
+        lag = min(self.delay_samples + extra, depth)
+        wrench, rate = self._buffer[depth - lag]
+        offset = sum(f.magnitude for f in active if f.kind in ("spike", "bias_step"))
+        if offset:
+            wrench = wrench.copy()
+            wrench[:3] += offset
+        if any(fault.kind == "nan" for fault in active):
+            wrench = np.full_like(wrench, np.nan)
+        measurement = self._deliver(k, wrench, rate, k - lag)
+        self._last = measurement
+        return measurement
+
+    def _deliver(
+        self, k: int, wrench: FloatArray, rate: FloatArray | None, stamp: int
+    ) -> WrenchMeasurement:
+        """The measurement of sample ``k`` of the data of sample ``stamp``: noise and bias."""
         measured = wrench
         if self._noisy:
             if self._count % self.noise_hold == 0:
@@ -132,4 +213,4 @@ class WrenchSensor:
         if self._biased:
             measured = measured + self.bias
         self._count += 1
-        return WrenchMeasurement(measured, rate if self.provide_rate else None)
+        return WrenchMeasurement(measured, rate if self.provide_rate else None, stamp)

@@ -13,11 +13,13 @@ from unified_ic.controllers import (
     InteractionController,
 )
 from unified_ic.controllers.arm import ArmController, NullspacePosture, TorqueLimits
+from unified_ic.controllers.faults import SensorChecks, SensorMonitor
 from unified_ic.exceptions import InvalidParameterError
 from unified_ic.gains import InertiaShapedGains, TargetImpedance, damping_for_ratio
 from unified_ic.models.robot import RobotModel
 from unified_ic.plants import SurfacePatch, Table, WrenchSensor
 from unified_ic.plants.arm_world import ArmTableWorld, table_placement
+from unified_ic.plants.sensors import SensorFault
 from unified_ic.robots import load_robot, robot_settings
 from unified_ic.scenarios.kinds import LawParts, controller_kind
 from unified_ic.scenarios.motion import Waypoint, WaypointMotion
@@ -183,6 +185,8 @@ def build_scenario(
     sensor = WrenchSensor(
         spec.dt, 6, delay=spec.sensor_delay, noise_power=spec.sensor_noise_power,
         bias=spec.sensor_bias, seed=spec.sensor_seed,
+        faults=tuple(SensorFault(f.kind, f.start, f.duration, f.magnitude)
+                     for f in spec.sensor_faults),
     )  # fmt: skip
     world = (
         cache.world(spec, table, sensor) if cache is not None
@@ -197,7 +201,14 @@ def build_scenario(
             settings.torque_rate_limit if c.torque_rate_limits else None,
         )
     nullspace = NullspacePosture(model.home, c.nullspace_stiffness, c.nullspace_damping)
-    controller = ArmController(model, interaction, nullspace=nullspace, limits=limits)
+    checks = SensorChecks(
+        spec.sensor_force_range, spec.sensor_torque_range, c.fallback_hold_time,
+        c.fallback_recovery_time,
+    )  # fmt: skip
+    controller = ArmController(
+        model, interaction, nullspace=nullspace, limits=limits,
+        monitor=SensorMonitor(checks, spec.dt), fallback=law_parts(spec, model).impedance,
+    )  # fmt: skip
     start = model.frame_pose(model.home)
     origin = start.translation if spec.motion_frame == "start" else np.zeros(3)
     motion = WaypointMotion([Waypoint(t, p) for t, p in spec.waypoints], origin, start.rotation)

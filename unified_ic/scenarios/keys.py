@@ -56,6 +56,13 @@ _BASE_SCHEMA: dict[str, Any] = {
         "torque_noise_power": ("nonneg_or_none", None, (0.0, 1e6)),  # [N^2 m^2 s]
         "torque_bias": ("float_or_none", None, (-1e6, 1e6)),  # [N m]
         "seed": ("seed", 0),
+        # the largest |force| and |moment| on an axis the sensor reports [N, N m]: a sample
+        # beyond them is bad (see controller.fallback)
+        "force_range": ("positive", 1e4, (0.0, 1e7)),
+        "torque_range": ("positive", 1e3, (0.0, 1e6)),
+        # injected faults: [[sensor.faults]] kind = "nan" | "dropout" | "spike" |
+        # "bias_step" | "delay_spike", start [s], duration [s], magnitude [N, or s]
+        "faults": ("faults", ()),
     },
     "controller": {
         "kind": ("str", "hybrid"),
@@ -79,6 +86,13 @@ _BASE_SCHEMA: dict[str, Any] = {
         "limits": {
             "torque": ("bool", True),
             "torque_rate": ("bool", True),
+        },
+        # a bad wrench sample (not finite, not fresh, out of range) is replaced by the last
+        # good one for hold_time [s]; then impedance control (no force sensor) takes over
+        # until the sensor has been good for recovery_time [s]
+        "fallback": {
+            "hold_time": ("nonneg", 0.005, (0.0, 10.0)),
+            "recovery_time": ("nonneg", 0.05, (0.0, 100.0)),
         },
     },
     "motion": {

@@ -169,6 +169,11 @@ def summarize(
       normal force on them, and
       ``other_contact_in_window`` whether they carried at least ``CONTACT_FORCE_MIN_N`` in
       the contact window: such a run is not ``stable`` (its verdict is ``other contact``);
+    - ``sensor_held_samples``: the samples whose wrench was bad (not finite, not fresh, out
+      of range) and replaced by the last good one; ``sensor_fallback_time_s`` the time run
+      by the impedance fallback (a sensor bad for longer than ``controller.fallback.
+      hold_time``, until good for ``recovery_time``); ``first_sensor_fault_s`` when the
+      first of either happened (see :mod:`unified_ic.controllers.faults`);
     - ``realtime_factor``: simulated time / wall-clock time of the loop.
     """
     t = log["t"]
@@ -212,7 +217,7 @@ def summarize(
     limit = max(0.5, OSCILLATION_FRACTION * abs(force_mean))
     chatter = not math.isfinite(oscillation) or oscillation > limit
     oscillating = chatter or not math.isfinite(ringing_end) or ringing_end > limit
-    other = log["f_other"]
+    other, fault = log["f_other"], log["fault"]
     other_in_window = bool(contact.any() and other[contact].max() >= CONTACT_FORCE_MIN_N)
     simulated = float(t[-1]) if len(t) else 0.0
     kind = controller_kind(spec.controller.kind)
@@ -256,6 +261,9 @@ def summarize(
         else None,
         "saturated_fraction": float(np.mean(log["saturated"])) if len(t) else None,
         "mean_duty_cycle": float(np.nanmean(log["n"])) if len(t) else None,
+        "sensor_held_samples": int(np.count_nonzero(fault == 1)),
+        "sensor_fallback_time_s": float(np.count_nonzero(fault == 2) * spec.dt),
+        "first_sensor_fault_s": float(t[np.argmax(fault > 0)]) if np.any(fault > 0) else None,
         "other_contacts": list(other_contacts),
         "max_other_contact_force_N": float(other.max()) if len(t) else None,
         "other_contact_in_window": other_in_window,

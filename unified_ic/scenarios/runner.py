@@ -33,7 +33,7 @@ def _log_shapes(nq: int, nv: int) -> dict[str, int]:
         "q": nq, "dq": nv, "tau": nv, "tau_raw": nv, "x_ee": 3, "x0": 3,
         "orientation_error": 3, "f_contact": 3, "f_contact_true": 3, "wrench_measured": 6,
         "k_estimate": 0, "n": 0, "mode": 0, "switched": 0, "saturated": 0, "penetration": 0,
-        "f_other": 0,
+        "f_other": 0, "fault": 0,
     }  # fmt: skip
 
 
@@ -61,7 +61,8 @@ class ScenarioResult:
 #: orientation_error (log of R R0^T) [rad], f_contact (measured contact force, world) and
 #: f_contact_true (from the simulator) [N], wrench_measured [N, N m], k_estimate [N/m],
 #: n, mode (0 impedance, 1 admittance), switched, saturated, penetration [m], f_other (the
-#: table's normal force on robot links other than the probe, summed) [N].
+#: table's normal force on robot links other than the probe, summed) [N], fault (what the
+#: sensor monitor made of the sample: 0 good, 1 replaced by the last good one, 2 fallback).
 LOG_FIELDS = ("t", *_log_shapes(0, 0))
 
 
@@ -122,7 +123,7 @@ def run_scenario(
     x_log, x0_log, wrench_log = log["x_ee"], log["x0"], log["wrench_measured"]
     true_log, depth_log, k_log = log["f_contact_true"], log["penetration"], log["k_estimate"]
     n_log, mode_log, switched_log = log["n"], log["mode"], log["switched"]
-    saturated_log, other_log = log["saturated"], log["f_other"]
+    saturated_log, other_log, fault_log = log["saturated"], log["f_other"], log["fault"]
     rotations = np.zeros((steps, 3, 3))
     other_links: set[str] = set()  # links other than the probe that carried load
 
@@ -145,6 +146,7 @@ def run_scenario(
                 other_links.update(others)
         n_log[k], mode_log[k] = sample.duty_cycle, sample.mode
         switched_log[k], saturated_log[k] = sample.switched, sample.saturated
+        fault_log[k] = sample.fault
         if estimator is not None:
             k_log[k] = estimator.estimate(t)
         if observer is not None:

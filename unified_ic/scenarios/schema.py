@@ -29,6 +29,7 @@ __all__ = [
     "SIZE_M",
     "TIME_S",
     "VALUE_TYPES",
+    "FaultSpec",
     "PatchSpec",
     "parse_value",
     "section",
@@ -49,6 +50,7 @@ FRICTION_COEFFICIENT = (0.0, 10.0)
 VALUE_TYPES = (
     "str", "bool", "seed", "float", "positive", "nonneg", "fraction", "nonneg_or_none",
     "float_or_none", "vec2", "vec6_nonneg", "inertia", "window", "patches", "waypoints",
+    "faults",
 )  # fmt: skip
 
 
@@ -182,6 +184,8 @@ def section(data: Any, schema: dict[str, Any], where: str) -> dict[str, Any]:
             values[key] = _patches(data[key], name)
         elif kind == "waypoints":
             values[key] = _waypoints(data[key], name)
+        elif kind == "faults":
+            values[key] = _faults(data[key], name)
         else:
             values[key] = _check(kind, name, data[key], bounds)
     return values
@@ -219,6 +223,50 @@ def _patches(value: Any, where: str) -> tuple[PatchSpec, ...]:
             )
         )
     return tuple(patches)
+
+
+@dataclass(frozen=True)
+class FaultSpec:
+    """An injected sensor fault (see :class:`~unified_ic.plants.sensors.SensorFault`)."""
+
+    kind: str
+    start: float
+    duration: float
+    magnitude: float
+
+
+_FAULT_KINDS = ("nan", "dropout", "spike", "bias_step", "delay_spike")
+_FAULT_KEYS = ("kind", "start", "duration", "magnitude")
+
+
+def _faults(value: Any, where: str) -> tuple[FaultSpec, ...]:
+    if not isinstance(value, list):
+        raise InvalidParameterError(where, value, "a list of tables [[sensor.faults]]")
+    faults = []
+    for index, item in enumerate(value):
+        name = f"{where}[{index}]"
+        if not isinstance(item, dict):
+            raise InvalidParameterError(name, item, "a table")
+        for key in item:
+            if key not in _FAULT_KEYS:
+                raise UnknownNameError(f"key of {name}", key, _FAULT_KEYS)
+        for key in ("kind", "start", "duration"):
+            if key not in item:
+                raise InvalidParameterError(f"{name}.{key}", "(missing)", "a value")
+        kind = _check("str", f"{name}.kind", item["kind"])
+        if kind not in _FAULT_KINDS:
+            raise UnknownNameError(f"{name}.kind", kind, _FAULT_KINDS)
+        magnitude = item.get("magnitude", 0.0)
+        bounds = (0.0, 1.0) if kind == "delay_spike" else (-1e6, 1e6)  # [s] or [N]
+        faults.append(
+            FaultSpec(
+                kind=kind,
+                start=_check("nonneg", f"{name}.start", item["start"], TIME_S),
+                duration=_check("positive", f"{name}.duration", item["duration"], TIME_S),
+                magnitude=_check("float", f"{name}.magnitude", magnitude, bounds),
+            )
+        )
+    return tuple(faults)
 
 
 def _waypoints(value: Any, where: str) -> tuple[tuple[float, tuple[float, float, float]], ...]:

@@ -20,7 +20,7 @@ from unified_ic.robots import robot_reference
 from unified_ic.robots.settings import SettingsFileError
 from unified_ic.scenarios.keys import apply_overrides, scenario_schema
 from unified_ic.scenarios.kinds import controller_kind, controller_kinds
-from unified_ic.scenarios.schema import PatchSpec, section
+from unified_ic.scenarios.schema import FaultSpec, PatchSpec, section
 
 __all__ = [
     "DT_RANGE",
@@ -64,6 +64,8 @@ class ControllerSpec:
     nullspace_damping: float
     torque_limits: bool
     torque_rate_limits: bool
+    fallback_hold_time: float
+    fallback_recovery_time: float
     #: each registered kind's own table ``[controller.<kind>]`` (for the kinds that have one)
     settings: Mapping[str, Mapping[str, Any]]
 
@@ -105,6 +107,9 @@ class ScenarioSpec:
     sensor_noise_power: tuple[float, ...]
     sensor_bias: tuple[float, ...]
     sensor_seed: int
+    sensor_force_range: float
+    sensor_torque_range: float
+    sensor_faults: tuple[FaultSpec, ...]
     controller: ControllerSpec
     motion_frame: str
     waypoints: tuple[tuple[float, tuple[float, float, float]], ...]
@@ -219,6 +224,9 @@ def parse_scenario(table: Mapping[str, Any], source: str = "") -> ScenarioSpec:
         sensor_noise_power=_wrench_axes(sensor["noise_power"], sensor["torque_noise_power"]),
         sensor_bias=_wrench_axes(sensor["bias"], sensor["torque_bias"]),
         sensor_seed=sensor["seed"],
+        sensor_force_range=sensor["force_range"],
+        sensor_torque_range=sensor["torque_range"],
+        sensor_faults=sensor["faults"],
         controller=ControllerSpec(
             kind=controller["kind"],
             n=controller["n"],
@@ -233,6 +241,8 @@ def parse_scenario(table: Mapping[str, Any], source: str = "") -> ScenarioSpec:
             nullspace_damping=nullspace["damping"],
             torque_limits=limits["torque"],
             torque_rate_limits=limits["torque_rate"],
+            fallback_hold_time=controller["fallback"]["hold_time"],
+            fallback_recovery_time=controller["fallback"]["recovery_time"],
             settings=settings,
         ),
         motion_frame=motion["frame"],

@@ -1,0 +1,129 @@
+"""Sensor faults: what the sensor model injects, what the monitor makes of it, and the
+impedance fallback of the arm controller."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from unified_ic.controllers.faults import FaultState, SensorChecks, SensorMonitor
+from unified_ic.exceptions import InvalidParameterError, UnknownNameError
+from unified_ic.plants.sensors import SensorFault, WrenchSensor
+from unified_ic.scenarios.library import load_scenario
+from unified_ic.task import WrenchMeasurement
+
+DT = 1e-3
+
+
+def _readings(sensor: WrenchSensor, samples: int) -> tuple[np.ndarray, np.ndarray]:
+    """The sensor's wrench and stamp for true wrenches f_k = (k, 0, 0, 0, 0, 0)."""
+    wrenches, stamps = [], []
+    for k in range(samples):
+        truth = np.zeros(6)
+        truth[0] = k
+        m = sensor.measure(truth)
+        wrenches.append(m.wrench.copy())
+        stamps.append(m.stamp)
+    return np.array(wrenches), np.array(stamps)
+
+
+@pytest.mark.parametrize("kind", ["nan", "dropout", "spike", "bias_step", "delay_spike"])
+def test_each_fault_acts_on_its_window_only(kind):
+    magnitude = {"spike": 50.0, "bias_step": 2.0, "delay_spike": 0.003}.get(kind, 0.0)
+    fault = SensorFault(kind, start=0.010, duration=0.005, magnitude=magnitude)
+    sensor = WrenchSensor(DT, 6, delay=0.002, faults=(fault,))
+    wrench, stamp = _readings(sensor, 30)
+    k = np.arange(30)
+    clean = np.maximum(k - 2, 0)  # 2 samples of delay, the first value before
+    inside = (k >= 10) & (k < 15)
+    np.testing.assert_array_equal(wrench[~inside, 0], clean[~inside])
+    np.testing.assert_array_equal(stamp[~inside], k[~inside] - 2)
+    if kind == "nan":
+        assert np.isnan(wrench[inside]).all()
+    elif kind == "dropout":  # the last sample again, stamp included
+        assert (wrench[inside, 0] == clean[9]).all() and (stamp[inside] == 7).all()
+    elif kind in ("spike", "bias_step"):
+        expected = np.full((5, 3), magnitude)
+        expected[:, 0] += clean[inside]
+        np.testing.assert_array_equal(wrench[inside, :3], expected)
+    else:  # 3 samples older, stamps going back
+        np.testing.assert_array_equal(wrench[inside, 0], clean[inside] - 3)
+        np.testing.assert_array_equal(stamp[inside], k[inside] - 5)
+
+
+def test_a_fault_kind_and_a_delay_spike_are_checked():
+    with pytest.raises(InvalidParameterError, match="fault kind"):
+        SensorFault("gremlin", 0.0, 1.0)
+    with pytest.raises(InvalidParameterError, match="delay_spike magnitude"):
+        WrenchSensor(DT, 6, faults=(SensorFault("delay_spike", 0.0, 1.0, 0.0005),))
+    with pytest.raises(UnknownNameError, match=r"sensor\.faults\[0\]\.kind"):
+        load_scenario("table_press", ['sensor.faults=[{kind="gremlin", start=1, duration=1}]'])
+
+
+def test_the_monitor_holds_then_falls_back_then_recovers():
+    """5 ms of hold, 50 ms of recovery at 1 kHz: a bad run of 3 samples is held; one of 20
+    falls back from its 6th sample and returns at the 50th good sample after it."""
+    monitor = SensorMonitor(SensorChecks(hold_time=0.005, recovery_time=0.05), DT)
+    good = [WrenchMeasurement(np.full(6, 1.0 + k), stamp=k) for k in range(200)]
+    states, used = [], []
+    for k in range(200):
+        bad = 10 <= k < 13 or 40 <= k < 60
+        m = WrenchMeasurement(np.full(6, np.nan), stamp=k) if bad else good[k]
+        used.append(monitor.check(k * DT, m).wrench[0])
+        states.append(monitor.state)
+    states = np.array(states)
+    assert (states[10:13] == FaultState.HOLD).all() and states[13] == FaultState.OK
+    assert used[12] == good[9].wrench[0]  # the last good sample
+    assert (states[40:45] == FaultState.HOLD).all()
+    assert (states[45:109] == FaultState.FALLBACK).all() and states[109] == FaultState.OK
+    assert np.isfinite(used).all()
+    assert monitor.bad_samples == 23 and monitor.first_bad == pytest.approx(0.010)
+    # stale (a stamp that does not advance) and out of range are bad too
+    monitor.reset()
+    assert monitor.good(good[5]) and not monitor.good(WrenchMeasurement(np.full(6, 2e4)))
+    monitor.check(0.0, good[5])
+    assert not monitor.good(good[5]) and not monitor.good(good[4]) and monitor.good(good[6])
+
+
+@pytest.mark.parametrize(
+    ("fault", "fallback"),
+    [('{kind="nan", start=5.0, duration=0.002}', 0.0),
+     ('{kind="nan", start=5.0, duration=0.3}', 0.3 - 0.005 + 0.05),
+     ('{kind="dropout", start=5.0, duration=0.3}', 0.3 - 0.005 + 0.05)],
+)  # fmt: skip
+def test_admittance_in_contact_survives_a_sensor_fault_by_its_impedance_fallback(fault, fallback):
+    """Admittance pressing a 3e3 N/m table (stable there): a 2 ms NaN is held over, a 0.3 s
+    one (or a dropout) runs the impedance fallback for its length less the hold plus the
+    recovery; the torque stays finite, the press stays stable and in contact."""
+    from unified_ic.scenarios.runner import run_scenario
+
+    spec = load_scenario(
+        "table_press",
+        ["controller.kind=admittance", "world.table.stiffness=3000", f"sensor.faults=[{fault}]"],
+    )
+    result = run_scenario(spec)
+    summary = result.summary
+    assert np.isfinite(result.log["tau"]).all()
+    assert summary["stable"] and not summary["diverged"]
+    assert summary["sensor_fallback_time_s"] == pytest.approx(fallback, abs=2 * DT)
+    assert summary["first_sensor_fault_s"] == pytest.approx(5.0)
+    fell_back = result.log["fault"] == FaultState.FALLBACK
+    assert (result.log["mode"][fell_back] == 0).all()  # impedance while it falls back
+
+
+def test_an_adaptive_run_with_a_nan_sensor_finishes_and_keeps_its_log(tmp_path, capsys):
+    """Before the monitor, one NaN sample made the adaptive run's n NaN and the command exit
+    2 as if the input were bad, its log discarded."""
+    import json
+
+    from unified_ic.cli import main
+
+    out = tmp_path / "run"
+    fault = 'sensor.faults=[{kind="nan", start=5, duration=0.5}]'
+    assert main(["run", "table_press", "--controller", "adaptive", "--set", fault, "--json",
+                 "--quiet", "--out", str(out)]) == 0  # fmt: skip
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["stable"] and summary["sensor_fallback_time_s"] > 0.5
+    log = np.load(out / "log.npz")
+    assert np.isfinite(log["tau"]).all() and np.isfinite(log["n"]).all()
+    assert set(np.unique(log["fault"])) == {0, 1, 2}
