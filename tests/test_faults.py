@@ -111,6 +111,7 @@ def test_admittance_in_contact_survives_a_sensor_fault_by_its_impedance_fallback
     assert (result.log["mode"][fell_back] == 0).all()  # impedance while it falls back
 
 
+@pytest.mark.slow
 def test_an_adaptive_run_with_a_nan_sensor_finishes_and_keeps_its_log(tmp_path, capsys):
     """Before the monitor, one NaN sample made the adaptive run's n NaN and the command exit
     2 as if the input were bad, its log discarded."""
@@ -127,3 +128,38 @@ def test_an_adaptive_run_with_a_nan_sensor_finishes_and_keeps_its_log(tmp_path, 
     log = np.load(out / "log.npz")
     assert np.isfinite(log["tau"]).all() and np.isfinite(log["n"]).all()
     assert set(np.unique(log["fault"])) == {0, 1, 2}
+
+
+def test_a_run_that_fails_inside_is_reported_as_such_with_its_log_kept(
+    tmp_path, capsys, monkeypatch, quick_press
+):
+    """An error inside the loop (a law given a state it cannot handle) is not the user's bad
+    input: the run stops there, its log and summary are written, the verdict is "failed",
+    and the command says so in one line with exit status 1."""
+    import json
+
+    from unified_ic.cli import main
+    from unified_ic.controllers.arm import ArmController
+    from unified_ic.exceptions import InvalidParameterError
+
+    original = ArmController.sample
+
+    def failing(self, t, *args):
+        if t >= 1.0:
+            raise InvalidParameterError("n", float("nan"), "0 <= n <= 1")
+        return original(self, t, *args)
+
+    monkeypatch.setattr(ArmController, "sample", failing)
+    out = tmp_path / "run"
+    assert main(["run", quick_press, "--json", "--quiet", "--out", str(out)]) == 1
+    captured = capsys.readouterr()
+    summary = json.loads(captured.out)
+    assert summary["failure"].startswith("at t = 1 s: n = nan is not allowed")
+    assert summary["diverged"] is False and summary["stable"] is False
+    (line,) = captured.err.splitlines()
+    assert "the run failed inside at t = 1 s" in line and str(out) in line
+    log = np.load(out / "log.npz")
+    assert len(log["t"]) == 1000 and (out / "summary.json").is_file()
+    from unified_ic.scenarios.metrics import verdict
+
+    assert verdict(summary) == "failed"

@@ -227,6 +227,11 @@ def _run(args: argparse.Namespace) -> int:
     finally:
         if viewer is not None:
             viewer.close()
+    if summary.get("failure"):  # not the user's input: the run broke inside; its log is kept
+        sys.stderr.write(
+            f"{args.prog}: the run failed inside {summary['failure']} (its log is in {out})\n"
+        )
+        return 1
     return 0
 
 

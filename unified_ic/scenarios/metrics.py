@@ -92,14 +92,19 @@ def ringing(
 
 
 #: Every verdict :func:`verdict` gives.
-VERDICTS = ("diverged", "other contact", "no contact", "stable", "settling", "oscillating")
+VERDICTS = (
+    "failed", "diverged", "other contact", "no contact", "stable", "settling", "oscillating",
+)  # fmt: skip
 
 
 def verdict(summary: dict[str, object]) -> str:
-    """``"diverged"``, ``"other contact"`` (a robot link other than the probe carries load
+    """``"failed"`` (the run stopped on an error inside it, see ``failure``), ``"diverged"``,
+    ``"other contact"`` (a robot link other than the probe carries load
     in the contact window), ``"no contact"``, ``"stable"``, ``"settling"`` (still ringing at
     the end of the contact window, but dying out faster than :data:`SETTLING_RATE_PER_S`) or
     ``"oscillating"`` (chattering, or ringing that holds or grows) for a summary."""
+    if summary.get("failure"):
+        return "failed"
     if summary["diverged"]:
         return "diverged"
     if summary.get("other_contact_in_window", False):
@@ -122,6 +127,7 @@ def summarize(
     diverged: bool,
     wall_time: float,
     other_contacts: Sequence[str] = (),
+    failure: str | None = None,
 ) -> dict[str, object]:
     """The run's metrics; non-finite values (empty windows) become ``None``.
 
@@ -174,6 +180,8 @@ def summarize(
       by the impedance fallback (a sensor bad for longer than ``controller.fallback.
       hold_time``, until good for ``recovery_time``); ``first_sensor_fault_s`` when the
       first of either happened (see :mod:`unified_ic.controllers.faults`);
+    - ``failure``: why the run stopped on an error inside it (a controller given a state it
+      cannot handle), else ``None``; such a run is not ``stable`` and its log is kept;
     - ``realtime_factor``: simulated time / wall-clock time of the loop.
     """
     t = log["t"]
@@ -226,10 +234,11 @@ def summarize(
         "controller": spec.controller.kind,
         "n": spec.controller.n if kind.fixed_duty_cycle else None,
         "delta_s": spec.controller.delta if kind.switches else None,
-        "stable": bool(complete and not oscillating and not other_in_window),
+        "stable": bool(complete and not oscillating and not other_in_window and not failure),
         "in_contact": bool(in_contact),
         "diverged": bool(diverged),
         "diverged_at_s": simulated if diverged else None,
+        "failure": failure,
         "free_steady_state_error_m": _finite(free_error),
         "contact_force_mean_N": _finite(force_mean),
         "contact_force_std_N": _finite(force_std),

@@ -11,6 +11,7 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
+from unified_ic.exceptions import UnifiedICError
 from unified_ic.kernels import BACKEND as KERNELS_BACKEND
 from unified_ic.kernels import pose_difference
 from unified_ic.scenarios.build import ScenarioSetup, build_scenario
@@ -127,11 +128,17 @@ def run_scenario(
     rotations = np.zeros((steps, 3, 3))
     other_links: set[str] = set()  # links other than the probe that carried load
 
+    failures: list[str] = []  # a failure inside the run (not the user's input): its message
+
     def one_sample(k: int, t: float) -> np.ndarray | Stop:
         q, v = world.read_state()
         reference = motion(t)
         measurement = world.read_sensor()
-        sample = controller.sample(t, q, v, reference, measurement)
+        try:
+            sample = controller.sample(t, q, v, reference, measurement)
+        except (UnifiedICError, ArithmeticError) as problem:  # e.g. a law given a bad state
+            failures.append(f"at t = {t:.4g} s: {' '.join(str(problem).split())}")
+            return Stop(logged=False)
         torque, dynamics = sample.torque, sample.dynamics
         assert dynamics.rotation is not None
         target = reference.position[:, 3]
@@ -166,7 +173,8 @@ def run_scenario(
         start = time.perf_counter()
         count, stopped_at = closed_loop(steps, spec.dt, one_sample, world.step, progress=bar.update)
         wall = time.perf_counter() - start
-    diverged = stopped_at is not None
+    failure = failures[0] if failures else None
+    diverged = stopped_at is not None and failure is None
     log["f_contact"] = log["wrench_measured"][:, :3].copy()
     if estimator is None:
         log["k_estimate"][:] = np.nan
@@ -175,8 +183,9 @@ def run_scenario(
     log["orientation_error"] = _orientation_errors(rotations[:count], setup.motion.rotation)
     result = ScenarioResult(spec, log, diverged=diverged, wall_time=wall)
     result.summary = summarize(
-        spec, log, diverged=diverged, wall_time=wall, other_contacts=sorted(other_links)
-    )
+        spec, log, diverged=diverged, wall_time=wall, other_contacts=sorted(other_links),
+        failure=failure,
+    )  # fmt: skip
     result.summary["kernels_backend"] = KERNELS_BACKEND  # which backend ran (see kernels)
     return result
 

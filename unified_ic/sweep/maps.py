@@ -25,6 +25,7 @@ _STYLES = {
     "settling": ("o", "yellowgreen", "settling (ringing dies out)"),
     "oscillating": ("s", "tab:orange", "oscillating"),
     "diverged": ("X", "tab:red", "diverged (stopped)"),
+    "failed": ("P", "k", "failed inside (see its failure)"),
     "no contact": ("^", "tab:gray", "no contact"),
     "other contact": ("v", "tab:purple", "another link on the table"),
     "": ("*", "k", "failed (see its error)"),
