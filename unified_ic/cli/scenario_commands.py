@@ -97,6 +97,8 @@ def summary_line(summary: dict[str, Any]) -> str:
             return "n/a"
         return f"{value * scale:.3g}{unit}"
 
+    stop = summary.get("stopped_by")
+    stopped = f"; safety stop at {summary['stopped_at_s']:.4g} s: {stop}" if stop else ""
     others = summary.get("other_contacts") or []
     touching = (
         f"; other links on the table: {', '.join(others)} (up to "
@@ -110,7 +112,7 @@ def summary_line(summary: dict[str, Any]) -> str:
         f"{number('contact_decay_rate_per_s', 1, '/s')}), max "
         f"{number('max_contact_force_N', 1, ' N')}, torque jump at switches "
         f"{number('max_torque_jump_at_switch_Nm', 1, ' N m')}, "
-        f"{number('realtime_factor', 1, 'x')} real time{touching}"
+        f"{number('realtime_factor', 1, 'x')} real time{touching}{stopped}"
     )
 
 

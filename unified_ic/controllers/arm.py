@@ -202,6 +202,7 @@ class ArmController:
                 "fallback", fallback, "a fallback law with a monitor, and none without"
             )
         self.monitor, self.fallback = monitor, fallback
+        self._stopping = False
         if controller.dimension != 6:
             raise DimensionError("controller", (controller.dimension,), "(6,): a pose task")
         sizes = {
@@ -221,8 +222,27 @@ class ArmController:
         self._posture = np.zeros((3, model.nv))
         if nullspace is not None:
             self._posture[:] = (nullspace.posture, nullspace.stiffness, nullspace.damping)
-        self._limits = np.full((2, model.nv), np.inf) if limits is None else limits.packed(self.dt)
+        self._run_limits = (
+            np.full((2, model.nv), np.inf) if limits is None else limits.packed(self.dt)
+        )
+        # a safe stop limits the torque rate to the robot's, whatever the run's limits
+        rate = TorqueLimits(
+            model.settings.torque_limit if limits is None else limits.torque,
+            model.settings.torque_rate_limit,
+        )
+        self._stop_limits = rate.packed(self.dt)
         self.reset()
+
+    def safe_stop(self) -> None:
+        """From the next sample on, run the fallback impedance law (it needs no force sensor)
+        with the robot's torque-rate limit, until :meth:`reset`: give it the reference to
+        hold (the pose where the arm is, for a safety stop)."""
+        if self.fallback is None:
+            raise InvalidParameterError("fallback", None, "a fallback law for a safe stop")
+        if not self._stopping:
+            self.fallback.reset()
+        self._stopping = True
+        self._limits = self._stop_limits
 
     def reset(self) -> None:
         """Restart the interaction controller and forget the last torque."""
@@ -231,6 +251,8 @@ class ArmController:
             self.monitor.reset()
             self.fallback.reset()
         self._in_fallback = False
+        self._stopping = False
+        self._limits = self._run_limits
         self._previous: FloatArray | None = None
         self.last_dynamics: TaskSpaceDynamics | None = None
         self.last_task_force: FloatArray = np.zeros(6)
@@ -274,7 +296,12 @@ class ArmController:
         q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
         state, dynamics = self.task_state(q, v)
         law, fault = self.controller, 0
-        if self.monitor is not None and self.fallback is not None:
+        if self._stopping and self.fallback is not None:
+            if self.monitor is not None:
+                measurement = self.monitor.check(t, measurement)
+                fault = int(self.monitor.state)
+            law = self.fallback
+        elif self.monitor is not None and self.fallback is not None:
             measurement = self.monitor.check(t, measurement)  # a good sample, or the last one
             fault = int(self.monitor.state)
             if fault == FaultState.FALLBACK:

@@ -95,6 +95,17 @@ _BASE_SCHEMA: dict[str, Any] = {
             "recovery_time": ("nonneg", 0.05, (0.0, 100.0)),
         },
     },
+    # safety stops (each off when not given): a trip brings the arm to a safe stop (an
+    # impedance hold where it is, the torque rate limited) held for stop_duration [s], and
+    # the run ends there
+    "safety": {
+        "max_contact_force": ("nonneg_or_none", None, (0.0, 1e6)),  # measured |f| [N]
+        "joint_velocity_scale": ("nonneg_or_none", None, (0.0, 10.0)),  # x velocity limits
+        "torque_rate_scale": ("nonneg_or_none", None, (0.0, 1e3)),  # x torque-rate limits
+        # [[x, y, z]_min, [x, y, z]_max] of the probe centre, offsets from its start [m]
+        "workspace": ("box_or_none", None, PLACE_M),
+        "stop_duration": ("nonneg", 0.5, (0.0, 10.0)),
+    },
     "motion": {
         "frame": ("str", "start"),
         "waypoints": ("waypoints", None),

@@ -93,7 +93,8 @@ def ringing(
 
 #: Every verdict :func:`verdict` gives.
 VERDICTS = (
-    "failed", "diverged", "other contact", "no contact", "stable", "settling", "oscillating",
+    "failed", "diverged", "stopped", "other contact", "no contact", "stable", "settling",
+    "oscillating",
 )  # fmt: skip
 
 
@@ -107,6 +108,8 @@ def verdict(summary: dict[str, object]) -> str:
         return "failed"
     if summary["diverged"]:
         return "diverged"
+    if summary.get("stopped_by"):
+        return "stopped"
     if summary.get("other_contact_in_window", False):
         return "other contact"
     if summary["stable"]:
@@ -128,6 +131,7 @@ def summarize(
     wall_time: float,
     other_contacts: Sequence[str] = (),
     failure: str | None = None,
+    safety_stop: tuple[str, float] | None = None,
 ) -> dict[str, object]:
     """The run's metrics; non-finite values (empty windows) become ``None``.
 
@@ -182,6 +186,9 @@ def summarize(
       first of either happened (see :mod:`unified_ic.controllers.faults`);
     - ``failure``: why the run stopped on an error inside it (a controller given a state it
       cannot handle), else ``None``; such a run is not ``stable`` and its log is kept;
+    - ``stopped_by``: the safety limit that stopped the run (one line), ``stopped_at_s``
+      when; the run then held a safe stop for ``safety.stop_duration`` and ended: its
+      verdict is ``stopped``, not ``stable``;
     - ``realtime_factor``: simulated time / wall-clock time of the loop.
     """
     t = log["t"]
@@ -234,11 +241,19 @@ def summarize(
         "controller": spec.controller.kind,
         "n": spec.controller.n if kind.fixed_duty_cycle else None,
         "delta_s": spec.controller.delta if kind.switches else None,
-        "stable": bool(complete and not oscillating and not other_in_window and not failure),
+        "stable": bool(
+            complete
+            and not oscillating
+            and not other_in_window
+            and not failure
+            and safety_stop is None
+        ),
         "in_contact": bool(in_contact),
         "diverged": bool(diverged),
         "diverged_at_s": simulated if diverged else None,
         "failure": failure,
+        "stopped_by": None if safety_stop is None else safety_stop[0],
+        "stopped_at_s": None if safety_stop is None else safety_stop[1],
         "free_steady_state_error_m": _finite(free_error),
         "contact_force_mean_N": _finite(force_mean),
         "contact_force_std_N": _finite(force_std),

@@ -6,6 +6,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from threadpoolctl import threadpool_limits
@@ -16,8 +17,11 @@ from unified_ic.kernels import BACKEND as KERNELS_BACKEND
 from unified_ic.kernels import pose_difference
 from unified_ic.scenarios.build import ScenarioSetup, build_scenario
 from unified_ic.scenarios.metrics import CONTACT_FORCE_MIN_N, summarize
+from unified_ic.scenarios.safety import SafetyStops
 from unified_ic.scenarios.spec import ScenarioSpec
 from unified_ic.simulation import Stop, closed_loop
+from unified_ic.spaces import pose_array
+from unified_ic.task import TaskReference
 
 __all__ = ["DIVERGENCE_ERROR_M", "ScenarioResult", "run_scenario", "summary_keys", "warm_up"]
 
@@ -129,10 +133,16 @@ def run_scenario(
     other_links: set[str] = set()  # links other than the probe that carried load
 
     failures: list[str] = []  # a failure inside the run (not the user's input): its message
+    start = setup.model.frame_pose(setup.model.home).translation  # the probe's start
+    safety = SafetyStops(spec.safety, setup.model.settings, start, spec.dt)
+    checks = safety if safety.active else None
+    tripped: list[Any] = []  # [time, reason, the reference held] once a safety stop trips
+    previous: list[float] | None = None
 
     def one_sample(k: int, t: float) -> np.ndarray | Stop:
+        nonlocal previous
         q, v = world.read_state()
-        reference = motion(t)
+        reference = motion(t) if not tripped else tripped[2]
         measurement = world.read_sensor()
         try:
             sample = controller.sample(t, q, v, reference, measurement)
@@ -158,6 +168,19 @@ def run_scenario(
             k_log[k] = estimator.estimate(t)
         if observer is not None:
             observer(q, target, measurement.wrench[:3], int(sample.mode))
+        if checks is not None and not tripped:
+            raw = sample.raw_torque.tolist()
+            reason = checks.check(
+                v.tolist(), measurement.wrench[:3].tolist(), raw, previous,
+                dynamics.position.tolist(),
+            )  # fmt: skip
+            previous = raw
+            if reason is not None:  # hold here, with the torque rate limited
+                held = pose_array(np.asarray(dynamics.rotation), dynamics.position)
+                tripped[:] = [t, reason, TaskReference(held, np.zeros(6), np.zeros(6))]
+                controller.safe_stop()
+        if tripped and t >= tripped[0] + spec.safety.stop_duration - 1e-9:
+            return Stop(logged=True)  # the safe stop held: the run ends here
         # on lists: a fraction of the cost of numpy on arrays this small
         error = math.dist(dynamics.position.tolist(), target.tolist())
         speeds = zip(v.tolist(), velocity_limit, strict=True)
@@ -174,7 +197,7 @@ def run_scenario(
         count, stopped_at = closed_loop(steps, spec.dt, one_sample, world.step, progress=bar.update)
         wall = time.perf_counter() - start
     failure = failures[0] if failures else None
-    diverged = stopped_at is not None and failure is None
+    diverged = stopped_at is not None and failure is None and not tripped
     log["f_contact"] = log["wrench_measured"][:, :3].copy()
     if estimator is None:
         log["k_estimate"][:] = np.nan
@@ -184,7 +207,7 @@ def run_scenario(
     result = ScenarioResult(spec, log, diverged=diverged, wall_time=wall)
     result.summary = summarize(
         spec, log, diverged=diverged, wall_time=wall, other_contacts=sorted(other_links),
-        failure=failure,
+        failure=failure, safety_stop=(tripped[1], tripped[0]) if tripped else None,
     )  # fmt: skip
     result.summary["kernels_backend"] = KERNELS_BACKEND  # which backend ran (see kernels)
     return result

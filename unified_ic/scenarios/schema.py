@@ -50,7 +50,7 @@ FRICTION_COEFFICIENT = (0.0, 10.0)
 VALUE_TYPES = (
     "str", "bool", "seed", "float", "positive", "nonneg", "fraction", "nonneg_or_none",
     "float_or_none", "vec2", "vec6_nonneg", "inertia", "window", "patches", "waypoints",
-    "faults",
+    "faults", "box_or_none",
 )  # fmt: skip
 
 
@@ -152,6 +152,17 @@ def _typed(kind: str, where: str, value: Any) -> Any:
         if any(v <= 0.0 for v in vector):
             raise InvalidParameterError(where, value, '"model" or 6 numbers > 0')
         return vector
+    if kind == "box_or_none":
+        if value is None:
+            return None
+        if not isinstance(value, list | tuple) or len(value) != 2:
+            raise InvalidParameterError(
+                where, value, "[[x_min, y_min, z_min], [x_max, y_max, z_max]]"
+            )
+        low, high = _vector(where, value[0], 3), _vector(where, value[1], 3)
+        if any(a >= b for a, b in zip(low, high, strict=True)):
+            raise InvalidParameterError(where, value, "minimum corner below the maximum one")
+        return low + high  # six numbers: the corners one after the other
     if kind == "window":
         pair = _vector(where, value, 2)
         if not 0.0 <= pair[0] < pair[1]:

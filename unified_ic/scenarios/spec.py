@@ -29,6 +29,7 @@ __all__ = [
     "ControllerSpec",
     "MetricsSpec",
     "PatchSpec",
+    "SafetySpec",
     "ScenarioSpec",
     "apply_overrides",
     "parse_scenario",
@@ -68,6 +69,17 @@ class ControllerSpec:
     fallback_recovery_time: float
     #: each registered kind's own table ``[controller.<kind>]`` (for the kinds that have one)
     settings: Mapping[str, Mapping[str, Any]]
+
+
+@dataclass(frozen=True)
+class SafetySpec:
+    """The safety stops of a scenario (``None``: that check is off)."""
+
+    max_contact_force: float | None
+    joint_velocity_scale: float | None
+    torque_rate_scale: float | None
+    workspace: tuple[float, ...] | None  # min corner then max corner, offsets from the start
+    stop_duration: float
 
 
 @dataclass(frozen=True)
@@ -115,6 +127,7 @@ class ScenarioSpec:
     waypoints: tuple[tuple[float, tuple[float, float, float]], ...]
     metrics: MetricsSpec
     source: str
+    safety: SafetySpec = SafetySpec(None, None, None, None, 0.5)
 
 
 def read_scenario_table(path: Path) -> dict[str, Any]:
@@ -248,5 +261,6 @@ def parse_scenario(table: Mapping[str, Any], source: str = "") -> ScenarioSpec:
         motion_frame=motion["frame"],
         waypoints=motion["waypoints"],
         metrics=MetricsSpec(metrics["free_window"], metrics["contact_window"]),
+        safety=SafetySpec(**v["safety"]),
         source=source,
     )

@@ -26,6 +26,7 @@ _STYLES = {
     "oscillating": ("s", "tab:orange", "oscillating"),
     "diverged": ("X", "tab:red", "diverged (stopped)"),
     "failed": ("P", "k", "failed inside (see its failure)"),
+    "stopped": ("D", "tab:brown", "safety stop"),
     "no contact": ("^", "tab:gray", "no contact"),
     "other contact": ("v", "tab:purple", "another link on the table"),
     "": ("*", "k", "failed (see its error)"),
