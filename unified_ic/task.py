@@ -10,7 +10,7 @@ from typing import NamedTuple
 
 from unified_ic.validation import FloatArray
 
-__all__ = ["TaskReference", "TaskState", "WrenchMeasurement"]
+__all__ = ["FAULT_KINDS", "TaskReference", "TaskState", "WrenchMeasurement"]
 
 
 class TaskState(NamedTuple):
@@ -43,6 +43,11 @@ class TaskReference(NamedTuple):
     position: FloatArray
     velocity: FloatArray
     acceleration: FloatArray
+
+
+#: The kinds of fault a wrench sensor can have (:class:`~unified_ic.plants.sensors.SensorFault`,
+#: a scenario's ``[[sensor.faults]]``).
+FAULT_KINDS = ("nan", "dropout", "spike", "bias_step", "delay_spike")
 
 
 class WrenchMeasurement(NamedTuple):

@@ -9,13 +9,10 @@ import numpy as np
 import numpy.typing as npt
 
 from unified_ic.exceptions import InvalidParameterError
-from unified_ic.task import WrenchMeasurement
+from unified_ic.task import FAULT_KINDS, WrenchMeasurement
 from unified_ic.validation import FloatArray, as_vector, check_nonnegative, check_positive
 
 __all__ = ["FAULT_KINDS", "SensorFault", "WrenchSensor"]
-
-#: The kinds of :class:`SensorFault`.
-FAULT_KINDS = ("nan", "dropout", "spike", "bias_step", "delay_spike")
 
 
 @dataclass(frozen=True)

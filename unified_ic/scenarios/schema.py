@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from unified_ic.exceptions import InvalidParameterError, UnknownNameError
+from unified_ic.task import FAULT_KINDS
 
 __all__ = [
     "DAMPING_N_S_PER_M",
@@ -202,20 +203,32 @@ def section(data: Any, schema: dict[str, Any], where: str) -> dict[str, Any]:
     return values
 
 
-def _patches(value: Any, where: str) -> tuple[PatchSpec, ...]:
+def _tables(
+    value: Any, where: str, keys: tuple[str, ...], required: tuple[str, ...]
+) -> list[tuple[str, dict[str, Any]]]:
+    """The items of a list of tables, each named ``where[i]``, with only ``keys`` and all of
+    ``required``."""
     if not isinstance(value, list):
         raise InvalidParameterError(where, value, "a list of tables")
-    patches = []
+    items = []
     for index, item in enumerate(value):
         name = f"{where}[{index}]"
         if not isinstance(item, dict):
             raise InvalidParameterError(name, item, "a table")
         for key in item:
-            if key not in _PATCH_KEYS:
-                raise UnknownNameError(f"key of {name}", key, _PATCH_KEYS)
-        for key in ("name", "center", "size", "stiffness"):
+            if key not in keys:
+                raise UnknownNameError(f"key of {name}", key, keys)
+        for key in required:
             if key not in item:
                 raise InvalidParameterError(f"{name}.{key}", "(missing)", "a value")
+        items.append((name, item))
+    return items
+
+
+def _patches(value: Any, where: str) -> tuple[PatchSpec, ...]:
+    patches = []
+    required = ("name", "center", "size", "stiffness")
+    for name, item in _tables(value, where, _PATCH_KEYS, required):
         patches.append(
             PatchSpec(
                 name=_check("str", f"{name}.name", item["name"]),
@@ -246,27 +259,15 @@ class FaultSpec:
     magnitude: float
 
 
-_FAULT_KINDS = ("nan", "dropout", "spike", "bias_step", "delay_spike")
 _FAULT_KEYS = ("kind", "start", "duration", "magnitude")
 
 
 def _faults(value: Any, where: str) -> tuple[FaultSpec, ...]:
-    if not isinstance(value, list):
-        raise InvalidParameterError(where, value, "a list of tables [[sensor.faults]]")
     faults = []
-    for index, item in enumerate(value):
-        name = f"{where}[{index}]"
-        if not isinstance(item, dict):
-            raise InvalidParameterError(name, item, "a table")
-        for key in item:
-            if key not in _FAULT_KEYS:
-                raise UnknownNameError(f"key of {name}", key, _FAULT_KEYS)
-        for key in ("kind", "start", "duration"):
-            if key not in item:
-                raise InvalidParameterError(f"{name}.{key}", "(missing)", "a value")
+    for name, item in _tables(value, where, _FAULT_KEYS, ("kind", "start", "duration")):
         kind = _check("str", f"{name}.kind", item["kind"])
-        if kind not in _FAULT_KINDS:
-            raise UnknownNameError(f"{name}.kind", kind, _FAULT_KINDS)
+        if kind not in FAULT_KINDS:
+            raise UnknownNameError(f"{name}.kind", kind, FAULT_KINDS)
         magnitude = item.get("magnitude", 0.0)
         bounds = (0.0, 1.0) if kind == "delay_spike" else (-1e6, 1e6)  # [s] or [N]
         faults.append(
