@@ -2,9 +2,9 @@
 
 For the hybrid (n = 0.5) and for admittance on a 3e3 N/m table (where it is stable), a fault
 of each kind starts at 5 s, in steady contact, and lasts 0.3 s (a 2 ms NaN too, and a 5 N
-bias step for 1 s); the table gives the verdict, the time run by the impedance fallback,
-the samples held over, the largest torque step of the run and its mean contact force, next
-to the run without a fault. Run:
+bias step for 1 s); the table gives the verdict, the bad samples seen, those held over
+before the fallback, the time run by the impedance fallback, the largest torque step of the
+run and its mean contact force, next to the run without a fault. Run:
 
     python benchmarks/measure_faults.py [--json]
 """
@@ -44,7 +44,8 @@ def measure() -> list[dict[str, object]]:
             s, tau = result.summary, result.log["tau_raw"]
             rows.append({
                 "controller": controller, "fault": name, "verdict": verdict(s),
-                "fallback_s": s["sensor_fallback_time_s"], "held": s["sensor_held_samples"],
+                "fallback_s": s["sensor_fallback_time_s"], "bad": s["sensor_bad_samples"],
+                "held": s["sensor_held_samples"],
                 "max_torque_step_Nm": float(np.abs(np.diff(tau, axis=0)).max()),
                 "torque_finite": bool(np.isfinite(result.log["tau"]).all()),
                 "contact_force_mean_N": s["contact_force_mean_N"],
@@ -60,13 +61,14 @@ def main() -> None:
     if args.json:
         print(json.dumps(rows, indent=2))
         return
-    print("| controller | fault | verdict | fallback [s] | held samples | max torque step [N m] |"
-          " contact force [N] |")  # fmt: skip
-    print("|---|---|---|---|---|---|---|")
+    print("| controller | fault | verdict | bad samples | held | fallback [s] |"
+          " max torque step [N m] | contact force [N] |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(
-            f"| {r['controller']} | {r['fault']} | {r['verdict']} | {r['fallback_s']:.3f} |"
-            f" {r['held']} | {r['max_torque_step_Nm']:.3g} | {r['contact_force_mean_N']:.3g} |"
+            f"| {r['controller']} | {r['fault']} | {r['verdict']} | {r['bad']} | {r['held']} |"
+            f" {r['fallback_s']:.3f} | {r['max_torque_step_Nm']:.3g} |"
+            f" {r['contact_force_mean_N']:.3g} |"
         )
 
 

@@ -106,6 +106,8 @@ def test_admittance_in_contact_survives_a_sensor_fault_by_its_impedance_fallback
     assert np.isfinite(result.log["tau"]).all()
     assert summary["stable"] and not summary["diverged"]
     assert summary["sensor_fallback_time_s"] == pytest.approx(fallback, abs=2 * DT)
+    duration = float(fault.split("duration=")[1].rstrip("}"))
+    assert summary["sensor_bad_samples"] == pytest.approx(duration / DT, abs=1)
     assert summary["first_sensor_fault_s"] == pytest.approx(5.0)
     fell_back = result.log["fault"] == FaultState.FALLBACK
     assert (result.log["mode"][fell_back] == 0).all()  # impedance while it falls back
@@ -163,3 +165,28 @@ def test_a_run_that_fails_inside_is_reported_as_such_with_its_log_kept(
     from unified_ic.scenarios.metrics import verdict
 
     assert verdict(summary) == "failed"
+
+
+def test_a_dropout_from_the_start_of_a_delayed_sensor_is_caught():
+    """A delayed sensor's first stamps are negative (its data from before the start): they
+    are stamps all the same, so a dropout at t = 0 is stale from its second sample on."""
+    sensor = WrenchSensor(DT, 6, delay=0.003, faults=(SensorFault("dropout", 0.0, 0.02),))
+    monitor = SensorMonitor(SensorChecks(), DT)
+    states = []
+    for k in range(40):
+        monitor.check(k * DT, sensor.measure(np.full(6, float(k))))
+        states.append(monitor.state)
+    assert states[0] == FaultState.OK and states[1] == FaultState.HOLD
+    assert FaultState.FALLBACK in states and monitor.bad_samples == 19
+
+
+def test_a_second_sweep_into_the_same_folder_is_refused(tmp_path, capsys, quick_press):
+    from unified_ic.cli import main
+    from unified_ic.outputs import exclusive_output
+
+    out = tmp_path / "sweep"
+    with exclusive_output(out):  # another sweep writing it now
+        status = main(["sweep", quick_press, "--grid", "controller.n=0.5", "--jobs", "1",
+                       "--out", str(out), "--quiet"])  # fmt: skip
+    assert status == 2 and not out.exists()
+    assert "another command is writing this output now" in capsys.readouterr().err

@@ -17,6 +17,7 @@ import contextlib
 import errno
 import fcntl
 import glob
+import hashlib
 import json
 import math
 import os
@@ -34,6 +35,7 @@ __all__ = [
     "OutputBusyError",
     "atomic_directory",
     "atomic_file",
+    "exclusive_output",
     "finite_json",
     "json_text",
     "output_problem",
@@ -105,7 +107,8 @@ class OutputBusyError(BlockingIOError):
 def _exclusive(home: Path, target: Path) -> Iterator[None]:
     """Hold the advisory lock of ``target`` (a lock file beside its staging area in ``home``)
     while the body runs; removed after. The system releases it if the process dies."""
-    path = home / f".{target.name}.lock"
+    digest = hashlib.sha1(str(target).encode(), usedforsecurity=False).hexdigest()[:8]
+    path = home / f".{target.name}.{digest}.lock"  # one per target, wherever it is
     handle = os.open(path, os.O_WRONLY | os.O_CREAT, 0o666)
     try:
         try:
@@ -134,6 +137,14 @@ def _remove_stale(home: Path, prefix: str, suffix: str) -> None:
         else:
             with contextlib.suppress(OSError):
                 stale.unlink()
+
+
+def exclusive_output(target: Path) -> contextlib.AbstractContextManager[None]:
+    """The lock :func:`atomic_directory` and :func:`atomic_file` hold, for an output written
+    in place over a longer time (a sweep's folder): while held, a second command for the
+    same ``target`` is refused (:class:`OutputBusyError`)."""
+    target = _normalized(target)
+    return _exclusive(_nearest_existing_folder(target.parent), target)
 
 
 def _create_file(path: Path) -> None:

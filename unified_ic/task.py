@@ -57,10 +57,11 @@ class WrenchMeasurement(NamedTuple):
         wrench: The measured external force (as the sensor reports it: delayed, noisy).
         rate: Its time derivative [N/s] if the sensor provides one; ``None`` lets the
             controller estimate it by a backward difference over one sample.
-        stamp: The sample index of the data (-1: not told); a fresh sample's stamp is larger
-            than the last one's (a sensor whose data stops coming repeats its last stamp).
+        stamp: The sample index of the data (negative before the first sample of a delayed
+            sensor; ``None``: not told); a fresh sample's stamp is larger than the last one's
+            (a sensor whose data stops coming repeats its last stamp).
     """
 
     wrench: FloatArray
     rate: FloatArray | None = None
-    stamp: int = -1
+    stamp: int | None = None

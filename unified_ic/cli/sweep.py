@@ -4,6 +4,7 @@ cluster, into a folder that a stopped sweep can be resumed from."""
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 import textwrap
 import threading
@@ -62,17 +63,28 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace, engine: Any) -> int:
-    from tqdm import tqdm
-
-    from unified_ic.outputs import output_problem
-    from unified_ic.sweep.engines import cluster_outcomes, connect
-    from unified_ic.sweep.results import RESULTS_FILE, SWEEP_FILE, SweepFolder
+    from unified_ic.outputs import OutputBusyError, exclusive_output, output_problem
 
     plan = _plan(args)
     folder = Path(args.out)
     problem = output_problem(folder, directory=True)
     if problem is not None:
         fail(args.prog, f"argument --out: {args.out} is not allowed: {problem}")
+    with contextlib.ExitStack() as stack:
+        try:
+            stack.enter_context(exclusive_output(folder))
+        except OutputBusyError as error:
+            fail(args.prog, f"argument --out: {args.out} is not allowed: {error.strerror}")
+        return _run_locked(args, engine, plan, folder)
+
+
+def _run_locked(args: argparse.Namespace, engine: Any, plan: Any, folder: Path) -> int:
+    """The sweep into ``folder``, which this command alone writes (its lock is held)."""
+    from tqdm import tqdm
+
+    from unified_ic.sweep.engines import cluster_outcomes, connect
+    from unified_ic.sweep.results import RESULTS_FILE, SWEEP_FILE, SweepFolder
+
     done = SweepFolder.check(folder, plan, resume=args.resume)
     client = connect(args.scheduler) if args.scheduler else None  # before the folder is made
     try:
@@ -107,7 +119,7 @@ def _run(args: argparse.Namespace, engine: Any) -> int:
     map_path = _write_map(plan, rows, folder, prediction)
     if map_path is not None:
         written.append(map_path.name)
-    verdicts = Counter(row["verdict"] or "failed" for row in rows)
+    verdicts = Counter(row["verdict"] or "error" for row in rows)  # an error: the point did not run
     failed = [row for row in rows if row["error"]]
     result = {
         "out": str(folder), "points": total, "ran": len(missing), "wall_time_s": wall,

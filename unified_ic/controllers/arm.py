@@ -167,6 +167,11 @@ class TorqueLimits:
         return packed_limits
 
 
+def _no_force(measurement: WrenchMeasurement) -> WrenchMeasurement:
+    """A zero wrench: what the fallback law gets (with M_d = Lambda it reads none anyway)."""
+    return WrenchMeasurement(np.zeros_like(measurement.wrench), None, measurement.stamp)
+
+
 class ArmController:
     """A task-space interaction controller driving an arm through joint torques.
 
@@ -185,6 +190,8 @@ class ArmController:
         last_task_force: :math:`F` of the last step [N, N m].
         last_raw_torque: The torque before saturation [N m].
         saturated: Whether the last torque was clipped.
+        checked_wrench: The wrench of the last sample as the monitor passed it (the sample, or
+            the last good one) [N, N m].
     """
 
     def __init__(
@@ -258,6 +265,7 @@ class ArmController:
         self.last_task_force: FloatArray = np.zeros(6)
         self.last_raw_torque: FloatArray = np.zeros(self.model.nv)
         self.saturated = False
+        self.checked_wrench: FloatArray = np.zeros(6)
 
     def task_state(self, q: FloatArray, v: FloatArray) -> tuple[TaskState, TaskSpaceDynamics]:
         """The task state (pose ``[R | p]``, twist, Lambda and its inverse) and the model
@@ -296,19 +304,20 @@ class ArmController:
         q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
         state, dynamics = self.task_state(q, v)
         law, fault = self.controller, 0
-        if self._stopping and self.fallback is not None:
-            if self.monitor is not None:
-                measurement = self.monitor.check(t, measurement)
-                fault = int(self.monitor.state)
-            law = self.fallback
-        elif self.monitor is not None and self.fallback is not None:
-            measurement = self.monitor.check(t, measurement)  # a good sample, or the last one
+        if self.monitor is not None:  # a good sample, or the last good one
+            measurement = self.monitor.check(t, measurement)
             fault = int(self.monitor.state)
+        self.checked_wrench = measurement.wrench
+        if self._stopping and self.fallback is not None:
+            law = self.fallback
+            measurement = _no_force(measurement)
+        elif self.monitor is not None and self.fallback is not None:
             if fault == FaultState.FALLBACK:
                 if not self._in_fallback:
                     self.fallback.reset()
                     self._in_fallback = True
                 law = self.fallback
+                measurement = _no_force(measurement)  # the sensor is not trusted
             elif self._in_fallback:  # back: the scheduled law restarts from this state
                 self.controller.reset()
                 self._in_fallback = False

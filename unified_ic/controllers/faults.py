@@ -76,7 +76,7 @@ class SensorMonitor:
         self.fallback_samples = 0  #: samples spent in the fallback
         self.first_bad: float | None = None  #: time of the first bad sample [s]
         self._last_good: WrenchMeasurement | None = None
-        self._last_stamp = -1
+        self._last_stamp: int | None = None
         self._bad_run = 0
         self._good_run = 0
 
@@ -86,7 +86,8 @@ class SensorMonitor:
         values = measurement.wrench.tolist()
         if not math.isfinite(sum(values)):  # a nan or inf anywhere makes the sum non-finite
             return False
-        if 0 <= measurement.stamp <= self._last_stamp:
+        stamp, last = measurement.stamp, self._last_stamp
+        if stamp is not None and last is not None and stamp <= last:
             return False
         return max(map(abs, values[:3])) <= self._force_range and (
             len(values) <= 3 or max(map(abs, values[3:])) <= self._torque_range

@@ -11,10 +11,12 @@ same derived file, so their models agree by construction.
 
 from __future__ import annotations
 
+import atexit
 import hashlib
 import importlib.metadata
 import logging
 import os
+import shutil
 import tempfile
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -200,13 +202,19 @@ def derived_urdf(settings: RobotSettings) -> Path:
     try:
         return _write_atomically(target, text)
     except OSError as error:  # the cache cannot be written: this process's own folder
-        fallback = Path(tempfile.mkdtemp(prefix="unified_ic-urdf-")) / name
-        logging.getLogger("unified_ic").warning(
-            "warning: cannot write the cache folder %s (%s; set UNIFIED_IC_CACHE to a "
-            "writable folder): the derived URDF goes to %s", target.parent,
-            error.strerror or error, fallback.parent,
-        )  # fmt: skip
-        return _write_atomically(fallback, text)
+        if not _FALLBACK:
+            _FALLBACK.append(Path(tempfile.mkdtemp(prefix="unified_ic-urdf-")))
+            atexit.register(shutil.rmtree, _FALLBACK[0], ignore_errors=True)
+            logging.getLogger("unified_ic").warning(
+                "warning: cannot write the cache folder %s (%s; set UNIFIED_IC_CACHE to a "
+                "writable folder): derived URDFs go to %s for this process", target.parent,
+                error.strerror or error, _FALLBACK[0],
+            )  # fmt: skip
+        fallback = _FALLBACK[0] / name
+        return fallback if fallback.is_file() else _write_atomically(fallback, text)
+
+
+_FALLBACK: list[Path] = []  # this process's folder for derived URDFs, if the cache fails
 
 
 def _write_atomically(target: Path, text: str) -> Path:

@@ -132,6 +132,7 @@ def summarize(
     other_contacts: Sequence[str] = (),
     failure: str | None = None,
     safety_stop: tuple[str, float] | None = None,
+    bad_samples: int = 0,
 ) -> dict[str, object]:
     """The run's metrics; non-finite values (empty windows) become ``None``.
 
@@ -179,8 +180,9 @@ def summarize(
       normal force on them, and
       ``other_contact_in_window`` whether they carried at least ``CONTACT_FORCE_MIN_N`` in
       the contact window: such a run is not ``stable`` (its verdict is ``other contact``);
-    - ``sensor_held_samples``: the samples whose wrench was bad (not finite, not fresh, out
-      of range) and replaced by the last good one; ``sensor_fallback_time_s`` the time run
+    - ``sensor_bad_samples``: the wrench samples the monitor found bad (not finite, not
+      fresh, out of range), in the fallback too; ``sensor_held_samples`` those of them
+      replaced by the last good one before the fallback; ``sensor_fallback_time_s`` the time run
       by the impedance fallback (a sensor bad for longer than ``controller.fallback.
       hold_time``, until good for ``recovery_time``); ``first_sensor_fault_s`` when the
       first of either happened (see :mod:`unified_ic.controllers.faults`);
@@ -285,6 +287,7 @@ def summarize(
         else None,
         "saturated_fraction": float(np.mean(log["saturated"])) if len(t) else None,
         "mean_duty_cycle": float(np.nanmean(log["n"])) if len(t) else None,
+        "sensor_bad_samples": int(bad_samples),
         "sensor_held_samples": int(np.count_nonzero(fault == 1)),
         "sensor_fallback_time_s": float(np.count_nonzero(fault == 2) * spec.dt),
         "first_sensor_fault_s": float(t[np.argmax(fault > 0)]) if np.any(fault > 0) else None,

@@ -146,8 +146,9 @@ def run_scenario(
         measurement = world.read_sensor()
         try:
             sample = controller.sample(t, q, v, reference, measurement)
-        except (UnifiedICError, ArithmeticError) as problem:  # e.g. a law given a bad state
-            failures.append(f"at t = {t:.4g} s: {' '.join(str(problem).split())}")
+        except Exception as problem:  # e.g. a law or the model given a state it cannot take
+            kind = "" if isinstance(problem, UnifiedICError) else f"{type(problem).__name__}: "
+            failures.append(f"at t = {t:.4g} s: {kind}{' '.join(str(problem).split())}")
             return Stop(logged=False)
         torque, dynamics = sample.torque, sample.dynamics
         assert dynamics.rotation is not None
@@ -171,7 +172,7 @@ def run_scenario(
         if checks is not None and not tripped:
             raw = sample.raw_torque.tolist()
             reason = checks.check(
-                v.tolist(), measurement.wrench[:3].tolist(), raw, previous,
+                v.tolist(), controller.checked_wrench[:3].tolist(), raw, previous,
                 dynamics.position.tolist(),
             )  # fmt: skip
             previous = raw
@@ -208,6 +209,7 @@ def run_scenario(
     result.summary = summarize(
         spec, log, diverged=diverged, wall_time=wall, other_contacts=sorted(other_links),
         failure=failure, safety_stop=(tripped[1], tripped[0]) if tripped else None,
+        bad_samples=0 if controller.monitor is None else controller.monitor.bad_samples,
     )  # fmt: skip
     result.summary["kernels_backend"] = KERNELS_BACKEND  # which backend ran (see kernels)
     return result

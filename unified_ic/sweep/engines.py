@@ -37,12 +37,12 @@ _TRACKER_FILTER = "ignore:resource_tracker:UserWarning"
 
 
 def _leave_stops_to_the_command() -> None:
-    """A local worker ignores Ctrl-C and SIGTERM sent to the whole process group (a
-    terminal's Ctrl-C): the command stops and kills its workers itself, cleanly. Its warnings
-    of the package's logger (a robot's links without inertia) are the command's own, which
-    it gives once: the workers keep them to themselves."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    """A local worker ignores Ctrl-C, SIGTERM and SIGHUP sent to the whole process group (a
+    terminal's Ctrl-C, a hang-up): the command stops and kills its workers itself, cleanly.
+    Its warnings of the package's logger (a robot's links without inertia) are the
+    command's own, which it gives once: the workers keep them to themselves."""
+    for stop in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(stop, signal.SIG_IGN)
     logging.getLogger("unified_ic").setLevel(logging.ERROR)
 
 

@@ -29,7 +29,7 @@ _STYLES = {
     "stopped": ("D", "tab:brown", "safety stop"),
     "no contact": ("^", "tab:gray", "no contact"),
     "other contact": ("v", "tab:purple", "another link on the table"),
-    "": ("*", "k", "failed (see its error)"),
+    "": ("*", "k", "did not run (see its error)"),
 }
 #: The most switching periods [samples] or duty cycles the predicted border is drawn over.
 _PREDICTED_STEPS = 41
