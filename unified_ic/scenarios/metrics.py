@@ -106,7 +106,7 @@ def verdict(summary: dict[str, object]) -> str:
     ``"oscillating"`` (chattering, or ringing that holds or grows) for a summary."""
     if summary.get("failure"):
         return "failed"
-    if summary["diverged"]:
+    if summary["diverged"]:  # also while a safe stop held the arm
         return "diverged"
     if summary.get("stopped_by"):
         return "stopped"

@@ -137,6 +137,7 @@ def run_scenario(
     safety = SafetyStops(spec.safety, setup.model.settings, start, spec.dt)
     checks = safety if safety.active else None
     tripped: list[Any] = []  # [time, reason, the reference held] once a safety stop trips
+    ended: list[float] = []  # the time the safe stop ended the run (not a divergence in it)
     previous: list[float] | None = None
 
     def one_sample(k: int, t: float) -> np.ndarray | Stop:
@@ -181,6 +182,7 @@ def run_scenario(
                 tripped[:] = [t, reason, TaskReference(held, np.zeros(6), np.zeros(6))]
                 controller.safe_stop()
         if tripped and t >= tripped[0] + spec.safety.stop_duration - 1e-9:
+            ended.append(t)
             return Stop(logged=True)  # the safe stop held: the run ends here
         # on lists: a fraction of the cost of numpy on arrays this small
         error = math.dist(dynamics.position.tolist(), target.tolist())
@@ -198,7 +200,7 @@ def run_scenario(
         count, stopped_at = closed_loop(steps, spec.dt, one_sample, world.step, progress=bar.update)
         wall = time.perf_counter() - start
     failure = failures[0] if failures else None
-    diverged = stopped_at is not None and failure is None and not tripped
+    diverged = stopped_at is not None and failure is None and not ended
     log["f_contact"] = log["wrench_measured"][:, :3].copy()
     if estimator is None:
         log["k_estimate"][:] = np.nan
