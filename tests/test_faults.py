@@ -56,6 +56,11 @@ def test_a_fault_kind_and_a_delay_spike_are_checked():
         SensorFault("gremlin", 0.0, 1.0)
     with pytest.raises(InvalidParameterError, match="delay_spike magnitude"):
         WrenchSensor(DT, 6, faults=(SensorFault("delay_spike", 0.0, 1.0, 0.0005),))
+    with pytest.raises(InvalidParameterError, match=r"sensor\.faults\[0\]\.magnitude = 0\.0005"):
+        load_scenario(
+            "table_press",
+            ['sensor.faults=[{kind="delay_spike", start=1, duration=1, magnitude=0.0005}]'],
+        )
     with pytest.raises(UnknownNameError, match=r"sensor\.faults\[0\]\.kind"):
         load_scenario("table_press", ['sensor.faults=[{kind="gremlin", start=1, duration=1}]'])
 

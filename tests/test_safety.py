@@ -60,7 +60,6 @@ def test_a_divergence_during_the_safe_stop_is_reported_as_one(monkeypatch):
     """The stop holds the arm; if it diverges all the same (here: a held reference 0.5 m
     away), the run is reported as diverged, not as stopped."""
     import unified_ic.scenarios.runner as runner
-    from unified_ic.task import TaskReference
 
     original = runner.TaskReference
 
@@ -73,4 +72,3 @@ def test_a_divergence_during_the_safe_stop_is_reported_as_one(monkeypatch):
     result = run_scenario(load_scenario("table_press", ["safety.max_contact_force=8"]))
     assert result.summary["stopped_by"] is not None
     assert result.summary["diverged"] is True and verdict(result.summary) == "diverged"
-    assert TaskReference is original

@@ -148,7 +148,9 @@ def _wrench_axes(force: float, torque: float | None) -> tuple[float, ...]:
     return (force,) * 3 + ((force if torque is None else torque),) * 3
 
 
-def _check_timing(duration: float, dt: float, delay: float, controller: dict[str, Any]) -> None:
+def _check_timing(
+    duration: float, dt: float, delay: float, controller: dict[str, Any], faults: Any = ()
+) -> None:
     """``world.dt`` and ``duration`` in range; the delay and the switching period whole
     numbers of samples of ``world.dt`` (named in the message: it may be the one to change)."""
     low, high = DT_RANGE
@@ -163,6 +165,11 @@ def _check_timing(duration: float, dt: float, delay: float, controller: dict[str
     periods = [("sensor.delay", delay)] if delay > 0.0 else []
     if controller_kind(controller["kind"]).switches:
         periods.append(("controller.delta", controller["delta"]))
+    periods += [
+        (f"sensor.faults[{index}].magnitude", fault.magnitude)
+        for index, fault in enumerate(faults)
+        if fault.kind == "delay_spike"  # an extra delay: whole samples too
+    ]
     for key, value in periods:
         count = round(value / dt)
         if count < 1 or abs(count * dt - value) > 1e-9 * max(value, dt):
@@ -189,7 +196,7 @@ def parse_scenario(table: Mapping[str, Any], source: str = "") -> ScenarioSpec:
         if kind.check is not None and kind.name in settings:
             kind.check(settings[kind.name])
     duration, dt = v["duration"], world["dt"]
-    _check_timing(duration, dt, sensor["delay"], controller)
+    _check_timing(duration, dt, sensor["delay"], controller, sensor["faults"])
     for key in ("free_window", "contact_window"):
         if metrics[key][1] > duration + 1e-12:
             raise InvalidParameterError(
