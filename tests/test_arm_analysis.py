@@ -95,6 +95,25 @@ def test_the_simulated_contact_decays_below_the_predicted_border_and_grows_above
         assert (state == "oscillating") == (factor > 1), state
 
 
+@pytest.mark.parametrize(("n", "stiffness"), [(1.0, 7e4), (0.9, 3e5)])
+def test_the_handover_is_in_the_arm_s_prediction(admittance, n, stiffness):
+    """The hybrid's handover at the switch back changes where it is stable, and the analysis
+    says so: at these stiffnesses the paper's law (no handover) is predicted unstable and the
+    default 15 ms handover stable, and the held contacts simulated without joint friction
+    oscillate and settle as predicted."""
+    spec = load_scenario("table_press", ["controller.kind=hybrid", f"controller.n={n}", *QUIET])
+    assert spec.controller.handover_time == 0.015  # the default
+    for handover, stable in ((0.0, False), (0.015, True)):
+        case = dataclasses.replace(
+            spec, controller=dataclasses.replace(spec.controller, handover_time=handover)
+        )
+        model = arm_contact_model(case, posture=admittance.posture)
+        assert (model.spectral_radius(stiffness) < 1.0) == stable, handover
+        held = held_contact(case, approach=4.0, hold=6.0)
+        _, state = simulated_contact(dataclasses.replace(held, table_stiffness=stiffness))
+        assert state == ("stable" if stable else "oscillating"), (handover, state)
+
+
 def test_border_with_a_scenario_reports_json(capsys):
     args = ["border", "--scenario", "table_press", "--controller", "hybrid", "--n", "0.9"]
     assert main([*args, "--set", "robot.friction_scale=0", "--ke-min", "1e4", "--json"]) == 0

@@ -72,8 +72,28 @@ def test_torque_is_continuous_at_switches_against_a_naive_reset():
     assert np.median(jumps["position"]) > 3.0
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("controller", [["controller.n=0.9"], ["controller.kind=adaptive"]])
+def test_the_default_handover_keeps_every_torque_step_within_a_franka_s_rate(controller):
+    """table_press as shipped (friction, noise, delay): with the paper's switch back the
+    torque jumps by 4.8 (adaptive) and 8.9 N m (n = 0.9) at its largest; with the default
+    15 ms handover no step of the whole run (before saturation) exceeds 1 N m, the Panda's
+    1000 N m/s at 1 kHz, and the contact is still stable."""
+    summaries = {
+        handover: run_scenario(
+            load_scenario("table_press", [*controller, f"controller.handover_time={handover}"])
+        ).summary
+        for handover in (0.0, 0.015)
+    }
+    assert summaries[0.0]["max_torque_jump_back_Nm"] > 4.0
+    handed = summaries[0.015]
+    assert handed["max_torque_step_Nm"] <= 1.0 and handed["stable"] is True
+    assert handed["saturated_fraction"] == 0.0  # the rate limit never had to act
+
+
 def test_saturation_holds_the_torque_and_its_rate():
-    spec = load_scenario("table_press", ["controller.n=0.9"])
+    # the paper's switch back (no handover) jumps by several N m: the rate limit acts
+    spec = load_scenario("table_press", ["controller.n=0.9", "controller.handover_time=0"])
     log = run_scenario(spec).log
     limits = np.array([87.0, 87, 87, 87, 12, 12, 12])
     assert np.all(np.abs(log["tau"]) <= limits + 1e-9)

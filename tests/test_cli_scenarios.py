@@ -166,9 +166,9 @@ def test_compare_tabulates_the_controllers(tmp_path, capsys):
     # --delta is the hybrid's; the impedance run has no switching period
     assert [run["delta_s"] for run in data["runs"]] == [None, 0.01]
     free = {run["label"]: run["free_steady_state_error_m"] for run in data["runs"]}
-    # at delta = 10 ms: 2.5 mm against 3.9 mm (1.35 mm at the scenario's 20 ms, where the
-    # admittance has longer to converge after each reset)
-    assert free["hybrid n = 0.9"] < 0.7 * free["impedance"]
+    # at delta = 10 ms: 3.3 mm against 3.9 mm; the default 15 ms handover takes 8 of the 9
+    # admittance samples of a period here (2.5 mm without it, 2.5 mm at the scenario's 20 ms)
+    assert free["hybrid n = 0.9"] < 0.9 * free["impedance"]
     assert sorted(p.name for p in out.iterdir()) == [
         "comparison.json", "comparison.md", "comparison.png",
     ]  # fmt: skip

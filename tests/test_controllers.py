@@ -17,6 +17,7 @@ from unified_ic.controllers import (
     ImpedanceController,
     KnownStiffness,
     StiffnessAdaptiveDutyCycle,
+    TimeVaryingDutyCycle,
 )
 from unified_ic.exceptions import InvalidParameterError, UnknownNameError
 from unified_ic.gains import PositionLoopGains, TargetImpedance
@@ -176,6 +177,70 @@ def test_switch_jump_in_commanded_force_is_small_against_sample_to_sample_change
     # of a 1000 rad/s inner loop sampled at 1 ms); the naive reset jumps by most of the force
     assert continuous[0] < 0.02 * continuous[2]
     assert naive[0] > 0.3 * naive[2] and naive[0] > 100.0 * naive[1]
+
+
+def _steps_at_switches_back(log, before, after):
+    """At each switch back (the first impedance sample after an admittance sample, after the
+    reference's step has passed): the force step into it, and the largest step into the
+    samples of a handover of ``before`` and ``after`` samples around it and the sample after
+    it."""
+    steps = np.abs(np.diff(log.force[:, 0]))
+    backs = np.flatnonzero((log.mode[1:] == IMPEDANCE) & (log.mode[:-1] == ADMITTANCE)) + 1
+    backs = backs[(backs > 100) & (backs + after < len(steps))]
+    around = [steps[b - before - 1 : b + after].max() for b in backs]
+    return steps[backs - 1], np.array(around)
+
+
+def test_a_handover_spreads_the_switch_back_over_its_samples():
+    """Section IV-A's plant with friction and the sensor's delay, in contact with 300 N/m:
+    the paper's switch back jumps from the admittance force to the impedance force (by 3 N
+    at most switches here, 13 N at the largest); a 10 ms handover (5 samples on each side at
+    n = 0.5) takes it in 11 steps. The stiff position loop (k_p = 1e6 N/m) pushes back
+    against the blend before the switch, so the steps are not equal: the largest around a
+    switch back is at most half of the paper's jump there (under a third at most of them),
+    the step at the switch a tenth."""
+    params = NOMINAL
+    steps = {}
+    for handover in (0.0, 0.01):
+        controller = make_hybrid(params, params.dt, 0.02, 0.5, handover_time=handover)
+        plant = MassSpringPlant(
+            params.m, 300.0, viscous_friction=1.0, coulomb_friction=3.0,
+            sensor=WrenchSensor(params.dt, delay=params.delay),
+        )  # fmt: skip
+        log = simulate(plant, controller, StepReference(0, 1), 1.0, model_inertia=[[params.m_hat]])
+        half = controller.handover_samples // 2
+        assert half == round(handover / params.dt / 2)
+        steps[handover] = _steps_at_switches_back(log, half, half)
+    (paper, _), (at_switch, around) = steps[0.0], steps[0.01]
+    assert paper.max() > 10.0 and np.median(paper) > 2.5  # the paper's S_ia jumps by newtons
+    assert at_switch.max() < 0.15 * paper.max() and np.median(at_switch / paper) < 0.05
+    assert np.all(around < 0.5 * paper) and np.median(around / paper) < 0.3
+
+
+def test_with_a_handover_the_next_n_is_read_before_the_handover_starts():
+    """The handover's part after a switch back is planned with the next period's n: it is
+    read from the schedule min(N_h, N - 1) samples before that period (at the first sample
+    without a handover), so a jump of n between periods does not cut the handover short."""
+
+    class Recording(TimeVaryingDutyCycle):
+        def __init__(self, function):
+            super().__init__(function)
+            self.times = []
+
+        def duty_cycle(self, t):
+            self.times.append(round(t * 1000))
+            return super().duty_cycle(t)
+
+    for handover, lead in ((0.0, 0), (0.006, 6), (0.03, 19)):
+        schedule = Recording(lambda t: 0.5 if t < 0.05 else 1.0)
+        controller = make_hybrid(NOMINAL, 1e-3, 0.02, schedule, handover_time=handover)
+        plant = MassSpringPlant(
+            1.0, 300.0, coulomb_friction=3.0, sensor=WrenchSensor(1e-3, delay=2e-3)
+        )
+        log = simulate(plant, controller, StepReference(0, 1), 0.1, model_inertia=[[0.8]])
+        assert schedule.times == [0] + [20 * k - lead for k in range(1, 6)]
+        expected = [0.5 if 20 * k - lead < 50 else 1.0 for k in (1, 2, 3, 4)]
+        np.testing.assert_array_equal(log.duty_cycle[[20, 40, 60, 80]], expected)
 
 
 def test_impedance_in_contact_settles_to_the_force_its_stiffness_predicts():

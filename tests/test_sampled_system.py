@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -9,6 +11,12 @@ from unified_ic.analysis import LinearHybridSystem, SampledHybridSystem, sampled
 from unified_ic.casestudy.parameters import NOMINAL
 from unified_ic.casestudy.stability import case_study_system, sampled_case_study_system
 from unified_ic.controllers import AdmittanceController, HybridController, ImpedanceController
+from unified_ic.controllers.hybrid import (
+    handover_samples,
+    handover_split,
+    handover_weight,
+    impedance_samples,
+)
 from unified_ic.gains import PositionLoopGains, TargetImpedance
 from unified_ic.plants import MassSpringPlant, WrenchSensor
 from unified_ic.references import ConstantReference
@@ -16,7 +24,7 @@ from unified_ic.simulation import simulate
 
 
 def _simulated_period_map(controller_for, ke, mass, model_mass, dt, delta, delay_samples):
-    """xi after one period for basis initial states, with the sensor history at rest
+    """xi after ``delta`` [s] for basis initial states, with the sensor history at rest
     (the sensor starts with its first value, and the rate estimate starts at 0)."""
     d = 1
     columns = []
@@ -62,6 +70,71 @@ def test_sampled_monodromy_is_the_implementations_period_map(md, delay_samples, 
     start[1, 1] = 1.0
     predicted = monodromy @ start
     np.testing.assert_allclose(predicted, simulated, rtol=1e-9, atol=1e-9 * np.abs(simulated).max())
+
+
+@pytest.mark.parametrize(
+    ("md", "delay_samples", "n", "delta", "handover"),
+    [
+        (1.0, 0, 0.5, 0.02, 0.006),  # 3 samples before the switch back, 3 after
+        (0.5, 2, 0.5, 0.02, 0.015),  # 8 and 7
+        (1.0, 2, 0.9, 0.02, 0.01),  # 9 and 1: the 2-sample impedance phase keeps one alone
+        (0.5, 0, 0.2, 0.02, 0.01),  # 3 and 5: the 4-sample admittance phase has 3 after
+        (1.0, 2, 1.0, 0.01, 0.004),  # n = 1: 4 before the reset, none after
+    ],
+)
+def test_sampled_monodromy_is_the_implementations_period_map_with_a_handover(
+    md, delay_samples, n, delta, handover
+):
+    """With a handover the monodromy starts where the handover ends, ``after`` samples into
+    the period (from there the state is xi, the filter dropped): a controller started at a
+    period's start (no handover under way) runs ``after`` impedance samples, then that map."""
+    dt, ke, mass = 1e-3, 3000.0, 1.0
+    target = TargetImpedance(md, 2 * 0.7 * np.sqrt(100.0 * md), 100.0)
+    gains = PositionLoopGains(1e5, 2 * 0.7 * np.sqrt(1e5))
+
+    def controller():
+        return HybridController(
+            ImpedanceController(target, dt), AdmittanceController(target, gains, dt), delta, n,
+            handover_time=handover,
+        )  # fmt: skip
+
+    hybrid = controller()
+    period = hybrid.samples_per_period
+    impedance = impedance_samples(n, period)
+    before, after = handover_split(hybrid.handover_samples, impedance, period - impedance)
+    assert before + after == min(hybrid.handover_samples, before + after)
+    assert (before, after) != (0, 0)
+    system = SampledHybridSystem(
+        LinearHybridSystem.create(plant_inertia=mass, target=target, position_gains=gains,
+                                  environment_stiffness=ke),
+        dt, delay_samples, handover_samples=hybrid.handover_samples,
+    )  # fmt: skip
+    simulated, _ = _simulated_period_map(
+        controller, ke, mass, mass, dt, delta + after * dt, delay_samples
+    )
+    start = np.zeros((system.state_size, 2))
+    start[0, 0] = 1.0
+    start[2:, 0] = -ke
+    start[1, 1] = 1.0
+    lead = np.linalg.matrix_power(system.impedance_step, after)
+    predicted = system.monodromy(n, delta) @ lead @ start
+    np.testing.assert_allclose(predicted, simulated, rtol=1e-9, atol=1e-9 * np.abs(simulated).max())
+    # the handover is part of the map: without it the prediction is another one
+    paper = dataclasses.replace(system, handover_samples=0).monodromy(n, delta) @ lead @ start
+    motion = slice(0, 2)  # (e, de): the wrench history's entries are larger
+    assert np.abs(paper - simulated)[motion].max() > 1e-3 * np.abs(simulated)[motion].max()
+
+
+def test_a_handover_splits_around_the_switch_back_within_the_phases():
+    assert handover_split(15, 10, 10) == (8, 7)  # centred
+    assert handover_split(15, 2, 18) == (14, 1)  # one impedance sample alone before the reset
+    assert handover_split(15, 0, 20) == (15, 0)  # n = 1: all before the reset
+    assert handover_split(4, 16, 4) == (2, 2)
+    assert handover_split(15, 16, 4) == (3, 7)  # after the admittance phase's reset sample
+    assert handover_split(15, 20, 0) == (0, 0)  # no admittance, no switch back
+    assert handover_split(0, 10, 10) == (0, 0)
+    assert [handover_weight(j, 3) for j in (1, 2, 3)] == [0.25, 0.5, 0.75]
+    assert handover_samples(0.015, 1e-3) == 15 and handover_samples(0.0, 1e-3) == 0
 
 
 def test_sampled_radius_converges_to_the_continuous_one():

@@ -15,7 +15,15 @@ ideal plant (the spring environment, no friction, no noise):
   :class:`~unified_ic.controllers.AdmittanceFilter`, :math:`F_k` from eq. (4);
 - the period: the first :math:`N_i = \lfloor (1-n) N + 1/2 \rfloor` of :math:`N = \delta/\Delta t`
   samples are impedance samples; at sample :math:`N_i` the filter is reset by the
-  controllers' own law (11) from the sample's state, then :math:`N - N_i` admittance samples.
+  controllers' own law (11) from the sample's state, then :math:`N - N_i` admittance samples;
+- with a handover of :math:`N_h` samples (``handover_samples``), the samples around each
+  switch back that the controller gives to it
+  (:func:`~unified_ic.controllers.hybrid.handover_split`) blend the laws with the
+  controller's weights (:func:`~unified_ic.controllers.hybrid.handover_weight`): before the
+  switch :math:`(1-\alpha_j) F_a + \alpha_j F_i` with the filter running; at the switch the
+  filter is dropped and that sample's admittance force :math:`h` held; after it
+  :math:`\alpha_j F_i + (1-\alpha_j) h` (the state carries :math:`h` until the handover
+  ends).
 
 The one-period map :math:`\Phi_s` acts on :math:`\xi = (z, h)`; the sampled closed loop is
 exponentially stable iff :math:`\rho(\Phi_s) < 1`. As :math:`\Delta t \to 0` (no delay)
@@ -36,7 +44,7 @@ from unified_ic.analysis.hybrid_system import LinearHybridSystem
 from unified_ic.analysis.sampled_plants import SampledPlant, SpringPlant
 from unified_ic.analysis.stability_map import StabilityMap, admittance_limit
 from unified_ic.controllers.admittance_filter import discrete_filter
-from unified_ic.controllers.hybrid import impedance_samples
+from unified_ic.controllers.hybrid import handover_split, handover_weight, impedance_samples
 from unified_ic.controllers.laws import (
     error_acceleration,
     impedance_force,
@@ -67,17 +75,23 @@ class SampledHybridSystem:
         delay_samples: Delay of the force measurement [samples].
         plant: One sample of the plant (:mod:`unified_ic.analysis.sampled_plants`); default
             the continuous system's mass on its spring, integrated exactly.
+        handover_samples: :math:`N_h`, the samples of the handover from the admittance to
+            the impedance force at each switch back (the hybrid controller's
+            ``handover_samples``; 0: the paper's law).
     """
 
     continuous: LinearHybridSystem
     dt: float
     delay_samples: int = 0
     plant: SampledPlant | None = None
+    handover_samples: int = 0
 
     def __post_init__(self) -> None:
         check_positive("dt", self.dt)
-        if int(self.delay_samples) != self.delay_samples or self.delay_samples < 0:
-            raise InvalidParameterError("delay_samples", self.delay_samples, "an integer >= 0")
+        for name in ("delay_samples", "handover_samples"):
+            value = getattr(self, name)
+            if int(value) != value or value < 0:
+                raise InvalidParameterError(name, value, "an integer >= 0")
         if self.plant is not None and self.plant.dimension != self.continuous.dimension:
             raise InvalidParameterError(
                 "plant", f"dimension {self.plant.dimension}",
@@ -182,17 +196,69 @@ class SampledHybridSystem:
     @cached_property
     def admittance_step(self) -> FloatArray:
         """:math:`(\\xi, w)_{k+1} = A_{adm} (\\xi, w)_k` for an admittance sample."""
+        return self._admittance_step(0.0)
+
+    def handover(self, before: int, after: int) -> FloatArray:
+        """The map from :math:`(\\xi, w)` at the first sample of a handover of ``before``
+        samples before the switch back and ``after`` samples after it to :math:`\\xi` at
+        its end: admittance samples commanding :math:`(1-\\alpha_j) F_a + \\alpha_j F_i`,
+        then at the switch back the admittance force :math:`h = F_a` of that sample held and
+        the filter dropped, then impedance samples commanding
+        :math:`\\alpha_j F_i + (1-\\alpha_j) h`."""
+        key = (before, after)
+        if key not in self._handovers:
+            d, size, length = self.dimension, self.state_size, before + after
+            product = np.eye(size + 2 * d)
+            for j in range(1, before + 1):
+                product = self._admittance_step(handover_weight(j, length)) @ product
+            hold = np.zeros((size + d, size + 2 * d))
+            hold[:size, :size] = np.eye(size)
+            hold[size:] = self._position_loop_force()
+            product = hold @ product
+            for j in range(before + 1, length + 1):
+                product = self._held_step(handover_weight(j, length)) @ product
+            self._handovers[key] = product[:size]
+        return self._handovers[key]
+
+    @cached_property
+    def _handovers(self) -> dict[tuple[int, int], FloatArray]:
+        return {}
+
+    def _position_loop_force(self) -> FloatArray:
+        """The position loop (4) on :math:`(\\xi, w)`, (d, size + 2d), from the law itself."""
         d, size = self.dimension, self.state_size
         gains = self.continuous.position_gains
-        filter_transition, filter_input = self._filter
-        step = np.zeros((size + 2 * d, size + 2 * d))
-        # the position loop (4) on the state and the filter's (e_d, de_d), from the law itself
-        force = np.column_stack([
+        return np.column_stack([
             position_loop_force(
                 z[:d], z[d : 2 * d], z[size : size + d], gains.stiffness, gains.damping
             )
             for z in np.eye(size + 2 * d)
         ])  # fmt: skip
+
+    def _held_step(self, weight: float) -> FloatArray:
+        """An impedance sample of a handover on :math:`(\\xi, h)`: it commands
+        :math:`\\alpha F_i + (1 - \\alpha) h` with :math:`\\alpha` = ``weight``; ``h`` is
+        kept."""
+        d, size = self.dimension, self.state_size
+        force = np.zeros((d, size + d))
+        force[:, :size] = weight * self._basis_map(self._impedance_force, d)
+        force[:, size:] = (1.0 - weight) * np.eye(d)
+        step = np.zeros((size + d, size + d))
+        step[:size] = self._advance(force)
+        step[size:, size:] = np.eye(d)
+        return step
+
+    def _admittance_step(self, weight: float) -> FloatArray:
+        """An admittance sample commanding :math:`(1 - \\alpha) F_a + \\alpha F_i` with
+        :math:`\\alpha` = ``weight``."""
+        d, size = self.dimension, self.state_size
+        filter_transition, filter_input = self._filter
+        step = np.zeros((size + 2 * d, size + 2 * d))
+        force = self._position_loop_force()
+        if weight:  # blended with the impedance law (3) of the same sample
+            impedance = self._basis_map(self._impedance_force, d)
+            force = (1.0 - weight) * force
+            force[:, :size] += weight * impedance
         step[:size] = self._advance(force)
         measured = self._basis_map(lambda xi: self._measured(xi)[0], d)
         step[size:, :size] = filter_input @ measured
@@ -223,20 +289,35 @@ class SampledHybridSystem:
 
     # -- one period ------------------------------------------------------------------------
     def monodromy(self, n: float, delta: float) -> FloatArray:
-        """:math:`\\Phi_s`: the state :math:`\\xi` one period later."""
+        """:math:`\\Phi_s`: the state :math:`\\xi` one period later, from the period's start
+        (from the end of the handover, where the filter is dropped, with a handover: the same
+        nonzero eigenvalues, as the two are cyclic products of the same sample maps)."""
         n = check_fraction("n", n)
         period = samples_in("delta", delta, self.dt)
         impedance = impedance_samples(n, period)
-        admittance = period - impedance
-        result = np.linalg.matrix_power(self.impedance_step, impedance)
-        if admittance > 0:
-            drop = np.hstack(
-                [np.eye(self.state_size), np.zeros((self.state_size, 2 * self.dimension))]
-            )
-            result = (
-                drop @ np.linalg.matrix_power(self.admittance_step, admittance) @ self.reset
-            ) @ result
-        return result
+        return self._period_map(
+            impedance,
+            period - impedance,
+            lambda exponent: np.linalg.matrix_power(self.impedance_step, exponent),
+            lambda exponent: np.linalg.matrix_power(self.admittance_step, exponent),
+        )
+
+    def _period_map(
+        self,
+        impedance: int,
+        admittance: int,
+        impedance_power: Callable[[int], FloatArray],
+        admittance_power: Callable[[int], FloatArray],
+    ) -> FloatArray:
+        """The period map for phases of ``impedance`` and ``admittance`` samples, from the
+        powers of the per-sample matrices that the callables give."""
+        if admittance == 0:
+            return impedance_power(impedance)
+        before, after = handover_split(self.handover_samples, impedance, admittance)
+        phase = admittance_power(admittance - before) @ self.reset
+        ending = self.handover(before, after) if before + after else None
+        phase = phase[: self.state_size] if ending is None else ending @ phase
+        return phase @ impedance_power(impedance - after)
 
     def spectral_radius(self, n: float, delta: float) -> float:
         """:math:`\\rho(\\Phi_s)`; the sampled closed loop is stable iff it is < 1."""
@@ -274,15 +355,18 @@ def period_maps(
             powers[impedance, exponent] = np.linalg.matrix_power(step, exponent)
         return powers[impedance, exponent]
 
-    size, reset, matrices = system.state_size, system.reset, []
+    matrices = []
     for period in periods:
         for n in ns:
             impedance = impedance_samples(check_fraction("n", float(n)), period)
-            admittance = period - impedance
-            result = power(True, impedance)
-            if admittance > 0:
-                result = (power(False, admittance) @ reset)[:size] @ result
-            matrices.append(result)
+            matrices.append(
+                system._period_map(
+                    impedance,
+                    period - impedance,
+                    lambda exponent: power(True, exponent),
+                    lambda exponent: power(False, exponent),
+                )
+            )
     return matrices
 
 

@@ -40,6 +40,8 @@ class CaseStudyParameters:
         delay: Delay of the force measurement [s].
         noise_power: Noise power of the force measurement [N^2 s].
         damping_ratio: Ratio used for the derived dampings.
+        handover_time: The hybrid's handover at the switches back to impedance [s] (0: the
+            paper's law, a force jump; see :class:`~unified_ic.controllers.HybridController`).
     """
 
     m: float = 1.0
@@ -55,11 +57,12 @@ class CaseStudyParameters:
     delay: float = 2e-3
     noise_power: float = 1e-3
     damping_ratio: float = 0.7
+    handover_time: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("m", "m_hat", "k_p", "dt", "damping_ratio"):
             check_positive(name, getattr(self, name))
-        for name in ("c_v", "F_c", "K_d", "delay", "noise_power"):
+        for name in ("c_v", "F_c", "K_d", "delay", "noise_power", "handover_time"):
             check_nonnegative(name, getattr(self, name))
         if self.M_d is not None:
             check_positive("M_d", self.M_d)

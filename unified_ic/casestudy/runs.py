@@ -91,7 +91,9 @@ def build_controller(
             schedule_or_n = StiffnessAdaptiveDutyCycle(estimator, 2500.0)
     else:
         schedule_or_n = schedule
-    return HybridController(impedance, admittance, delta, schedule_or_n)
+    return HybridController(
+        impedance, admittance, delta, schedule_or_n, handover_time=params.handover_time
+    )
 
 
 def build_plant(

@@ -18,6 +18,7 @@ from unified_ic.analysis import (
     stability_map,
 )
 from unified_ic.casestudy.parameters import NOMINAL, CaseStudyParameters
+from unified_ic.controllers.hybrid import handover_samples
 from unified_ic.exceptions import InvalidParameterError, UnknownNameError
 from unified_ic.gains import PositionLoopGains, TargetImpedance
 from unified_ic.validation import check_positive, samples_in
@@ -81,12 +82,15 @@ def sampled_case_study_system(
 ) -> SampledHybridSystem:
     """The switched system as the controllers run it at sampling period ``dt`` [s]
     (default: the parameters'), with a force-measurement delay of ``delay`` [s] (default:
-    the parameters', zero in the nominal model)."""
+    the parameters', zero in the nominal model) and the parameters' handover."""
     p = NOMINAL.nominal() if params is None else params
     period = p.dt if dt is None else check_positive("dt", dt)
     lag = p.delay if delay is None else delay
     delay_samples = 0 if lag == 0.0 else samples_in("delay", lag, period)
-    return SampledHybridSystem(case_study_system(stiffness, p), period, delay_samples)
+    return SampledHybridSystem(
+        case_study_system(stiffness, p), period, delay_samples,
+        handover_samples=handover_samples(p.handover_time, period),
+    )  # fmt: skip
 
 
 def time_domain_decay(

@@ -100,6 +100,7 @@ RANGES: dict[str, Range] = {
     "dt": Range(1e-6, 0.1, "s"),
     "delay": Range(0.0, 1.0, "s"),
     "noise_power": Range(0.0, 1e6, "N^2 s"),
+    "handover_time": Range(0.0, 10.0, "s"),
     "n": Range(0.0, 1.0),
     "delta": Range(0.0, 100.0, "s", low_open=True),
     "duration": Range(0.0, 1e6, "s", low_open=True),
@@ -177,6 +178,11 @@ _PARAMETERS = {
     "dt": ("--dt", "controller sampling period", None),
     "delay": ("--delay", "force measurement delay T_d, a whole number of samples", None),
     "noise_power": ("--noise-power", "force noise power", None),
+    "handover_time": (
+        "--handover",
+        "the hybrid's handover to impedance at a switch back (0: a jump)",
+        None,
+    ),
 }
 
 #: Library parameter names -> the option a user typed (for error messages).

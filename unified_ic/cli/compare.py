@@ -32,6 +32,7 @@ _COLUMNS = (
     ("torque jump at reset [N m]", "max_torque_jump_at_switch_Nm", 1.0),
     ("torque step after reset [N m]", "max_torque_step_after_switch_Nm", 1.0),
     ("torque jump back [N m]", "max_torque_jump_back_Nm", 1.0),
+    ("largest torque step [N m]", "max_torque_step_Nm", 1.0),
     ("mean n", "mean_duty_cycle", 1.0),
 )
 

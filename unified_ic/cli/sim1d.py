@@ -27,7 +27,7 @@ from unified_ic.validation import format_number
 
 __all__ = ["register"]
 
-SIM_PARAMETERS = (*ANALYSIS_PARAMETERS, "c_v", "F_c", "delay", "noise_power")
+SIM_PARAMETERS = (*ANALYSIS_PARAMETERS, "c_v", "F_c", "delay", "noise_power", "handover_time")
 _SWITCHING = ("hybrid", "adaptive", "adaptive-estimated")
 _DEFAULT_N, _DEFAULT_DELTA, _DEFAULT_DURATION = 0.5, 0.02, 3.0
 

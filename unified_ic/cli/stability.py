@@ -42,8 +42,8 @@ _DEFAULT_DELTA = 0.02
 
 #: The parameters of the sampled analysis: the continuous one's, the plant's viscous
 #: friction and the sensor's delay (the linear part of sim1d's model).
-SAMPLED_PARAMETERS = (*ANALYSIS_PARAMETERS, "c_v", "delay")
-_NOT_CONTINUOUS = ("c_v", "delay")
+SAMPLED_PARAMETERS = (*ANALYSIS_PARAMETERS, "c_v", "delay", "handover_time")
+_NOT_CONTINUOUS = ("c_v", "delay", "handover_time")
 #: Delayed samples the sampled analysis accepts (its state grows by one error per sample).
 MAX_DELAY_SAMPLES = 200
 
@@ -74,7 +74,7 @@ def add_analysis_options(parser: argparse.ArgumentParser) -> None:
         parser,
         SAMPLED_PARAMETERS,
         title="model and gains (defaults: Section IV-A, as sim1d; with --analysis continuous "
-        "m_hat = m and --cv, --delay do not apply)",
+        "m_hat = m and --cv, --delay, --handover do not apply)",
     )
 
 
@@ -89,8 +89,8 @@ def analysis_parameters(args: argparse.Namespace) -> CaseStudyParameters:
                 fail(
                     args.prog,
                     f"argument {OPTION_NAMES[name]}: {format_number(value)} is not allowed with "
-                    "--analysis continuous: the paper's continuous analysis has no delay or "
-                    "friction (use --analysis sampled)",
+                    "--analysis continuous: the paper's continuous analysis has no delay, "
+                    "friction or handover (use --analysis sampled)",
                 )
         return case_parameters(args, ANALYSIS_PARAMETERS, nominal=True)
     params = case_parameters(args, SAMPLED_PARAMETERS, nominal=False)

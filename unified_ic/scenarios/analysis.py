@@ -41,6 +41,7 @@ from unified_ic.analysis import (
 from unified_ic.analysis import stability_borders as _stability_borders
 from unified_ic.analysis.sampled_plants import ImplicitContactPlant
 from unified_ic.analysis.sampled_system import sampled_stability_map
+from unified_ic.controllers.hybrid import handover_samples
 from unified_ic.exceptions import InvalidParameterError
 from unified_ic.gains import InertiaShapedGains, PositionLoopGains, TargetImpedance
 from unified_ic.plants.table import default_damping
@@ -109,7 +110,8 @@ class ArmContactModel:
             position_gains=self.position_gains,
             environment_stiffness=np.zeros((6, 6)),  # the plant carries the environment
         )
-        return SampledHybridSystem(laws, self.spec.dt, self.delay_samples, plant)
+        handover = handover_samples(self.spec.controller.handover_time, self.spec.dt)
+        return SampledHybridSystem(laws, self.spec.dt, self.delay_samples, plant, handover)
 
     @property
     def sticking(self) -> bool:

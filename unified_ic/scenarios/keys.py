@@ -69,6 +69,9 @@ _BASE_SCHEMA: dict[str, Any] = {
         "n": ("fraction", 0.5),
         "delta": ("positive", 0.02, (0.0, 100.0)),  # [s], as --delta
         "reset_map": ("str", "continuous"),
+        # the switch back to impedance: the force moves from the admittance law to the
+        # impedance law over this time [s], centred on the switch (0: the paper's S_ia, a jump)
+        "handover_time": ("nonneg", 0.015, (0.0, 10.0)),
         "impedance": {
             # [N/m, N m/rad]
             "stiffness": ("vec6_nonneg", (800.0, 800.0, 800.0, 30.0, 30.0, 30.0), (0.0, 1e7)),

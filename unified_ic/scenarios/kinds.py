@@ -174,8 +174,9 @@ def _hybrid(spec: ControllerSpec, parts: LawParts) -> tuple[Any, None]:
     from unified_ic.controllers import HybridController
 
     hybrid = HybridController(
-        parts.impedance, parts.admittance, spec.delta, spec.n, reset_map=spec.reset_map
-    )
+        parts.impedance, parts.admittance, spec.delta, spec.n, reset_map=spec.reset_map,
+        handover_time=spec.handover_time,
+    )  # fmt: skip
     return hybrid, None
 
 
@@ -195,8 +196,9 @@ def _adaptive(spec: ControllerSpec, parts: LawParts) -> tuple[Any, Any]:
         estimator, s["reference_stiffness"], n_min=s["n_min"], n_max=s["n_max"]
     )
     hybrid = HybridController(
-        parts.impedance, parts.admittance, spec.delta, schedule, reset_map=spec.reset_map
-    )
+        parts.impedance, parts.admittance, spec.delta, schedule, reset_map=spec.reset_map,
+        handover_time=spec.handover_time,
+    )  # fmt: skip
     return hybrid, estimator
 
 

@@ -156,7 +156,9 @@ def summarize(
       samples where the reset map acts after an impedance sample);
       ``max_torque_jump_back_Nm`` the same at the admittance -> impedance switches and at the
       resets of n = 1 periods (after an admittance sample), where the admittance force hands
-      over to the impedance law: the paper's :math:`S_{ia}` does not make those continuous;
+      over to the impedance law: the paper's :math:`S_{ia}` does not make those continuous
+      (``controller.handover_time`` does); ``max_torque_step_Nm`` is the largest step of the
+      run, wherever it is (an impact, a handover, a reset);
       ``max_torque_step_after_switch_Nm`` is the largest step one sample later
       (``tau(k+1) - tau(k)`` at the impedance -> admittance switches): the reset makes the
       torque continuous at the switch by construction, this shows how far its rate is;
@@ -274,6 +276,7 @@ def summarize(
         else None,
         "max_torque_step_after_switch_Nm": float(raw_steps[after].max()) if after.size else None,
         "max_torque_jump_back_Nm": float(raw_steps[backs - 1].max()) if backs.size else None,
+        "max_torque_step_Nm": float(raw_steps.max()) if raw_steps.size else None,
         "median_torque_jump_at_switch_Nm": float(np.median(raw_steps[switches - 1]))
         if switches.size
         else None,

@@ -56,6 +56,7 @@ class ControllerSpec:
     n: float
     delta: float
     reset_map: str
+    handover_time: float
     impedance_stiffness: tuple[float, ...]
     impedance_damping_ratio: float
     impedance_inertia: str | tuple[float, ...]
@@ -252,6 +253,7 @@ def parse_scenario(table: Mapping[str, Any], source: str = "") -> ScenarioSpec:
             n=controller["n"],
             delta=controller["delta"],
             reset_map=controller["reset_map"],
+            handover_time=controller["handover_time"],
             impedance_stiffness=impedance["stiffness"],
             impedance_damping_ratio=impedance["damping_ratio"],
             impedance_inertia=impedance["inertia"],
