@@ -24,8 +24,6 @@ import argparse
 import json
 from pathlib import Path
 
-import numpy as np
-
 ROOT = Path(__file__).resolve().parents[1]
 HANDOVERS = (0.0, 0.005, 0.01, 0.015, 0.02)  # [s]
 DEFAULT = 0.015
@@ -61,9 +59,9 @@ def table_press() -> list[dict[str, object]]:
         rows.append({"controller": name, "handover_ms": None, **_row(summary)})
     for name, overrides in HYBRIDS.items():
         for handover in HANDOVERS:
-            spec = load_scenario("table_press", [*overrides, f"controller.handover_time={handover}"])
-            rows.append({"controller": name, "handover_ms": 1e3 * handover,
-                         **_row(run_scenario(spec).summary)})  # fmt: skip
+            overrides_here = [*overrides, f"controller.handover_time={handover}"]
+            summary = run_scenario(load_scenario("table_press", overrides_here)).summary
+            rows.append({"controller": name, "handover_ms": 1e3 * handover, **_row(summary)})
     return rows
 
 
@@ -93,9 +91,10 @@ def borders() -> list[dict[str, object]]:
             ])  # fmt: skip
             model = arm_contact_model(spec, posture=posture)
             posture = model.posture
-            found = model.borders(1e3, 1e7)
-            rows.append({"n": n, "handover_ms": 1e3 * handover,
-                         "stable_intervals_N_per_m": [list(i) for i in found.stable_intervals]})  # fmt: skip
+            intervals = [list(i) for i in model.borders(1e3, 1e7).stable_intervals]
+            rows.append(
+                {"n": n, "handover_ms": 1e3 * handover, "stable_intervals_N_per_m": intervals}
+            )
     return rows
 
 
@@ -108,12 +107,10 @@ def figure(path: Path) -> None:
     from unified_ic.scenarios.library import load_scenario
     from unified_ic.scenarios.runner import run_scenario
 
-    logs = {
-        handover: run_scenario(load_scenario("table_press", [
-            "controller.n=0.9", f"controller.handover_time={handover}"
-        ])).log  # fmt: skip
-        for handover in (0.0, DEFAULT)
-    }
+    logs = {}
+    for handover in (0.0, DEFAULT):
+        overrides = ["controller.n=0.9", f"controller.handover_time={handover}"]
+        logs[handover] = run_scenario(load_scenario("table_press", overrides)).log
     windows = (("the impact", 3.43, 3.53), ("free motion", 2.30, 2.40))
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.4), constrained_layout=True)
     for axis, (title, start, end) in zip(axes, windows, strict=True):
@@ -152,9 +149,10 @@ def main() -> None:
           " jump back [N m] | largest step [N m] | saturated |")  # fmt: skip
     print("|---|---|---|---|---|---|---|")
     for r in result["table_press"]:
+        saturated = _number(r["saturated_fraction"], ".2%")
         print(f"| {r['controller']} | {_number(r['handover_ms'], 'g')} | {r['verdict']} |"
               f" {_number(r['free_error_mm'])} | {_number(r['jump_back_Nm'])} |"
-              f" {_number(r['max_step_Nm'])} | {_number(r['saturated_fraction'], '.2%')} |")  # fmt: skip
+              f" {_number(r['max_step_Nm'])} | {saturated} |")  # fmt: skip
     print("\n| robot | controller | verdict | free-motion error [mm] | largest step [N m] |")
     print("|---|---|---|---|---|")
     for r in result["robots"]:

@@ -296,6 +296,24 @@ def test_sigterm_removes_the_staged_output_and_exits_143(tmp_path, stop, status,
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
+def test_a_stop_during_a_progress_bar_is_reported_on_a_line_of_its_own(tmp_path):
+    """Standard error to a pipe (a log file, CI): the progress bar's frames end their line
+    when the bar closes, so "terminated" is a line of its own, not glued to the last frame."""
+    command = [sys.executable, "-m", "unified_ic", "run", "table_press", "--out", "run"]
+    process = subprocess.Popen(command, cwd=tmp_path, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not any(p.name.startswith(".run.partial-") for p in tmp_path.iterdir()):
+        assert process.poll() is None and time.monotonic() < deadline, "no staging folder"
+        time.sleep(0.05)
+    time.sleep(2.0)  # the bar draws every 0.5 s
+    process.send_signal(signal.SIGTERM)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 143, err
+    lines = err.splitlines()
+    assert "step/s" in err and lines[-1] == "unified-ic run: terminated", err[-300:]
+
+
 def test_stability_map_json_and_figure(tmp_path, capsys):
     figure = tmp_path / "map.png"
     args = ["stability-map", "--delta", "0.01", "0.02", "--n-points", "11", "--ke-points", "30"]

@@ -15,7 +15,6 @@ import numpy as np
 from joblib import Parallel, delayed
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
-from tqdm import tqdm
 
 from unified_ic.casestudy.parameters import NOMINAL, CaseStudyParameters
 from unified_ic.casestudy.plots import plot_stability_map
@@ -33,6 +32,7 @@ from unified_ic.casestudy.stability import (
     time_domain_decay,
 )
 from unified_ic.casestudy.summary import summary_markdown, write_metrics
+from unified_ic.progress import progress_bar
 
 __all__ = ["FIGURE_FILES", "RunSpec", "paper_figures", "summary_markdown"]
 
@@ -248,7 +248,7 @@ def paper_figures(
     ``metrics.json``). The simulations run in parallel on ``jobs`` processes (joblib)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     specs = _specs()
-    iterator = tqdm(specs, desc="case-study runs", disable=not progress, unit="run")
+    iterator = progress_bar(specs, desc="case-study runs", disable=not progress, unit="run")
     runs = Parallel(n_jobs=jobs, return_as="generator")(
         delayed(_run)(spec, params, seed) for spec in specs
     )

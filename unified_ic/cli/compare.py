@@ -76,8 +76,8 @@ def comparison_markdown(name: str, rows: list[tuple[str, dict[str, Any]]]) -> st
 
 def _compare(args: argparse.Namespace) -> int:
     from joblib import Parallel, delayed
-    from tqdm import tqdm
 
+    from unified_ic.progress import progress_bar
     from unified_ic.scenarios.build import build_scenario
     from unified_ic.scenarios.kinds import controller_kind, controller_kinds
     from unified_ic.scenarios.plots import plot_comparison
@@ -104,7 +104,7 @@ def _compare(args: argparse.Namespace) -> int:
         outputs = Parallel(n_jobs=args.jobs, return_as="generator")(
             delayed(_one)(args.scenario, overrides) for _, overrides in runs
         )
-        results = list(tqdm(outputs, total=len(runs), disable=args.quiet, unit="run",
+        results = list(progress_bar(outputs, total=len(runs), disable=args.quiet, unit="run",
                             desc=f"{spec.name}", leave=False))  # fmt: skip
         labelled = [(label, result) for (label, _), result in zip(runs, results, strict=True)]
         rows = [(label, result.summary) for label, result in labelled]

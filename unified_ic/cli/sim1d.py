@@ -64,15 +64,16 @@ def _check(args: argparse.Namespace, params: CaseStudyParameters) -> tuple[float
 
 
 def _sim1d(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
     from unified_ic.casestudy.plots import plot_response
     from unified_ic.casestudy.runs import run_step_response
+    from unified_ic.progress import progress_bar
 
     params = case_parameters(args, SIM_PARAMETERS, nominal=False)
     duration, samples = _check(args, params)
     with output_target(args.prog, args.out, directory=True) as staging:
-        with tqdm(total=samples, desc="sim1d", unit="sample", delay=1.0, disable=args.quiet) as bar:
+        with progress_bar(
+            total=samples, desc="sim1d", unit="sample", delay=1.0, disable=args.quiet
+        ) as bar:
             run = run_step_response(
                 args.controller,
                 args.ke,

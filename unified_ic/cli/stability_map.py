@@ -102,9 +102,9 @@ def _stability_map(args: argparse.Namespace) -> int:
     with output_target(args.prog, args.out, directory=False) as temporary:
         with quiet_floating_point():
             if arm is not None:
-                from tqdm import tqdm
+                from unified_ic.progress import progress_bar
 
-                with tqdm(
+                with progress_bar(
                     total=len(stiffnesses), desc="stability map", unit="k_e", delay=1.0,
                     disable=args.quiet,
                 ) as bar:  # fmt: skip
@@ -162,17 +162,16 @@ def _chunked_map(
     Every grid point is computed exactly as in one call; the plain-admittance limit (which
     depends on k_e only) is the first stable -> unstable change in stiffness order, inside a
     piece or between two."""
-    from tqdm import tqdm
-
     from unified_ic.analysis import StabilityMap
     from unified_ic.casestudy.stability import case_study_map
+    from unified_ic.progress import progress_bar
 
     if parts is None:
         parts = _CHUNKS if len(deltas) * len(ns) * len(stiffnesses) >= _CHUNKED_FROM else 1
     pieces = np.array_split(stiffnesses, min(parts, len(stiffnesses)))
     count = min(len(deltas), math.ceil(len(deltas) * len(ns) / _BATCH))
     groups = np.array_split(np.asarray(deltas, dtype=float), count)
-    bar = tqdm(
+    bar = progress_bar(
         total=len(groups) * len(pieces),
         desc="stability map",
         unit="part",

@@ -80,8 +80,7 @@ def _run(args: argparse.Namespace, engine: Any) -> int:
 
 def _run_locked(args: argparse.Namespace, engine: Any, plan: Any, folder: Path) -> int:
     """The sweep into ``folder``, which this command alone writes (its lock is held)."""
-    from tqdm import tqdm
-
+    from unified_ic.progress import progress_bar
     from unified_ic.sweep.engines import cluster_outcomes, connect
     from unified_ic.sweep.results import RESULTS_FILE, SWEEP_FILE, SweepFolder
 
@@ -99,7 +98,7 @@ def _run_locked(args: argparse.Namespace, engine: Any, plan: Any, folder: Path) 
     tasks = plan.tasks(missing, keep_log=args.keep_logs)
     outcomes = engine.outcomes(tasks) if client is None else cluster_outcomes(tasks, client)
     start = time.perf_counter()
-    bar = tqdm(total=total, initial=total - len(missing), unit="point", disable=args.quiet,
+    bar = progress_bar(total=total, initial=total - len(missing), unit="point", disable=args.quiet,
                desc=plan.scenario, leave=False)  # fmt: skip
     try:
         with bar:

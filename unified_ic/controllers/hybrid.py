@@ -195,7 +195,7 @@ class HybridController(InteractionController):
         self._handover_after = 0
         self._handover_first = (1, 0)
         self._next_request: float | None = None  # the next period's n, read early
-        self._held_force = np.zeros(self.dimension)  # F_a at the switch back, held
+        self._held_force: FloatArray = np.zeros(self.dimension)  # F_a at the switch back, held
 
     def step(
         self,

@@ -10,11 +10,11 @@ from typing import Any
 
 import numpy as np
 from threadpoolctl import threadpool_limits
-from tqdm import tqdm
 
 from unified_ic.exceptions import UnifiedICError
 from unified_ic.kernels import BACKEND as KERNELS_BACKEND
 from unified_ic.kernels import pose_difference
+from unified_ic.progress import progress_bar
 from unified_ic.scenarios.build import ScenarioSetup, build_scenario
 from unified_ic.scenarios.metrics import CONTACT_FORCE_MIN_N, summarize
 from unified_ic.scenarios.safety import SafetyStops
@@ -195,7 +195,9 @@ def run_scenario(
             return Stop(logged=True)
         return torque
 
-    with tqdm(total=steps, disable=not progress, unit="step", mininterval=0.5, leave=False) as bar:
+    with progress_bar(
+        total=steps, disable=not progress, unit="step", mininterval=0.5, leave=False
+    ) as bar:
         start = time.perf_counter()
         count, stopped_at = closed_loop(steps, spec.dt, one_sample, world.step, progress=bar.update)
         wall = time.perf_counter() - start

@@ -1,0 +1,67 @@
+"""Progress bars on standard error that leave the next line of output a line of its own.
+
+A closed bar (``leave=False``) erases itself with a carriage return: on a terminal the next
+message then starts at the beginning of the line. Written to a file or a pipe the erasing is
+just more characters, and the next message (an error, "terminated", a summary when both
+streams go to one log) would be glued to the bar's last frame. :func:`progress_bar` makes
+tqdm bars that end their line when they close, unless standard error is a terminal.
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import Any
+
+from tqdm import tqdm
+
+__all__ = ["progress_bar"]
+
+
+class _Stream:
+    """Standard error as it is at each write (tests replace it), noting whether the last
+    write left a line open."""
+
+    open_line = False
+
+    def write(self, text: str) -> int:
+        written = sys.stderr.write(text)
+        if text:
+            self.open_line = not text.endswith("\n")
+        return written
+
+    def flush(self) -> None:
+        sys.stderr.flush()
+
+    def fileno(self) -> int:  # tqdm reads the terminal's width through it
+        return sys.stderr.fileno()
+
+    def isatty(self) -> bool:
+        return sys.stderr.isatty()
+
+    @property
+    def encoding(self) -> str | None:
+        return getattr(sys.stderr, "encoding", None)
+
+    def end_line(self) -> None:
+        """A newline if a bar left its line open and standard error is no terminal."""
+        if self.open_line and not self.isatty():
+            self.write("\n")
+        self.open_line = False
+
+
+_STREAM = _Stream()
+
+
+class _Bar(tqdm):
+    def close(self) -> None:
+        shown = not self.disable
+        super().close()
+        if shown:
+            _STREAM.end_line()
+
+
+def progress_bar(*args: Any, **kwargs: Any) -> tqdm:
+    """A tqdm bar on standard error (arguments as tqdm's) whose line is ended when it closes
+    if standard error is not a terminal."""
+    kwargs.setdefault("file", _STREAM)
+    return _Bar(*args, **kwargs)
