@@ -15,7 +15,9 @@ free-motion error, stability, and what the analysis predicts.
 
 Run:
 
-    python benchmarks/measure_handover.py [--json] [--no-figure]
+    python benchmarks/measure_handover.py [--json] [--no-figure] [--from-json FILE]
+
+(``--from-json`` prints the tables of an earlier ``--json`` run without running anything.)
 """
 
 from __future__ import annotations
@@ -138,10 +140,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--no-figure", action="store_true")
+    parser.add_argument("--from-json", type=Path, metavar="FILE")
     args = parser.parse_args()
-    result = {"table_press": table_press(), "robots": robots(), "borders": borders()}
-    if not args.no_figure:
-        figure(ROOT / "docs" / "figures" / "handover.png")
+    if args.from_json is not None:
+        result = json.loads(args.from_json.read_text())
+    else:
+        result = {"table_press": table_press(), "robots": robots(), "borders": borders()}
+        if not args.no_figure:
+            figure(ROOT / "docs" / "figures" / "handover.png")
     if args.json:
         print(json.dumps(result, indent=2))
         return
