@@ -190,8 +190,7 @@ class SampledHybridSystem:
     @cached_property
     def impedance_step(self) -> FloatArray:
         """:math:`\\xi_{k+1} = A_{imp} \\xi_k` for an impedance sample."""
-        force = self._basis_map(self._impedance_force, self.dimension)
-        return self._advance(force)
+        return self._advance(self._impedance_rows)
 
     @cached_property
     def admittance_step(self) -> FloatArray:
@@ -213,7 +212,7 @@ class SampledHybridSystem:
                 product = self._admittance_step(handover_weight(j, length)) @ product
             hold = np.zeros((size + d, size + 2 * d))
             hold[:size, :size] = np.eye(size)
-            hold[size:] = self._position_loop_force()
+            hold[size:] = self._position_loop_force
             product = hold @ product
             for j in range(before + 1, length + 1):
                 product = self._held_step(handover_weight(j, length)) @ product
@@ -224,6 +223,7 @@ class SampledHybridSystem:
     def _handovers(self) -> dict[tuple[int, int], FloatArray]:
         return {}
 
+    @cached_property
     def _position_loop_force(self) -> FloatArray:
         """The position loop (4) on :math:`(\\xi, w)`, (d, size + 2d), from the law itself."""
         d, size = self.dimension, self.state_size
@@ -235,13 +235,18 @@ class SampledHybridSystem:
             for z in np.eye(size + 2 * d)
         ])  # fmt: skip
 
+    @cached_property
+    def _impedance_rows(self) -> FloatArray:
+        """The impedance law (3) on :math:`\\xi`, (d, size)."""
+        return self._basis_map(self._impedance_force, self.dimension)
+
     def _held_step(self, weight: float) -> FloatArray:
         """An impedance sample of a handover on :math:`(\\xi, h)`: it commands
         :math:`\\alpha F_i + (1 - \\alpha) h` with :math:`\\alpha` = ``weight``; ``h`` is
         kept."""
         d, size = self.dimension, self.state_size
         force = np.zeros((d, size + d))
-        force[:, :size] = weight * self._basis_map(self._impedance_force, d)
+        force[:, :size] = weight * self._impedance_rows
         force[:, size:] = (1.0 - weight) * np.eye(d)
         step = np.zeros((size + d, size + d))
         step[:size] = self._advance(force)
@@ -254,11 +259,10 @@ class SampledHybridSystem:
         d, size = self.dimension, self.state_size
         filter_transition, filter_input = self._filter
         step = np.zeros((size + 2 * d, size + 2 * d))
-        force = self._position_loop_force()
+        force = self._position_loop_force
         if weight:  # blended with the impedance law (3) of the same sample
-            impedance = self._basis_map(self._impedance_force, d)
             force = (1.0 - weight) * force
-            force[:, :size] += weight * impedance
+            force[:, :size] += weight * self._impedance_rows
         step[:size] = self._advance(force)
         measured = self._basis_map(lambda xi: self._measured(xi)[0], d)
         step[size:, :size] = filter_input @ measured
