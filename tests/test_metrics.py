@@ -139,3 +139,32 @@ def test_a_load_on_another_link_in_the_contact_window_is_not_stable(start, end, 
     assert summary["other_contact_in_window"] is not stable
     assert summary["stable"] is stable
     assert verdict(summary) == ("stable" if stable else "other contact")
+
+
+def test_a_contact_window_that_ends_with_the_run_reads_no_oscillation():
+    """A steady 8 N to the run's last sample: the 50 ms trend is padded with the end values,
+    so the window's end does not read the force falling to zero as oscillation."""
+    log = _log(6001)  # 6 s, and the contact window [5, 6] s reaches the last sample
+    summary = summarize(SPEC, log, diverged=False, wall_time=1.0)
+    assert summary["contact_force_oscillation_N"] == pytest.approx(0.0, abs=1e-9)
+    assert verdict(summary) == "stable"
+
+
+def test_the_fallback_and_a_safe_stop_are_not_the_law_s_switches():
+    """A step of 3 N m into the sensor fallback and one into a safe stop, both right after an
+    admittance sample: the switch metrics keep to the scheduled law's own switches."""
+    log = _log(8001)
+    t, mode, tau = log["t"], log["mode"], log["tau_raw"]
+    fallback = (t >= 4.0) & (t < 4.1)
+    log["fault"][fallback] = 2
+    mode[fallback] = 0  # the fallback runs the impedance law
+    first = np.flatnonzero(fallback)[0]
+    assert mode[first - 1] == 1  # it starts right after an admittance sample
+    tau[first:, 4] += 3.0
+    stop = 7.0
+    mode[t >= stop] = 0
+    tau[t >= stop, 5] += 3.0
+    summary = summarize(SPEC, log, diverged=False, wall_time=1.0, safety_stop=("force", stop))
+    assert summary["max_torque_step_Nm"] == pytest.approx(3.0)  # the run's steps all count
+    assert summary["max_torque_jump_back_Nm"] == pytest.approx(0.0)
+    assert summary["max_torque_jump_at_switch_Nm"] == pytest.approx(0.25)

@@ -13,6 +13,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from unified_ic.exceptions import InvalidParameterError
 from unified_ic.validation import check_positive
@@ -56,6 +57,7 @@ class StabilityBorders:
         }
 
 
+@threadpool_limits.wrap(limits=1, user_api="blas")  # small matrices: one BLAS thread
 def stability_borders(
     radius_of: Callable[[float], float],
     ke_min: float,

@@ -39,6 +39,7 @@ from functools import cached_property
 
 import numpy as np
 import numpy.typing as npt
+from threadpoolctl import threadpool_limits
 
 from unified_ic.analysis.hybrid_system import LinearHybridSystem
 from unified_ic.analysis.sampled_plants import SampledPlant, SpringPlant
@@ -381,6 +382,7 @@ def spectral_radius_of(matrix: FloatArray) -> float:
     return float(np.max(np.abs(np.linalg.eigvals(matrix))))
 
 
+@threadpool_limits.wrap(limits=1, user_api="blas")  # small matrices: one BLAS thread
 def sampled_stability_map(
     system_for: Callable[[float], SampledHybridSystem],
     stiffnesses: npt.ArrayLike,

@@ -19,6 +19,7 @@ import numpy as np
 import numpy.typing as npt
 import scipy.linalg
 import scipy.optimize
+from threadpoolctl import threadpool_limits
 
 from unified_ic.analysis.hybrid_system import LinearHybridSystem
 from unified_ic.exceptions import InvalidParameterError
@@ -126,6 +127,7 @@ class StabilityMap:
         }
 
 
+@threadpool_limits.wrap(limits=1, user_api="blas")  # small matrices: one BLAS thread
 def stability_map(
     system_for: Callable[[float], LinearHybridSystem],
     stiffnesses: Sequence[float] | npt.ArrayLike,

@@ -248,9 +248,9 @@ def simulated_contact(spec: ScenarioSpec) -> tuple[float, str]:
     """The growth rate [1/s] of the contact force's ringing when ``spec`` runs (the summary's
     ``contact_decay_rate_per_s``, negative when it dies out; ``inf`` if the run diverges),
     and the run's verdict (:func:`~unified_ic.scenarios.metrics.verdict`). Use it on
-    :func:`held_contact` of a scenario: a linear instability grows until the torque limits
-    hold it, so the verdict (ringing above 10 % of the force) tells it from a decaying or
-    periodic response, whose growth rate is near zero."""
+    :func:`held_contact` of a scenario: a linear instability grows until lift-off or the
+    torque limits bound it, so the verdict (ringing above 10 % of the force) tells it from a
+    decaying or periodic response, whose growth rate is near zero."""
     from unified_ic.scenarios.metrics import verdict
     from unified_ic.scenarios.runner import run_scenario
 

@@ -100,6 +100,7 @@ VERDICTS = (
 
 def verdict(summary: dict[str, object]) -> str:
     """``"failed"`` (the run stopped on an error inside it, see ``failure``), ``"diverged"``,
+    ``"stopped"`` (a safety limit tripped, see ``stopped_by``),
     ``"other contact"`` (a robot link other than the probe carries load
     in the contact window), ``"no contact"``, ``"stable"``, ``"settling"`` (still ringing at
     the end of the contact window, but dying out faster than :data:`SETTLING_RATE_PER_S`) or
@@ -157,8 +158,10 @@ def summarize(
       ``max_torque_jump_back_Nm`` the same at the admittance -> impedance switches and at the
       resets of n = 1 periods (after an admittance sample), where the admittance force hands
       over to the impedance law: the paper's :math:`S_{ia}` does not make those continuous
-      (``controller.handover_time`` does); ``max_torque_step_Nm`` is the largest step of the
-      run, wherever it is (an impact, a handover, a reset);
+      (``controller.handover_time`` does); these count the scheduled law's own switches
+      (both samples run it: not the sensor fallback, not a safe stop);
+      ``max_torque_step_Nm`` is the largest step of the run, wherever it is (an impact, a
+      handover, a reset, the fallback, a stop);
       ``max_torque_step_after_switch_Nm`` is the largest step one sample later
       (``tau(k+1) - tau(k)`` at the impedance -> admittance switches): the reset makes the
       torque continuous at the switch by construction, this shows how far its rate is;
@@ -204,12 +207,18 @@ def summarize(
     raw_steps = np.abs(np.diff(log["tau_raw"], axis=0)).max(axis=1) if len(t) > 1 else steps
     mode, reset = log["mode"], log["switched"].astype(bool)
     if len(t) > 1:
+        # the scheduled law's own switches: both samples run it (not the sensor fallback,
+        # not a safe stop)
+        law = log["fault"] != 2
+        if safety_stop is not None:
+            law &= t < safety_stop[1]
+        both = law[1:] & law[:-1]
         after_impedance = mode[:-1] == 0
         # impedance -> admittance: a reset right after an impedance sample
-        switches = np.flatnonzero(reset[1:] & after_impedance) + 1
+        switches = np.flatnonzero(reset[1:] & after_impedance & both) + 1
         # admittance -> impedance, and the resets of n = 1 periods (right after an admittance
         # sample), where the admittance force hands over to the impedance law's
-        backs = np.flatnonzero((reset[1:] | (mode[1:] == 0)) & ~after_impedance) + 1
+        backs = np.flatnonzero((reset[1:] | (mode[1:] == 0)) & ~after_impedance & both) + 1
     else:
         switches = backs = np.zeros(0, int)
     after = switches[switches < len(raw_steps)]  # tau(k+1) - tau(k) for a switch at k
@@ -221,9 +230,9 @@ def summarize(
     free_error = float(error[free].mean()) if free.any() else math.nan
     force_mean = float(normal[contact].mean()) if contact.any() else math.nan
     force_std = float(normal[contact].std()) if contact.any() else math.nan
-    # capped at the log's length: np.convolve(mode="same") returns max(len, width) samples
-    width = max(1, min(round(_TREND_WINDOW / spec.dt), len(t)))
-    trend = np.convolve(normal, np.ones(width) / width, mode="same") if len(t) else normal
+    # the ends padded with the end values, as the ringing's trend: zeros past a run's last
+    # sample would read as oscillation in a window that ends with the run
+    trend = _moving_average(normal, round(_TREND_WINDOW / spec.dt))
     oscillation = (
         float(np.sqrt(np.mean((normal - trend)[contact] ** 2))) if contact.any() else math.nan
     )

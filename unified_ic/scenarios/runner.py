@@ -106,8 +106,23 @@ def run_scenario(
     """Run ``spec`` to its end, or until it diverges (the log up to then is kept).
 
     ``observer(q, x0, measured_contact_force, mode)`` is called at every sample (a live
-    viewer throttles itself)."""
-    setup = setup if setup is not None else build_scenario(spec)
+    viewer throttles itself). Without a ``setup`` the run builds its own and closes its world
+    at the end."""
+    if setup is not None:
+        return _run(spec, setup, progress, observer)
+    own = build_scenario(spec)
+    try:
+        return _run(spec, own, progress, observer)
+    finally:
+        own.world.close()
+
+
+def _run(
+    spec: ScenarioSpec,
+    setup: ScenarioSetup,
+    progress: bool,
+    observer: Callable[[np.ndarray, np.ndarray, np.ndarray, int], None] | None,
+) -> ScenarioResult:
     world, controller, motion = setup.world, setup.controller, setup.motion
     steps = round(spec.duration / spec.dt) + 1
     shapes = _log_shapes(setup.model.nq, setup.model.nv)
