@@ -177,3 +177,25 @@ def test_gui_without_display_is_a_clear_error(panda, monkeypatch):
     monkeypatch.delenv("DISPLAY", raising=False)
     with pytest.raises(SimulatorError, match="display"):
         ArmTableWorld(panda, None, gui=True)
+
+
+def test_a_reused_world_reads_no_contact_before_its_first_step():
+    """A world reused through the cache goes back to its built state; PyBullet still holds the
+    contact points of the last step of the run before, which the first sample must not
+    read: the second run's log is the first's, contact force included, to the bit."""
+    from unified_ic.scenarios.build import WorldCache, build_scenario
+    from unified_ic.scenarios.library import load_scenario
+    from unified_ic.scenarios.runner import run_scenario
+
+    spec = load_scenario("table_press", ["duration=3.5", "metrics.contact_window=[3.0, 3.5]"])
+    cache = WorldCache()
+    try:
+        runs = [run_scenario(spec, setup=build_scenario(spec, cache=cache)) for _ in range(2)]
+    finally:
+        cache.close()
+    first, second = (run.log for run in runs)
+    assert first["f_contact_true"][-1, 2] > 5.0  # the first run ends in contact
+    assert second["f_contact_true"][0, 2] == 0.0
+    for name in ("f_contact_true", "f_other", "tau", "q"):
+        np.testing.assert_array_equal(first[name], second[name])
+    assert runs[0].summary["max_contact_force_N"] == runs[1].summary["max_contact_force_N"]

@@ -160,10 +160,17 @@ class RobotModel(TaskModel):
         self._configuration = self.coordinates.configuration
         self.nq, self.nv, self.dimension = model.nv, model.nv, 6
         names = [model.names[i] for i in range(1, model.njoints)]
-        if names != list(settings.arm_joints):
-            raise InvalidParameterError(
-                "joints.arm", list(settings.arm_joints), f"the model's joints {names}"
+        given = list(settings.arm_joints)
+        if names != given:  # name the first that differs: a long list is cut in the message
+            index = next(
+                (i for i, (a, b) in enumerate(zip(given, names, strict=False)) if a != b),
+                min(len(given), len(names)),
             )
+            wanted = repr(names[index]) if index < len(names) else "no more joints"
+            raise InvalidParameterError(
+                f"joints.arm[{index}]", given[index] if index < len(given) else None,
+                f"{wanted}: the movable joints the model keeps are {names}",
+            )  # fmt: skip
         self.task_frame = settings.task_frame
         self.task_frame_id = self.frame_id(settings.task_frame)
         self._zero = np.zeros(self.nv)

@@ -240,8 +240,9 @@ class ArmTableWorld(Plant):
 
     def contact_wrench(self) -> FloatArray:
         """True wrench of the table on the probe (world frame, at the probe centre) [N, N m],
-        summed over PyBullet's contact points."""
-        if self.table_body < 0:
+        summed over PyBullet's contact points (none before the first step after a reset:
+        PyBullet computes contacts in a step, and would still report the last run's)."""
+        if self.table_body < 0 or self._samples == 0:
             return np.zeros(6)
         return contacts.probe_wrench(
             self._client, self.body, self.table_body, self.tool_link, self.tool_pose()[0]
@@ -251,9 +252,13 @@ class ArmTableWorld(Plant):
         """From the last step, in one query: the true contact force of the table on the probe
         (world frame) [N], the probe's penetration [m], and the table's normal force [N] on
         each robot link other than the probe that touches it (by link name; empty when only
-        the probe does). Cheaper than :meth:`contact_wrench`."""
+        the probe does). Cheaper than :meth:`contact_wrench`. Before the first step after a
+        reset there is no contact force yet (PyBullet computes contacts in a step, and would
+        still report those of the run before a reset)."""
         if self.table is None:
             return np.zeros(3), 0.0, {}
+        if self._samples == 0:
+            return np.zeros(3), self._depth(self._tool_center[2]), {}
         force, others = contacts.table_forces(
             self._client, self.body, self.table_body, self.tool_link
         )
