@@ -296,6 +296,16 @@ def test_sigterm_removes_the_staged_output_and_exits_143(tmp_path, stop, status,
     assert list(tmp_path.iterdir()) == []
 
 
+def test_a_bar_whose_construction_was_interrupted_closes_quietly():
+    """A stop can arrive while a bar is being made, before tqdm has set any attribute: its
+    close (from __del__) must not raise, or Python prints "Exception ignored" on stderr."""
+    from unified_ic import progress
+
+    half_made = progress._Bar.__new__(progress._Bar)  # as if __init__ was cut off
+    half_made.close()
+    assert progress._STREAM.open_line is False
+
+
 @pytest.mark.slow
 def test_a_stop_during_a_progress_bar_is_reported_on_a_line_of_its_own(tmp_path):
     """Standard error to a pipe (a log file, CI): the progress bar's frames end their line

@@ -312,3 +312,30 @@ def test_the_predicted_map_crosses_one_at_the_analysis_border(quick_press):
     first = predicted.stiffnesses[np.argmax(row >= 1.0)]
     step = predicted.stiffnesses[1] / predicted.stiffnesses[0]
     assert border.first_unstable_ke <= first < border.first_unstable_ke * step
+
+
+def test_plan_sweep_checks_the_grid_as_the_command_does():
+    """The Python entry point of a sweep's plan: the grid's points in order, the summary's
+    keys as columns; an axis value that is no scenario value, or an unknown robot, is the
+    package's one-line error before any run."""
+    from unified_ic.exceptions import UnifiedICError
+    from unified_ic.sweep import plan_sweep
+
+    plan = plan_sweep(
+        "table_press", ["controller.n=0.5,0.9", "world.table.stiffness=1e4,1e5"],
+        ["controller.kind=hybrid"],
+    )  # fmt: skip
+    assert plan.points() == [
+        ["controller.n=0.5", "world.table.stiffness=10000.0"],
+        ["controller.n=0.5", "world.table.stiffness=100000.0"],
+        ["controller.n=0.9", "world.table.stiffness=10000.0"],
+        ["controller.n=0.9", "world.table.stiffness=100000.0"],
+    ]
+    assert plan.overrides == ("controller.kind=hybrid",) and "stable" in plan.summary_keys
+    for grid, overrides, message in (
+        (["controller.n=0.5,1.5"], [], "controller.n = 1.5 is not allowed"),
+        (["controller.n=0.5"], ['robot.name="nope"'], "unknown robot 'nope'"),
+    ):
+        with pytest.raises(UnifiedICError, match=message) as caught:
+            plan_sweep("table_press", grid, overrides)
+        assert "\n" not in str(caught.value)

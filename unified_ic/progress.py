@@ -54,7 +54,8 @@ _STREAM = _Stream()
 
 class _Bar(tqdm):
     def close(self) -> None:
-        shown = not self.disable
+        # (also from __del__ of a bar whose __init__ was interrupted: no attributes yet)
+        shown = not getattr(self, "disable", True)
         super().close()
         if shown:
             _STREAM.end_line()

@@ -21,31 +21,10 @@ __all__ = ["register"]
 
 
 def _plan(args: argparse.Namespace) -> Any:
-    """The sweep's plan, every axis value and the grid's first and last points checked
-    (a point that fails later for its combination of values is recorded with its error)."""
-    from unified_ic import __version__
-    from unified_ic.robots import robot_settings, warn_links_without_inertia
-    from unified_ic.scenarios.library import load_scenario_table
-    from unified_ic.scenarios.runner import summary_keys
-    from unified_ic.scenarios.spec import apply_overrides, parse_scenario
-    from unified_ic.sweep.grid import grid_points, parse_axis
-    from unified_ic.sweep.results import SweepPlan
+    """The sweep's plan (:func:`~unified_ic.sweep.plan.plan_sweep`)."""
+    from unified_ic.sweep.plan import plan_sweep
 
-    def check_spec(spec: Any) -> Any:
-        robot_settings(spec.robot)  # an unknown robot is bad input too, not a failed point
-        return spec
-
-    table, source = load_scenario_table(args.scenario, scenario_overrides(args))
-    base = check_spec(parse_scenario(table, source))
-    warn_links_without_inertia(base.robot)  # here, once: the workers keep theirs to themselves
-    axes = tuple(parse_axis(item) for item in args.grid)
-    points = grid_points(axes)
-    for overrides in [*([o] for axis in axes for o in axis.overrides()), points[0], points[-1]]:
-        check_spec(parse_scenario(apply_overrides(table, overrides), source))
-    return SweepPlan(
-        args.scenario, source, table, tuple(scenario_overrides(args)), axes,
-        tuple(summary_keys(base)), __version__,
-    )  # fmt: skip
+    return plan_sweep(args.scenario, args.grid, scenario_overrides(args))
 
 
 def _sweep(args: argparse.Namespace) -> int:

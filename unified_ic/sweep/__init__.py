@@ -11,6 +11,7 @@ from unified_ic._lazy import lazy_attributes
 if TYPE_CHECKING:
     from unified_ic.sweep.engines import cluster_outcomes, connect, local_outcomes
     from unified_ic.sweep.grid import GridAxis, grid_points, parse_axis
+    from unified_ic.sweep.plan import plan_sweep
     from unified_ic.sweep.point import PointOutcome, PointTask, run_point
     from unified_ic.sweep.results import SweepFolder, SweepPlan, read_results
 
@@ -21,6 +22,7 @@ _LAZY = {
     "GridAxis": "unified_ic.sweep.grid",
     "grid_points": "unified_ic.sweep.grid",
     "parse_axis": "unified_ic.sweep.grid",
+    "plan_sweep": "unified_ic.sweep.plan",
     "PointOutcome": "unified_ic.sweep.point",
     "PointTask": "unified_ic.sweep.point",
     "run_point": "unified_ic.sweep.point",
@@ -40,6 +42,7 @@ __all__ = [
     "grid_points",
     "local_outcomes",
     "parse_axis",
+    "plan_sweep",
     "read_results",
     "run_point",
 ]
