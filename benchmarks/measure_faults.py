@@ -11,10 +11,8 @@ run and its mean contact force, next to the run without a fault. Run:
 
 from __future__ import annotations
 
-import argparse
-import json
-
 import numpy as np
+from _report import report
 
 FAULTS = {
     "none": None,
@@ -53,23 +51,20 @@ def measure() -> list[dict[str, object]]:
     return rows
 
 
+COLUMNS = [
+    ("controller", "controller", ""),
+    ("fault", "fault", ""),
+    ("verdict", "verdict", ""),
+    ("bad samples", "bad", ""),
+    ("held", "held", ""),
+    ("fallback [s]", "fallback_s", ".3f"),
+    ("max torque step [N m]", "max_torque_step_Nm", ".3g"),
+    ("contact force [N]", "contact_force_mean_N", ".3g"),
+]
+
+
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--json", action="store_true")
-    args = parser.parse_args()
-    rows = measure()
-    if args.json:
-        print(json.dumps(rows, indent=2))
-        return
-    print("| controller | fault | verdict | bad samples | held | fallback [s] |"
-          " max torque step [N m] | contact force [N] |")  # fmt: skip
-    print("|---|---|---|---|---|---|---|---|")
-    for r in rows:
-        print(
-            f"| {r['controller']} | {r['fault']} | {r['verdict']} | {r['bad']} | {r['held']} |"
-            f" {r['fallback_s']:.3f} | {r['max_torque_step_Nm']:.3g} |"
-            f" {r['contact_force_mean_N']:.3g} |"
-        )
+    report(__doc__.splitlines()[0], measure, COLUMNS)
 
 
 if __name__ == "__main__":

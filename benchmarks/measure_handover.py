@@ -10,7 +10,9 @@ free-motion error, stability, and what the analysis predicts.
    of ``robots/``.
 3. The predicted stable intervals of the table's stiffness (``unified-ic border --scenario
    table_press``, no joint friction) for n = 0.5, 0.9 and 1 with and without the handover.
-4. ``docs/figures/handover.png``: joint 4's torque around the impact and around a switch back
+4. The impedance law's share of a 20 ms period with the 15 ms handover, for each n (from the
+   controller's split and weights; printed with ``--from-json`` too).
+5. ``docs/figures/handover.png``: joint 4's torque around the impact and around a switch back
    in free motion (n = 0.9), with the paper's switch back and with the default handover.
 
 Run:
@@ -25,6 +27,8 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
+
+from _report import cell, markdown_table
 
 ROOT = Path(__file__).resolve().parents[1]
 HANDOVERS = (0.0, 0.005, 0.01, 0.015, 0.02)  # [s]
@@ -100,6 +104,23 @@ def borders() -> list[dict[str, object]]:
     return rows
 
 
+def impedance_shares(samples: int = 20, handover: int = 15) -> list[dict[str, float]]:
+    """The impedance law's share of a period (its weight summed over the period's samples,
+    over the samples) for each n of a period of ``samples`` samples and a handover of
+    ``handover`` samples, from the controller's own split and weights (no run)."""
+    from unified_ic.controllers.hybrid import handover_split, handover_weight, impedance_samples
+
+    rows = []
+    for n in (0.2, 0.5, 0.65, 0.9, 1.0):
+        impedance = impedance_samples(n, samples)
+        before, after = handover_split(handover, impedance, samples - impedance)
+        blended = sum(handover_weight(j, before + after) for j in range(1, before + after + 1))
+        share = (impedance - after + blended) / samples
+        rows.append({"n": n, "impedance_samples": impedance, "before": before, "after": after,
+                     "impedance_share": share})  # fmt: skip
+    return rows
+
+
 def figure(path: Path) -> None:
     import matplotlib
 
@@ -132,10 +153,6 @@ def figure(path: Path) -> None:
     plt.close(fig)
 
 
-def _number(value: object, digits: str = ".3g") -> str:
-    return "n/a" if value is None else format(value, digits)
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true")
@@ -151,24 +168,34 @@ def main() -> None:
     if args.json:
         print(json.dumps(result, indent=2))
         return
-    print("| controller | handover [ms] | verdict | free-motion error [mm] |"
-          " jump back [N m] | largest step [N m] | saturated |")  # fmt: skip
-    print("|---|---|---|---|---|---|---|")
-    for r in result["table_press"]:
-        saturated = _number(r["saturated_fraction"], ".2%")
-        print(f"| {r['controller']} | {_number(r['handover_ms'], 'g')} | {r['verdict']} |"
-              f" {_number(r['free_error_mm'])} | {_number(r['jump_back_Nm'])} |"
-              f" {_number(r['max_step_Nm'])} | {saturated} |")  # fmt: skip
-    print("\n| robot | controller | verdict | free-motion error [mm] | largest step [N m] |")
-    print("|---|---|---|---|---|")
-    for r in result["robots"]:
-        print(f"| {r['robot']} | {r['controller']} | {r['verdict']} |"
-              f" {_number(r['free_error_mm'])} | {_number(r['max_step_Nm'])} |")  # fmt: skip
-    print("\n| n | handover [ms] | predicted stable table stiffness [N/m] |")
-    print("|---|---|---|")
-    for r in result["borders"]:
-        intervals = ", ".join(f"[{lo:.3g}, {hi:.3g}]" for lo, hi in r["stable_intervals_N_per_m"])
-        print(f"| {r['n']:g} | {r['handover_ms']:g} | {intervals or 'none'} |")
+    print(markdown_table(
+        ["controller", "handover [ms]", "verdict", "free-motion error [mm]", "jump back [N m]",
+         "largest step [N m]", "saturated"],
+        [[r["controller"], cell(r["handover_ms"], "g"), r["verdict"],
+          cell(r["free_error_mm"], ".3g"), cell(r["jump_back_Nm"], ".3g"),
+          cell(r["max_step_Nm"], ".3g"), cell(r["saturated_fraction"], ".2%")]
+         for r in result["table_press"]],
+    ))  # fmt: skip
+    print()
+    print(markdown_table(
+        ["robot", "controller", "verdict", "free-motion error [mm]", "largest step [N m]"],
+        [[r["robot"], r["controller"], r["verdict"], cell(r["free_error_mm"], ".3g"),
+          cell(r["max_step_Nm"], ".3g")] for r in result["robots"]],
+    ))  # fmt: skip
+    print()
+    print(markdown_table(
+        ["n", "handover [ms]", "predicted stable table stiffness [N/m]"],
+        [[cell(r["n"], "g"), cell(r["handover_ms"], "g"),
+          ", ".join(f"[{lo:.3g}, {hi:.3g}]" for lo, hi in r["stable_intervals_N_per_m"]) or "none"]
+         for r in result["borders"]],
+    ))  # fmt: skip
+    print()
+    print(markdown_table(
+        ["n", "impedance samples", "handover before / after the switch",
+         "impedance law's share of a period"],
+        [[cell(r["n"], "g"), str(r["impedance_samples"]), f"{r['before']} / {r['after']}",
+          cell(r["impedance_share"], ".3g")] for r in impedance_shares()],
+    ))  # fmt: skip
 
 
 if __name__ == "__main__":

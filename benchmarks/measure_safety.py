@@ -9,10 +9,8 @@ how far the probe moved in it. Run:
 
 from __future__ import annotations
 
-import argparse
-import json
-
 import numpy as np
+from _report import report
 
 CASES = {
     "hybrid, contact force > 8 N": ["safety.max_contact_force=8"],
@@ -45,22 +43,18 @@ def measure() -> list[dict[str, object]]:
     return rows
 
 
+COLUMNS = [
+    ("case", "case", ""),
+    ("tripped at [s]", "stopped_at_s", ".3f"),
+    ("by", "stopped_by", ""),
+    ("run ends [s]", "end_s", ".3f"),
+    ("largest torque step in the stop [N m]", "max_torque_step_in_stop_Nm", ".3g"),
+    ("probe moved in the stop [mm]", "probe_moved_in_stop_mm", ".2g"),
+]
+
+
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--json", action="store_true")
-    args = parser.parse_args()
-    rows = measure()
-    if args.json:
-        print(json.dumps(rows, indent=2))
-        return
-    print("| case | tripped at [s] | by | run ends [s] | largest torque step in the stop [N m] |"
-          " probe moved in the stop [mm] |")  # fmt: skip
-    print("|---|---|---|---|---|---|")
-    for r in rows:
-        print(
-            f"| {r['case']} | {r['stopped_at_s']:.3f} | {r['stopped_by']} | {r['end_s']:.3f} |"
-            f" {r['max_torque_step_in_stop_Nm']:.3g} | {r['probe_moved_in_stop_mm']:.2g} |"
-        )
+    report(__doc__.splitlines()[0], measure, COLUMNS)
 
 
 if __name__ == "__main__":

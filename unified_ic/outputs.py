@@ -201,12 +201,7 @@ def atomic_directory(target: Path) -> Iterator[Path]:
                         shutil.rmtree(destination)
                     os.replace(item, destination)
             else:
-                created = _make_parents(target.parent)
-                try:
-                    os.rename(staging, target)
-                except BaseException:
-                    _remove_folders(created)
-                    raise
+                _move_into_place(staging, target)
         finally:
             shutil.rmtree(staging, ignore_errors=True)
 
@@ -231,14 +226,20 @@ def atomic_file(target: Path) -> Iterator[Path]:
             raise_if_requested()
             if target.exists():
                 os.chmod(temporary, stat.S_IMODE(os.stat(target).st_mode))
-            created = _make_parents(target.parent)
-            try:
-                os.replace(temporary, target)
-            except BaseException:
-                _remove_folders(created)
-                raise
+            _move_into_place(temporary, target)
         finally:
             temporary.unlink(missing_ok=True)
+
+
+def _move_into_place(source: Path, target: Path) -> None:
+    """Rename ``source`` to ``target`` (a file replacing one, or a folder where none is),
+    making ``target``'s missing parent folders first and removing them again on failure."""
+    created = _make_parents(target.parent)
+    try:
+        os.replace(source, target)
+    except BaseException:
+        _remove_folders(created)
+        raise
 
 
 def finite_json(value: object) -> object:

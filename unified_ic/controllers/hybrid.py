@@ -79,8 +79,10 @@ class HybridController(InteractionController):
     :math:`\alpha F_i + (1 - \alpha) h`, with :math:`h` the admittance force (4) of the
     switch-back sample, held. The weight :math:`\alpha = j/(L+1)` rises linearly over the
     handover's samples :math:`j = 1 .. L` (:func:`handover_weight`). The force so moves between
-    the laws in :math:`L + 1` steps instead of one jump, and the duty cycle keeps its meaning
-    (half of the handover is taken from each phase). The handover fits inside the phases
+    the laws in :math:`L + 1` steps instead of one jump. Where both phases are long enough half
+    of the handover is taken from each, so the duty cycle keeps its meaning; a short phase
+    gives less (at n = 0.9 and 20 ms, 1 of 15 samples after the switch). The handover fits
+    inside the phases
     (:func:`handover_split`: it starts after the admittance phase's reset sample and ends one
     sample before the next reset, which so continues the impedance force), so
     :math:`L \le N_h` is shorter where a phase is short, and the reset (11) stays the paper's.
@@ -159,7 +161,7 @@ class HybridController(InteractionController):
             schedule if isinstance(schedule, DutyCycleSchedule) else ConstantDutyCycle(schedule)
         )
         self.reset_map = reset_map
-        #: :math:`N_h`, the samples of the handover before each switch back
+        #: :math:`N_h`, the samples of the handover around each switch back (at most)
         self.handover_samples = handover_samples(handover_time, self.dt)
         # at a switch one error serves both laws when they form errors alike
         self._shared_space = impedance.space == admittance.space
