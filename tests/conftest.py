@@ -52,6 +52,7 @@ def make_hybrid(params: CaseStudyParameters, dt: float, delta: float, n, **kwarg
     admittance = AdmittanceController(
         target, PositionLoopGains(params.k_p, params.position_damping), dt
     )
+    kwargs.setdefault("handover_time", 0.0)  # the paper's switch back unless a test asks
     return HybridController(impedance, admittance, delta, n, **kwargs)
 
 

@@ -172,6 +172,12 @@ class _FixedForce(InteractionController):
         return self.force.copy()
 
 
+def _bare(panda, law, **parts):
+    """The arm controller with only the parts a test names (no posture, limits or monitor)."""
+    parts = {"nullspace": None, "limits": None, "monitor": None, **parts}
+    return ArmController(panda, law, **parts)
+
+
 _NO_WRENCH = WrenchMeasurement(np.zeros(6))
 _SPACE = PoseSpace()
 
@@ -203,31 +209,34 @@ def _reference_at(panda, q, offset=None, velocity=None, acceleration=None):
 
 def _forward(panda, arm, q, v, reference, wrench_ext):
     """One controller step, then the arm's forward dynamics (ABA) under that torque and the
-    external wrench at the task frame: returns (torque, dynamics, task acceleration)."""
-    torque = arm.step(0.0, q, v, reference, WrenchMeasurement(wrench_ext))
-    d = arm.last_dynamics
+    external wrench at the task frame: returns (torque, dynamics, task acceleration, task
+    force)."""
+    sample = arm.sample(0.0, q, v, reference, WrenchMeasurement(wrench_ext))
+    torque, d = sample.torque, sample.dynamics
     qdd = pin.aba(panda.model, panda.model.createData(), q, v, torque + d.jacobian.T @ wrench_ext)
-    return torque, d, d.jacobian @ qdd + d.jacobian_dot_v
+    return torque, d, d.jacobian @ qdd + d.jacobian_dot_v, sample.task_force
 
 
 def test_arm_controller_saturates_and_reports_it(panda):
     """The first sample clips the magnitude only; the next its rate from the first."""
-    arm = ArmController(
+    arm = _bare(
         panda,
         _FixedForce(np.r_[0.0, 0.0, 0.0, 0.0, 0.0, 400.0]),  # a large torque about z
         limits=TorqueLimits(panda.settings.torque_limit, panda.settings.torque_rate_limit),
     )
     q, v = panda.home, np.zeros(7)
-    first = arm.step(0.0, q, v, _reference_at(panda, q), _NO_WRENCH)
-    raw = arm.last_raw_torque
+    sample = arm.sample(0.0, q, v, _reference_at(panda, q), _NO_WRENCH)
+    first, raw = sample.torque, sample.raw_torque
     limit = np.array(panda.settings.torque_limit)
-    assert arm.saturated and np.abs(raw).max() > 87.0
+    assert sample.saturated and np.abs(raw).max() > 87.0
     np.testing.assert_array_equal(first, np.clip(raw, -limit, limit))
     arm.controller.force = -arm.controller.force
-    second = arm.step(1e-3, q, v, _reference_at(panda, q), _NO_WRENCH)
+    sample = arm.sample(1e-3, q, v, _reference_at(panda, q), _NO_WRENCH)
     step = np.array(panda.settings.torque_rate_limit) * 1e-3
-    np.testing.assert_array_equal(second, np.clip(arm.last_raw_torque, first - step, first + step))
-    assert arm.saturated
+    np.testing.assert_array_equal(
+        sample.torque, np.clip(sample.raw_torque, first - step, first + step)
+    )
+    assert sample.saturated
 
 
 def test_arm_controller_reports_no_saturation_within_the_limits(panda):
@@ -236,18 +245,18 @@ def test_arm_controller_reports_no_saturation_within_the_limits(panda):
     limits = TorqueLimits(panda.settings.torque_limit, panda.settings.torque_rate_limit)
     q, v = panda.home, np.zeros(7)
     for arm_limits in (limits, None):
-        arm = ArmController(panda, _FixedForce(np.full(6, 0.1)), limits=arm_limits)
+        arm = _bare(panda, _FixedForce(np.full(6, 0.1)), limits=arm_limits)
         for k in range(3):
-            torque = arm.step(k * 1e-3, q, v, _reference_at(panda, q), _NO_WRENCH)
-            assert not arm.saturated
-            np.testing.assert_array_equal(torque, arm.last_raw_torque)
+            sample = arm.sample(k * 1e-3, q, v, _reference_at(panda, q), _NO_WRENCH)
+            assert not sample.saturated
+            np.testing.assert_array_equal(sample.torque, sample.raw_torque)
 
 
 def test_arm_controller_takes_lists_and_passes_nan_through(panda):
     """q and v as lists give the array result; a nan state gives non-finite torques (what
     the runner detects as divergence), not an exception."""
     limits = TorqueLimits(panda.settings.torque_limit, panda.settings.torque_rate_limit)
-    arm = ArmController(panda, _FixedForce(np.full(6, 0.1)), limits=limits)
+    arm = _bare(panda, _FixedForce(np.full(6, 0.1)), limits=limits)
     q, v = panda.home, np.full(7, 0.01)
     reference = _reference_at(panda, q)
     expected = arm.step(0.0, q, v, reference, _NO_WRENCH)
@@ -276,11 +285,11 @@ def test_torque_mapping_gives_the_task_dynamics_the_laws_assume(panda, rng):
     for _ in range(5):
         q, v = _regular_state(panda, rng)
         force, wrench = 10.0 * rng.normal(size=6), 5.0 * rng.normal(size=6)
-        with_posture = ArmController(panda, _FixedForce(force), nullspace=posture)
-        without = ArmController(panda, _FixedForce(force))
+        with_posture = _bare(panda, _FixedForce(force), nullspace=posture)
+        without = _bare(panda, _FixedForce(force))
         reference = _reference_at(panda, q)
-        torque, d, xdd = _forward(panda, with_posture, q, v, reference, wrench)
-        plain_torque, _, plain_xdd = _forward(panda, without, q, v, reference, wrench)
+        torque, d, xdd, _ = _forward(panda, with_posture, q, v, reference, wrench)
+        plain_torque, _, plain_xdd, _ = _forward(panda, without, q, v, reference, wrench)
         scale = np.abs(force + wrench).max()
         np.testing.assert_allclose(d.task_inertia @ xdd, force + wrench, atol=1e-9 * scale)
         np.testing.assert_allclose(xdd, plain_xdd, atol=1e-9 * np.abs(xdd).max())
@@ -301,13 +310,13 @@ def test_impedance_closes_the_desired_impedance(panda, rng, fixed):
     stiffness = np.diag([800.0, 600.0, 900.0, 30.0, 20.0, 40.0])
     damping = np.diag([60.0, 50.0, 70.0, 2.0, 1.5, 3.0])
     law = ImpedanceController(TargetImpedance(inertia, damping, stiffness), 1e-3, _SPACE)
-    arm = ArmController(panda, law, nullspace=NullspacePosture(panda.home, 20.0, 2.0))
+    arm = _bare(panda, law, nullspace=NullspacePosture(panda.home, 20.0, 2.0))
     for _ in range(5):
         q, v = _regular_state(panda, rng)
         offset = np.r_[0.01 * rng.normal(size=3), 0.05 * rng.normal(size=3)]
         reference = _reference_at(panda, q, offset, rng.normal(size=6), rng.normal(size=6))
         wrench = 5.0 * rng.normal(size=6)
-        _, d, xdd = _forward(panda, arm, q, v, reference, wrench)
+        _, d, xdd, _ = _forward(panda, arm, q, v, reference, wrench)
         error = _SPACE.difference(d.pose, reference.position)
         error_rate = d.jacobian @ v - reference.velocity
         desired_inertia = d.task_inertia if inertia is None else inertia
@@ -329,7 +338,7 @@ def test_admittance_with_a_fixed_inertia_applies_its_position_loop(panda, rng):
     target = TargetImpedance.with_damping_ratio(inertia, np.r_[[800.0] * 3, [30.0] * 3])
     gains = InertiaShapedGains(100.0, 0.7)
     law = AdmittanceController(target, gains, 1e-3, _SPACE)
-    arm = ArmController(panda, law, nullspace=NullspacePosture(panda.home, 20.0, 2.0))
+    arm = _bare(panda, law, nullspace=NullspacePosture(panda.home, 20.0, 2.0))
     for _ in range(5):
         q, v = _regular_state(panda, rng)
         reference = _reference_at(panda, q, np.r_[0.01 * rng.normal(size=3), np.zeros(3)])
@@ -338,18 +347,18 @@ def test_admittance_with_a_fixed_inertia_applies_its_position_loop(panda, rng):
             d0.pose, np.r_[1e-3 * rng.normal(size=3), 1e-2 * rng.normal(size=3)]
         )
         law.start_at_motion(TaskState(desired, 0.1 * rng.normal(size=6), d0.task_inertia))
-        desired_error = law.filter.error(reference)[0]
+        desired_error = law.filter_error(reference)[0]
         wrench = 5.0 * rng.normal(size=6)
-        _, d, xdd = _forward(panda, arm, q, v, reference, wrench)
+        _, d, xdd, force = _forward(panda, arm, q, v, reference, wrench)
         error = _SPACE.difference(d.pose, reference.position)
         error_rate = d.jacobian @ v - reference.velocity
         expected = d.task_inertia @ (1e4 * (desired_error - error) - 140.0 * error_rate)
-        np.testing.assert_allclose(arm.last_task_force, expected, rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(force, expected, rtol=1e-12, atol=1e-9)
         np.testing.assert_allclose(d.task_inertia @ xdd, expected + wrench, atol=1e-8)
 
 
 def test_task_state_carries_the_inverse_inertia(panda, rng):
-    arm = ArmController(panda, _FixedForce(np.zeros(6)))
+    arm = _bare(panda, _FixedForce(np.zeros(6)))
     for q in (_regular_state(panda, rng)[0], np.r_[0.0, 0.0, 0.0, -1e-4, 0.0, 0.0, 0.0]):
         state, d = arm.task_state(q, np.zeros(7))
         assert state.inverse_inertia is d.task_inertia_inverse
@@ -394,7 +403,7 @@ def test_a_millimetre_of_error_stays_within_the_torque_limits_near_singularities
     omega, small = 100.0, 1e-3  # [rad/s], 1 mm or 1 mrad
     target = TargetImpedance(None, np.eye(6), np.eye(6))
     law = AdmittanceController(target, InertiaShapedGains(omega, 0.7), 1e-3, _SPACE)
-    arm = ArmController(panda, law)
+    arm = _bare(panda, law)
     limits = np.array(panda.settings.torque_limit)
     bound = panda.task_inertia_bound.bound
 
@@ -429,3 +438,112 @@ def test_a_millimetre_of_error_stays_within_the_torque_limits_near_singularities
     per_unit, d = torque_per_unit(np.r_[0.0, 0.0, 0.0, -0.25, 0.0, 0.0, 0.0])
     assert not d.inertia_bounded
     assert np.linalg.norm(per_unit[1, :3]) / limits[1] == pytest.approx(1.13, abs=0.01)
+
+
+# --- one component, wherever it runs ---------------------------------------------------------
+
+
+def _readme_namespace():
+    """The README's example run in this process (as pasted), and what it defined."""
+    import re
+    from pathlib import Path
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    (example,) = re.findall(r"```python\n(.+?)\n```", readme, re.S)
+    namespace: dict[str, object] = {}
+    exec(compile(example, "README.md", "exec"), namespace)
+    return namespace
+
+
+def _lockstep(setup, others, seconds, change=None, driver=0):
+    """Run ``setup``'s world for ``seconds`` with its controller and those of ``others`` on
+    the same samples (``change(t, measurement)`` may alter the wrench sample), the torque of
+    the ``driver``-th (0: the setup's) sent to the world; the records of each, one list per
+    controller."""
+    world, motion, dt = setup.world, setup.motion, setup.spec.dt
+    controllers = [setup.controller, *others]
+    for controller in controllers:
+        controller.reset()
+    world.reset()
+    records: list[list] = [[] for _ in controllers]
+    for k in range(round(seconds / dt)):
+        t = k * dt
+        q, v = world.read_state()
+        measurement = world.read_sensor()
+        if change is not None:
+            measurement = change(t, measurement)
+        for rows, controller in zip(records, controllers, strict=True):
+            rows.append(controller.sample(t, q, v, motion(t), measurement))
+        world.step(records[driver][-1].torque)
+    return records
+
+
+@pytest.mark.slow
+def test_the_readme_s_hand_built_controller_is_the_scenario_s():
+    """The controller the README builds by hand (its defaults: handover, null space, limits,
+    the sensor monitor) and the one build_scenario makes of table_press (with the README's
+    safety limit) give the same torques, bit for bit, on the same samples: through the free
+    motion, the switches, the handovers and into the table."""
+    hand = _readme_namespace()["controller"]
+    spec = load_scenario("table_press", ["safety.max_contact_force=40"])
+    setup = build_scenario(spec)
+    scenario_rows, hand_rows = _lockstep(setup, [hand], 4.6)
+    assert sum(r.switched for r in scenario_rows) > 200  # the hybrid switched all along
+    assert max(r.wrench[2] for r in scenario_rows) > 5.0  # and pressed the table
+    for ours, theirs in zip(scenario_rows, hand_rows, strict=True):
+        np.testing.assert_array_equal(ours.torque, theirs.torque)
+        assert (ours.mode, ours.switched, ours.fault) == (
+            theirs.mode,
+            theirs.switched,
+            theirs.fault,
+        )
+    setup.world.close()
+
+
+def test_a_user_s_loop_gets_the_safe_stop_and_the_sensor_fallback():
+    """In a loop that is not the runner: a contact force beyond the safety limit trips a safe
+    stop that holds the arm where it is, with the torque rate limited from the tripping
+    sample on, and ends after stop_duration; a burst of NaN wrenches is held, then the
+    impedance fallback takes over with finite torques, and the scheduled law returns once the
+    sensor has been good for the recovery time."""
+    from unified_ic.controllers import ArmController, SafetyLimits
+
+    spec = load_scenario("table_press", ["sensor.noise_power=0"])
+    setup = build_scenario(spec)
+    model = setup.model
+    law = build_scenario(spec).controller.controller  # the scenario's hybrid, a second one
+    guarded = ArmController(model, law, safety=SafetyLimits(max_contact_force=5.0,
+                                                            stop_duration=0.3))  # fmt: skip
+    _, stopped = _lockstep(setup, [guarded], 4.6, driver=1)
+    first = next(k for k, r in enumerate(stopped) if r.trip is not None)
+    trips = stopped[first:]
+    assert all(r.trip is not None and "contact force" in r.trip for r in trips)
+    assert np.linalg.norm(trips[0].wrench[:3]) > 5.0  # it tripped on the force
+    rate = np.array(model.settings.torque_rate_limit) * spec.dt
+    steps = np.abs(np.diff([r.torque for r in stopped[first - 1 :]], axis=0))
+    assert np.all(steps <= rate + 1e-9)  # the tripping sample's torque is the stop's already
+    held = trips[0].reference.position[:, 3]
+    np.testing.assert_allclose(held, trips[0].dynamics.position)
+    assert all(np.array_equal(r.reference.position[:, 3], held) for r in trips)
+    # the arm stays where it stopped (the motion goes on pressing 1.5 cm deeper meanwhile)
+    drift = max(np.linalg.norm(r.dynamics.position - held) for r in trips)
+    assert drift < 2e-3, drift
+    over = [r.stop_over for r in trips]
+    assert over.index(True) == round(0.3 / spec.dt)  # stop_duration after the trip
+
+    def burst(t, measurement):  # NaN for 0.1 s in steady contact
+        if 4.4 <= t < 4.5:
+            return WrenchMeasurement(np.full(6, np.nan), None, measurement.stamp)
+        return measurement
+
+    monitored = ArmController(model, build_scenario(spec).controller.controller)
+    _, faulted = _lockstep(setup, [monitored], 4.8, change=burst, driver=1)
+    faults = [r.fault for r in faulted]
+    t = np.arange(len(faulted)) * spec.dt
+    assert set(faults[4400:4405]) == {1} and faults[4410] == 2  # held 5 ms, then the fallback
+    assert all(r.mode == IMPEDANCE for r in faulted[4410:4500])
+    assert all(np.isfinite(r.torque).all() for r in faulted)
+    back = next(k for k in range(4500, len(faults)) if faults[k] == 0)
+    assert t[back] == pytest.approx(4.5 + 0.05, abs=2e-3)  # good again for the recovery time
+    assert any(r.mode != IMPEDANCE for r in faulted[back:])  # the scheduled law returned
+    setup.world.close()

@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 from conftest import make_hybrid
 
+from unified_ic import kernels
 from unified_ic.casestudy.parameters import NOMINAL
 from unified_ic.controllers import (
     ADMITTANCE,
     IMPEDANCE,
     AdmittanceController,
-    AdmittanceFilter,
     ConstantDutyCycle,
     HybridController,
     ImpedanceController,
@@ -33,29 +33,34 @@ def _ideal_plant(params, ke, dt, **kwargs):
     )
 
 
+def _filter_run(target, dt, seconds, inertia):
+    """x_d after ``seconds`` of the admittance controller's filter from rest with 2 N held
+    and x_0 = 1 (the position loop's force does not reach the filter)."""
+    controller = AdmittanceController(target, PositionLoopGains(1e4, 100.0), dt)
+    state = TaskState(np.zeros(1), np.zeros(1), np.array([[inertia]]))
+    reference = TaskReference(np.array([1.0]), np.zeros(1), np.zeros(1))
+    controller.start_at_motion(state)
+    for _ in range(round(seconds / dt)):
+        controller.sample(state, reference, WrenchMeasurement(np.array([2.0])))
+    return controller.filter_position[0], controller.filter_velocity[0]
+
+
 def test_admittance_filter_is_the_exact_zoh_solution():
-    target = TargetImpedance(0.8, 12.5, 100.0)
-    filt = AdmittanceFilter(target, 1e-3)
-    filt.set_state(np.array([0.0]), np.array([0.0]))
+    x_d, v_d = _filter_run(TargetImpedance(0.8, 12.5, 100.0), 1e-3, 0.5, 2.0)
     x, v = 0.0, 0.0
     for _ in range(500):
-        filt.advance(np.array([2.0]), TaskReference(np.array([1.0]), np.zeros(1), np.zeros(1)))
         x, v = propagate_linear(x, v, 1e-3, 0.8, 12.5, 100.0, 2.0 + 100.0 * 1.0)
-    assert filt.position[0] == pytest.approx(x, rel=1e-10)
-    assert filt.velocity[0] == pytest.approx(v, rel=1e-9, abs=1e-12)
+    assert x_d == pytest.approx(x, rel=1e-10)
+    assert v_d == pytest.approx(v, rel=1e-9, abs=1e-12)
 
 
 def test_filter_with_the_model_inertia_converges_to_the_exact_solution():
     """M_d = Lambda: the trapezoidal advance is second-order accurate."""
-    errors = []
-    for dt in (1e-3, 5e-4):
-        filt = AdmittanceFilter(TargetImpedance(None, 12.5, 100.0), dt)
-        filt.set_state(np.array([0.0]), np.array([0.0]))
-        reference = TaskReference(np.array([1.0]), np.zeros(1), np.zeros(1))
-        for _ in range(round(0.5 / dt)):
-            filt.advance(np.array([2.0]), reference, np.array([[0.8]]))
-        x, _ = propagate_linear(0.0, 0.0, 0.5, 0.8, 12.5, 100.0, 2.0 + 100.0)
-        errors.append(abs(filt.position[0] - x))
+    x, _ = propagate_linear(0.0, 0.0, 0.5, 0.8, 12.5, 100.0, 2.0 + 100.0)
+    errors = [
+        abs(_filter_run(TargetImpedance(None, 12.5, 100.0), dt, 0.5, 0.8)[0] - x)
+        for dt in (1e-3, 5e-4)
+    ]
     assert errors[0] < 1e-5 and errors[0] / errors[1] == pytest.approx(4.0, rel=0.1)
 
 
@@ -100,15 +105,11 @@ def _switch_continuity(params, ke, md, reset_map="continuous", dt=1e-3):
     admittance = AdmittanceController(
         target, PositionLoopGains(params.k_p, params.position_damping), dt
     )
-    controller = HybridController(impedance, admittance, 0.02, 0.5, reset_map=reset_map)
-    reset_states = []
-    original = admittance.start_at_force
-
-    def recording_start(*args):
-        original(*args)
-        reset_states.append(admittance.filter.velocity)
-
-    admittance.start_at_force = recording_start
+    controller = HybridController(
+        impedance, admittance, 0.02, 0.5, reset_map=reset_map, handover_time=0.0
+    )
+    gains = kernels.impedance_gains(target.impedance_record)
+    loop = kernels.loop_gains(admittance.loop_record)
     plant = _ideal_plant(params, ke, dt)
     reference = StepReference(0.0, 1.0)
     inertia = np.array([[params.m_hat]])
@@ -124,12 +125,19 @@ def _switch_continuity(params, ke, md, reset_map="continuous", dt=1e-3):
         force = controller.step(t, state, target_ref, measurement)
         if controller.switched:
             f_imp = impedance.force(state, target_ref, measurement)
-            df_imp = impedance.force_rate(state, target_ref, measurement, f_imp, measurement.rate)
-            # admittance force rate from the state just set: K_p (de_d - de) - K_v dde
+            error, error_rate = position - target_ref.position, velocity - target_ref.velocity
             accel = np.linalg.solve(inertia, force + measurement.wrench)
-            de_d = (
-                reset_states[-1] if reset_map == "continuous" else velocity
-            ) - target_ref.velocity
+            df_imp = kernels.impedance_force_rate(
+                error_rate, np.linalg.solve(inertia, f_imp + measurement.wrench),
+                measurement.rate, inertia, gains,
+            )  # fmt: skip
+            # the filter state the reset set (the kernel that the switch sample runs), and
+            # the admittance force rate from it: K_p (de_d - de) - K_v dde
+            _, reset_rate = kernels.switch_sample(
+                error, error_rate, measurement.wrench, measurement.rate, inertia,
+                np.linalg.inv(inertia), target_ref.acceleration, gains, loop,
+            )  # fmt: skip
+            de_d = reset_rate if reset_map == "continuous" else error_rate
             df_adm = params.k_p * (de_d - velocity) - params.position_damping * accel
             jumps.append(abs(force - f_imp)[0])
             rate_gaps.append(abs(df_adm - df_imp)[0])
@@ -330,7 +338,7 @@ def _commanded_force_slopes(dt, reset_map="continuous"):
     controller = HybridController(
         ImpedanceController(target, dt),
         AdmittanceController(target, PositionLoopGains(params.k_p, params.position_damping), dt),
-        0.02, 0.5, reset_map=reset_map,
+        0.02, 0.5, reset_map=reset_map, handover_time=0.0,
     )  # fmt: skip
     plant = _ideal_plant(params, 3200.0, dt)
     log = simulate(plant, controller, StepReference(0, 1), 0.2, model_inertia=[[params.m]])
@@ -366,8 +374,9 @@ def test_three_decoupled_axes_equal_three_one_dimensional_runs():
     target = TargetImpedance(p.desired_inertia, p.desired_damping, p.K_d, dimension=3)
     gains = PositionLoopGains(p.k_p, p.position_damping, dimension=3)
     controller = HybridController(
-        ImpedanceController(target, dt), AdmittanceController(target, gains, dt), delta, 0.6
-    )
+        ImpedanceController(target, dt), AdmittanceController(target, gains, dt), delta, 0.6,
+        handover_time=0.0,
+    )  # fmt: skip
     plants = [MassSpringPlant(1.0, ke, sensor=WrenchSensor(dt, delay=2e-3)) for ke in stiffnesses]
     for plant in plants:
         plant.reset()

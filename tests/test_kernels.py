@@ -14,8 +14,8 @@ import pytest
 
 from unified_ic import kernels
 from unified_ic.controllers import AdmittanceController, HybridController, ImpedanceController
-from unified_ic.gains import InertiaShapedGains, TargetImpedance
-from unified_ic.spaces import PoseSpace, pose_array
+from unified_ic.gains import InertiaShapedGains, PositionLoopGains, TargetImpedance
+from unified_ic.spaces import EuclideanSpace, PoseSpace, pose_array
 from unified_ic.task import TaskReference, TaskState, WrenchMeasurement
 
 
@@ -113,6 +113,10 @@ def _both_backends(kernel):
     return (kernel, kernel.py_func)
 
 
+def _impedance(damping, stiffness, desired=None):
+    return kernels.impedance_gains(kernels.pack_impedance(damping, stiffness, desired))
+
+
 @pytest.mark.parametrize("size", [1, 6])
 def test_impedance_force_is_eq_3_with_and_without_a_desired_inertia(rng, size):
     inertia, damping, stiffness, desired = (spd(rng, size) for _ in range(4))
@@ -120,13 +124,14 @@ def test_impedance_force_is_eq_3_with_and_without_a_desired_inertia(rng, size):
     ratio = inertia @ np.linalg.inv(desired)
     general = ratio @ (wrench - damping @ rate - stiffness @ error) - wrench + inertia @ accel
     model = inertia @ accel - damping @ rate - stiffness @ error  # M_d = Lambda
+    fixed, own = _impedance(damping, stiffness, desired), _impedance(damping, stiffness)
     for kernel in _both_backends(kernels.impedance_force):
-        got = kernel(error, rate, wrench, ratio, inertia, accel, damping, stiffness)
+        got = kernel(error, rate, wrench, inertia, accel, fixed)
         np.testing.assert_allclose(got, general, rtol=1e-12, atol=1e-12)
-        got = kernel(error, rate, wrench, None, inertia, accel, damping, stiffness)
+        got = kernel(error, rate, wrench, inertia, accel, own)
         np.testing.assert_allclose(got, model, rtol=1e-12, atol=1e-12)
         # M_d = Lambda reads no force: a failed sensor (nan) leaves the impedance force finite
-        got = kernel(error, rate, np.full(size, np.nan), None, inertia, accel, damping, stiffness)
+        got = kernel(error, rate, np.full(size, np.nan), inertia, accel, own)
         np.testing.assert_allclose(got, model, rtol=1e-12, atol=1e-12)
 
 
@@ -145,9 +150,9 @@ def test_the_reset_map_continues_the_force_and_its_rate_through_the_position_loo
         accel = acceleration(force, wrench, inverse_inertia, accel0)
         np.testing.assert_allclose(accel, inverse_inertia @ (force + wrench) - accel0, atol=1e-12)
         desired, desired_rate = reset(
-            error, rate, force, force_rate, accel, np.linalg.inv(stiffness), damping
+            error, rate, force, force_rate, accel, damping, np.linalg.inv(stiffness)
         )
-        got = position_loop(error, rate, desired, stiffness, damping)
+        got = position_loop(error, rate, desired, damping, stiffness)
         np.testing.assert_allclose(got, stiffness @ (desired - error) - damping @ rate)
         np.testing.assert_allclose(got, force, rtol=1e-9, atol=1e-9)
         got_rate = stiffness @ (desired_rate - rate) - damping @ accel
@@ -160,11 +165,54 @@ def test_impedance_force_rate_matches_the_derivative_of_eq_3(rng, size):
     rate, accel, wrench_rate = (rng.normal(size=size) for _ in range(3))
     ratio = inertia @ np.linalg.inv(desired)
     general = ratio @ (wrench_rate - damping @ accel - stiffness @ rate) - wrench_rate
+    fixed, own = _impedance(damping, stiffness, desired), _impedance(damping, stiffness)
     for kernel in _both_backends(kernels.impedance_force_rate):
-        got = kernel(rate, accel, wrench_rate, ratio, damping, stiffness)
+        got = kernel(rate, accel, wrench_rate, inertia, fixed)
         np.testing.assert_allclose(got, general, rtol=1e-12, atol=1e-12)
-        got = kernel(rate, accel, np.full(size, np.nan), None, damping, stiffness)
+        got = kernel(rate, accel, np.full(size, np.nan), inertia, own)
         np.testing.assert_allclose(got, -damping @ accel - stiffness @ rate, atol=1e-12)
+
+
+@pytest.mark.parametrize("size", [1, 6])
+def test_the_records_pack_and_unpack_the_gains(rng, size):
+    """A packed record is viewed as its named record again, in both backends, every matrix
+    and switch where it was packed (and the inertia-shaped loop computes its gains)."""
+    damping, stiffness, desired, inertia = (spd(rng, size) for _ in range(4))
+    for unpack in _both_backends(kernels.impedance_gains):
+        gains = unpack(kernels.pack_impedance(damping, stiffness, desired))
+        np.testing.assert_array_equal(gains.damping, damping)
+        np.testing.assert_array_equal(gains.stiffness, stiffness)
+        np.testing.assert_allclose(gains.desired_inertia_inverse @ desired, np.eye(size),
+                                   atol=1e-12)  # fmt: skip
+        assert not gains.model_inertia
+        assert unpack(kernels.pack_impedance(damping, stiffness, None)).model_inertia
+    for unpack, matrices in zip(
+        _both_backends(kernels.loop_gains), _both_backends(kernels.loop_matrices), strict=True
+    ):
+        fixed = unpack(kernels.pack_loop(damping, stiffness))
+        assert not fixed.shaped
+        for got, want in zip(matrices(inertia, fixed), (damping, stiffness), strict=True):
+            np.testing.assert_array_equal(got, want)
+        shaped = unpack(kernels.pack_loop(None, None, rate_gain=140.0, offset_gain=1e4,
+                                          size=size))  # fmt: skip
+        assert shaped.shaped and (shaped.rate_gain, shaped.offset_gain) == (140.0, 1e4)
+        for got, want in zip(matrices(inertia, shaped), (140 * inertia, 1e4 * inertia),
+                             strict=True):  # fmt: skip
+            np.testing.assert_allclose(got, want, rtol=1e-15)
+    transition, input_matrix = (
+        rng.normal(size=(2 * size, 2 * size)),
+        rng.normal(size=(2 * size, size)),
+    )
+    for unpack in _both_backends(kernels.filter_gains):
+        exact = unpack(kernels.pack_filter(transition, input_matrix, damping, stiffness))
+        assert exact.exact
+        np.testing.assert_array_equal(exact.transition, transition)
+        np.testing.assert_array_equal(exact.input, input_matrix)
+        np.testing.assert_array_equal(exact.trapezoid, damping)
+        np.testing.assert_array_equal(exact.stiffness, stiffness)
+        assert not unpack(kernels.pack_filter(None, None, damping, stiffness)).exact
+    with pytest.raises(ValueError, match="impedance_gains"):
+        kernels.impedance_gains(kernels.pack_loop(damping, stiffness)[:-1])
 
 
 @pytest.mark.parametrize("positive_definite", [True, False])
@@ -344,6 +392,10 @@ def _shape_cases():
     v6, m6, v7, m7 = np.zeros(6), np.eye(6), np.zeros(7), np.eye(7)
     pose = pose_array(np.eye(3), np.zeros(3))
     limits, posture = np.ones((2, 7)), np.zeros((3, 7))
+    impedance = kernels.pack_impedance(m6, m6, None)
+    own = kernels.impedance_gains(impedance)
+    loop = kernels.pack_loop(None, None, rate_gain=1.0, offset_gain=1.0, size=6)
+    filter_record = kernels.pack_filter(None, None, m6, m6)
     return {
         "task_inertia_terms": (kernels.task_inertia_terms, (np.zeros((6, 7)), m6, v7, v6)),
         "regular_task_inertia": (kernels.regular_task_inertia, (m6, np.ones(3))),
@@ -352,29 +404,29 @@ def _shape_cases():
             kernels.arm_torque,
             (v6, np.zeros((6, 7)), m6, v6, m7, v6, v7, v7, posture, v7, True, limits),
         ),
-        "impedance_force": (kernels.impedance_force, (v6, v6, v6, None, np.eye(3), v6, m6, m6)),
-        "impedance_force_rate": (kernels.impedance_force_rate, (v6, v6, np.zeros(3), m6, m6, m6)),
+        "impedance_force": (kernels.impedance_force, (v6, v6, v6, np.eye(3), v6, own)),
+        "impedance_force_rate": (kernels.impedance_force_rate, (v6, v6, np.zeros(3), m6, own)),
         "error_acceleration": (kernels.error_acceleration, (v6, v6, np.eye(3), v6)),
         "position_loop_force": (kernels.position_loop_force, (v6, v6, v6, m6, np.eye(3))),
         "reset_admittance_state": (
             kernels.reset_admittance_state, (v6, v6, v6, v6, np.zeros(3), m6, m6),
         ),
         "trapezoid_step": (kernels.trapezoid_step, (m6, m6, m6, v6, v6, np.zeros(3), 1e-3)),
+        "filter_step": (
+            kernels.filter_step,
+            (v6, v6, np.zeros(3), m6, kernels.filter_gains(kernels.pack_filter(
+                np.eye(12), np.zeros((12, 6)), m6, m6)), 1e-3),
+        ),
         "anchor_drift": (kernels.anchor_drift, (v6, np.zeros(3), v6, 1e-3)),
         "target_acceleration": (kernels.target_acceleration, (v6, v6, np.zeros(3), m6, m6, m6)),
         "pose_difference": (kernels.pose_difference, (pose, np.zeros((3, 3)))),
         "pose_retract": (kernels.pose_retract, (pose, np.zeros(3))),
-        "admittance_pose_step": (
-            kernels.admittance_pose_step,
-            (m6, pose, np.zeros(3), pose, v6, v6, v6, v6, v6, m6, m6, 1.0, 1.0, 1e-3),
-        ),
-        "admittance_pose_sample": (
-            kernels.admittance_pose_sample,
-            (m6, pose, np.zeros(3), pose, v6, pose, v6, v6, v6, m6, m6, 1.0, 1.0, 1e-3),
-        ),
-        "impedance_pose_force": (
-            kernels.impedance_pose_force, (m6, pose, np.zeros(3), pose, v6, v6, m6, m6),
-        ),
+        "space_difference": (kernels.space_difference, (v6, np.zeros(3))),
+        "space_retract": (kernels.space_retract, (v6, np.zeros(3))),
+        "blend": (kernels.blend, (v6, np.zeros(3), 0.5)),
+        "impedance_gains": (kernels.impedance_gains, (np.array([6.0, 1, 0, 0, 1]),)),
+        "loop_gains": (kernels.loop_gains, (impedance[:-1],)),
+        "filter_gains": (kernels.filter_gains, (impedance,)),
         # the _into forms: right inputs, one output of the wrong shape
         "task_inertia_terms_into": (
             kernels.task_inertia_terms_into,
@@ -384,25 +436,29 @@ def _shape_cases():
             kernels.arm_torque_into,
             (v6, np.zeros((6, 7)), m6, v6, m7, v7, v7, v7, posture, v7, True, limits, v7, v6),
         ),
-        "impedance_pose_force_into": (
-            kernels.impedance_pose_force_into, (m6, pose, v6, pose, v6, v6, m6, m6, v7),
+        "impedance_point_into": (  # a point of R^6 against one of R^3
+            kernels.impedance_point_into,
+            (v6, v6, np.zeros(3), v6, v6, v6, m6, impedance, v6, 1.0, v6),
         ),
-        "admittance_pose_sample_into": (
-            kernels.admittance_pose_sample_into,
-            (m6, pose, v6, pose, v6, pose, v6, v6, v6, m6, m6, 1.0, 1.0, 1e-3, np.zeros(3)),
-        ),
-        "hybrid_pose_switch_into": (  # a (3, 3) filter pose
-            kernels.hybrid_pose_switch_into,
-            (m6, m6, pose, v6, pose, v6, v6, v6, m6, m6, m6, 1.0, 1.0, 1e-3, np.eye(3), v6, v6),
+        "admittance_point_into": (  # a (3, 3) filter pose
+            kernels.admittance_point_into,
+            (pose, v6, np.eye(3), v6, pose, v6, v6, v6, m6, loop, filter_record, impedance, 0.0,
+             1e-3, v6),
         ),
     }  # fmt: skip
+
+
+_SHAPE_MESSAGES = {  # where a kernel hands its shapes to another that checks them
+    "impedance_point_into": "space_difference",
+    "admittance_point_into": "pose_difference",
+}
 
 
 @pytest.mark.parametrize("name", list(_shape_cases()))
 def test_kernels_refuse_arguments_whose_shapes_disagree(name):
     """A compiled loop does not check its indices: each kernel checks its shapes instead."""
     kernel, arguments = _shape_cases()[name]
-    with pytest.raises(ValueError, match=name.removesuffix("_into")):
+    with pytest.raises(ValueError, match=_SHAPE_MESSAGES.get(name, name.removesuffix("_into"))):
         kernel(*arguments)
 
 
@@ -435,147 +491,156 @@ def test_the_into_forms_fill_the_callers_arrays_as_the_allocating_forms_return_t
         np.testing.assert_array_equal(raw, expected[0])
         np.testing.assert_array_equal(limited, expected[1])
         assert changed == expected[2]
-    damping, stiffness = spd(rng, 6), spd(rng, 6)
-    pose = pose_array(pin.exp3(rng.normal(size=3)), rng.normal(size=3))
-    reference = pose_array(pin.exp3(rng.normal(size=3)), rng.normal(size=3))
-    twist, velocity, acceleration = rng.normal(size=6), rng.normal(size=6), rng.normal(size=6)
-    law = (inertia, pose, twist, reference, velocity, acceleration, damping, stiffness)
-    force = nan(6)
-    kernels.impedance_pose_force_into(*law, force)
-    np.testing.assert_array_equal(force, kernels.impedance_pose_force(*law))
-    filters = [(pose.copy(), rng.normal(size=6))]
-    filters.append((filters[0][0].copy(), filters[0][1].copy()))
-    trapezoid = 5e-4 * damping + 2.5e-7 * stiffness
-    wrench = rng.normal(size=6)
-    forces = [nan(6), None]
-    for index, (position, filter_velocity) in enumerate(filters):
-        arguments = (
-            inertia, pose, twist, position, filter_velocity, reference, velocity, acceleration,
-            wrench, trapezoid, stiffness, 1e4, 200.0, 1e-3,
+
+
+def _random_sample(rng, pose):
+    """A state, reference and wrench on the pose space (``pose``) or on R^3."""
+    if pose:
+        reference_position = pose_array(pin.exp3(rng.normal(size=3)), rng.normal(size=3))
+        offset = np.concatenate([1e-3 * rng.normal(size=3), 1e-2 * rng.normal(size=3)])
+        position = kernels.pose_retract(reference_position, offset)
+        size = 6
+    else:
+        reference_position, position, size = rng.normal(size=3), rng.normal(size=3), 3
+    inertia = spd(rng, size)
+    state = TaskState(position, rng.normal(size=size), inertia, np.linalg.inv(inertia))
+    reference = TaskReference(reference_position, rng.normal(size=size), rng.normal(size=size))
+    return state, reference, WrenchMeasurement(rng.normal(size=size))
+
+
+@pytest.mark.parametrize("pose", [True, False])
+@pytest.mark.parametrize("desired", [False, True])
+def test_the_one_call_samples_are_the_recipes_on_the_task_space(rng, pose, desired):
+    """impedance_point_into, admittance_point_into and switch_point_into form the errors on
+    the space (the pose error or the difference) and run the recipes in error coordinates:
+    the force, the filter's error after the sample and the reset's filter state equal the
+    recipes on errors formed apart, to the bit; the filter's point is placed again by
+    :math:`x_0 \\oplus` drift :math:`\\oplus e_d^+`."""
+    size = 6 if pose else 3
+    space = PoseSpace() if pose else EuclideanSpace(3)
+    damping, stiffness = spd(rng, size), spd(rng, size)
+    target = TargetImpedance(spd(rng, size) if desired else None, damping, stiffness)
+    loop = InertiaShapedGains(100.0, 0.7, size) if not desired else PositionLoopGains(
+        spd(rng, size) * 1e4, spd(rng, size) * 10)  # fmt: skip
+    impedance_record, loop_record = target.impedance_record, loop.loop_record
+    filter_record = target.filter_record(1e-3)
+    records = (
+        kernels.impedance_gains(impedance_record), kernels.loop_gains(loop_record),
+        kernels.filter_gains(filter_record),
+    )  # fmt: skip
+    for _ in range(5):
+        state, reference, measurement = _random_sample(rng, pose)
+        error = space.difference(state.position, reference.position)
+        rate = state.velocity - reference.velocity
+        force = np.full(size, np.nan)
+        kernels.impedance_point_into(
+            state.position, state.velocity, reference.position, reference.velocity,
+            reference.acceleration, measurement.wrench, state.inertia, impedance_record,
+            np.zeros(size), 1.0, force,
         )  # fmt: skip
-        if index == 0:
-            kernels.admittance_pose_sample_into(*arguments, forces[0])
-        else:
-            forces[1] = kernels.admittance_pose_sample(*arguments)
-    np.testing.assert_array_equal(forces[0], forces[1])
-    for first, second in zip(filters[0], filters[1], strict=True):  # the filter, in place
-        np.testing.assert_array_equal(first, second)
+        expected = kernels.impedance_force(error, rate, measurement.wrench, state.inertia,
+                                           reference.acceleration, records[0])  # fmt: skip
+        np.testing.assert_array_equal(force, expected)
+        filter_position = space.retract(reference.position, 1e-2 * rng.normal(size=size))
+        filter_velocity = rng.normal(size=size)
+        desired_error = space.difference(filter_position, reference.position)
+        want = kernels.admittance_sample(
+            error, rate, desired_error, filter_velocity - reference.velocity, measurement.wrench,
+            state.inertia, records[1], records[2], 1e-3,
+        )  # fmt: skip
+        kernels.admittance_point_into(
+            state.position, state.velocity, filter_position, filter_velocity, reference.position,
+            reference.velocity, reference.acceleration, measurement.wrench, state.inertia,
+            loop_record, filter_record, impedance_record, 0.0, 1e-3, force,
+        )  # fmt: skip
+        np.testing.assert_array_equal(force, want[0])
+        drift, velocity, _ = kernels.anchor_drift(reference.velocity, reference.acceleration,
+                                                  want[2], 1e-3)  # fmt: skip
+        placed = space.retract(space.retract(reference.position, drift), want[1])
+        np.testing.assert_array_equal(filter_position, placed)
+        np.testing.assert_array_equal(filter_velocity, velocity)
+        rate_of_wrench = rng.normal(size=size)
+        kernels.switch_point_into(
+            state.position, state.velocity, reference.position, reference.velocity,
+            reference.acceleration, measurement.wrench, rate_of_wrench, state.inertia,
+            state.inverse_inertia, impedance_record, loop_record, filter_record, 1e-3,
+            filter_position, filter_velocity, force,
+        )  # fmt: skip
+        reset = kernels.switch_sample(
+            error, rate, measurement.wrench, rate_of_wrench, state.inertia, state.inverse_inertia,
+            reference.acceleration, *records[:2],
+        )  # fmt: skip
+        after = kernels.admittance_sample(
+            error, rate, space.difference(space.retract(reference.position, reset[0]),
+                                          reference.position),
+            reset[1], measurement.wrench, state.inertia, records[1], records[2], 1e-3,
+        )  # fmt: skip
+        np.testing.assert_array_equal(force, after[0])
+        # the reset's point continues the impedance force through the position loop
+        np.testing.assert_allclose(force, expected, rtol=1e-8, atol=1e-8)
 
 
-def test_the_compiled_admittance_step_equals_the_step_by_step_one(rng):
-    """admittance_pose_sample (errors formed in the call) and admittance_pose_step (errors
-    given) compose the same kernels as AdmittanceController's steps: the forces and the
-    filter's states agree bit for bit, with x_0 at rest and moving."""
-    damping, stiffness = np.diag([60.0] * 3 + [1.0] * 3), np.diag([800.0] * 3 + [30.0] * 3)
-    target = TargetImpedance(None, damping, stiffness)
-    compiled, from_errors, stepwise = (
-        AdmittanceController(target, InertiaShapedGains(100.0), 1e-3, PoseSpace()) for _ in "abc"
+def _hybrid_forces(backend: str) -> np.ndarray:
+    """The forces of the arm's hybrid (pose space, M_d = Lambda, a 5 ms handover) and of the
+    1-DoF one (fixed M_d and gains, the paper's switch back and a 4 ms handover) over four
+    periods of random samples, from a process with the kernels' ``backend``, and the phase
+    of each sample."""
+    code = (
+        "import json, sys\n"
+        f"sys.path.insert(0, {str(Path(__file__).parent)!r})\n"
+        "import test_kernels\n"
+        "print(json.dumps(test_kernels.hybrid_samples()))\n"
     )
-    stepwise.compiled_step = False
-    assert compiled.compiled_step and from_errors.compiled_step
-    space = PoseSpace()
-    inertia = spd(rng, 6)
-    reference_pose = pose_array(pin.exp3(rng.normal(size=3)), rng.normal(size=3))
-    for k in range(60):
-        moving = k % 3 == 0
-        reference = TaskReference(
-            reference_pose,
-            rng.normal(size=6) if moving else np.zeros(6),
-            rng.normal(size=6) if moving and k % 2 else np.zeros(6),
-        )
-        offset = np.concatenate([1e-3 * rng.normal(size=3), 1e-2 * rng.normal(size=3)])
-        state = TaskState(
-            PoseSpace().retract(reference_pose, offset), rng.normal(size=6), inertia, None
-        )
-        wrench = WrenchMeasurement(rng.normal(size=6))
-        forces = [c.step(k * 1e-3, state, reference, wrench) for c in (compiled, stepwise)]
-        errors = space.errors(state, reference)
-        forces.append(from_errors.step_from_errors(state, reference, wrench, *errors))
-        for other, force in zip((stepwise, from_errors), forces[1:], strict=True):
-            np.testing.assert_array_equal(forces[0], force)
-            np.testing.assert_array_equal(compiled.filter.position, other.filter.position)
-            np.testing.assert_array_equal(compiled.filter.velocity, other.filter.velocity)
-    # the filter's state is updated in place, its accessors return copies
-    position = compiled.filter.position
-    compiled.step(0.0, state, reference, wrench)
-    assert not np.array_equal(position, compiled.filter.position)
+    output = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=600,
+        env={**os.environ, "UNIFIED_IC_KERNELS": backend},
+    ).stdout  # fmt: skip
+    return np.array(json.loads(output.strip().splitlines()[-1]))
 
 
-def test_the_compiled_impedance_force_on_the_pose_space_equals_eq_3(rng):
-    """impedance_pose_force forms the errors in the call: the force equals the one from
-    errors formed apart (bit for bit) and eq. (3) with M_d = Lambda (to rounding)."""
-    damping, stiffness = spd(rng, 6), spd(rng, 6)
-    controller = ImpedanceController(TargetImpedance(None, damping, stiffness), 1e-3, PoseSpace())
-    assert controller.compiled_pose_force
-    space, inertia = PoseSpace(), spd(rng, 6)
-    for _ in range(20):
-        reference = TaskReference(
-            pose_array(pin.exp3(rng.normal(size=3)), rng.normal(size=3)),
-            rng.normal(size=6),
-            rng.normal(size=6),
-        )
-        offset = np.concatenate([1e-2 * rng.normal(size=3), rng.normal(size=3)])
-        state = TaskState(space.retract(reference.position, offset), rng.normal(size=6), inertia)
-        wrench = WrenchMeasurement(rng.normal(size=6))
-        got = controller.step(0.0, state, reference, wrench)
-        error, rate = space.errors(state, reference)
-        np.testing.assert_array_equal(
-            got, controller.force_from_errors(state, reference, wrench, error, rate)
-        )
-        expected = inertia @ reference.acceleration - damping @ rate - stiffness @ error
-        np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-10)
+def hybrid_samples() -> list[list[float]]:
+    """Rows (phase, weight, hold, force...) of :func:`_hybrid_forces` (in this process)."""
+    rng = np.random.default_rng(7)
+    rows = []
+    cases = (
+        (True, None, InertiaShapedGains(100.0), 0.005),
+        (False, 0.5, PositionLoopGains(1e4, 140.0, dimension=3), 0.004),
+    )
+    for pose, desired, loop, handover in cases:
+        size = 6 if pose else 3
+        space = PoseSpace() if pose else EuclideanSpace(3)
+        target = TargetImpedance(None if desired is None else desired * np.eye(size),
+                                 spd(rng, size), spd(rng, size))  # fmt: skip
+        hybrid = HybridController(
+            ImpedanceController(target, 1e-3, space), AdmittanceController(target, loop, 1e-3, space),
+            0.01, 0.6, handover_time=handover,
+        )  # fmt: skip
+        for k in range(40):
+            state, reference, measurement = _random_sample(rng, pose)
+            force = hybrid.step(k * 1e-3, state, reference, measurement)
+            step = hybrid.last_step
+            rows.append([float(step.phase), step.weight, float(step.hold),
+                         *np.resize(force, 6).tolist()])  # fmt: skip
+    return rows
 
 
-def test_the_compiled_switch_equals_the_numpy_reset_map(rng):
-    """hybrid_pose_switch_into (the arm's switch to admittance in one call) gives the forces
-    and filter states of the NumPy reset map (controllers.laws) to rounding, at every sample
-    of six periods, with x_0 at rest and moving; at each switch the force is the impedance
-    force of that sample, which is what the reset map is for."""
-    target = TargetImpedance(None, spd(rng, 6), spd(rng, 6))
-
-    def hybrid():
-        return HybridController(
-            ImpedanceController(target, 1e-3, PoseSpace()),
-            AdmittanceController(target, InertiaShapedGains(100.0), 1e-3, PoseSpace()),
-            0.01,
-            0.5,
-        )
-
-    compiled, stepwise = hybrid(), hybrid()
-    stepwise.compiled_switch = False
-    assert compiled.compiled_switch
-    impedance = ImpedanceController(target, 1e-3, PoseSpace())
-    inertia = spd(rng, 6)
-    reference_pose = pose_array(pin.exp3(rng.normal(size=3)), rng.normal(size=3))
-    switches = []
-    for k in range(60):
-        moving = k >= 30
-        reference = TaskReference(
-            reference_pose,
-            rng.normal(size=6) if moving else np.zeros(6),
-            rng.normal(size=6) if moving else np.zeros(6),
-        )
-        offset = np.concatenate([1e-3 * rng.normal(size=3), 1e-2 * rng.normal(size=3)])
-        state = TaskState(
-            PoseSpace().retract(reference_pose, offset),
-            rng.normal(size=6),
-            inertia,
-            np.linalg.inv(inertia),
-        )
-        wrench = WrenchMeasurement(rng.normal(size=6))
-        forces = [c.step(k * 1e-3, state, reference, wrench) for c in (compiled, stepwise)]
-        assert compiled.switched == stepwise.switched
-        np.testing.assert_allclose(forces[0], forces[1], rtol=1e-9, atol=1e-9)
-        for got, want in (
-            (compiled.admittance.filter.position, stepwise.admittance.filter.position),
-            (compiled.admittance.filter.velocity, stepwise.admittance.filter.velocity),
-        ):
-            np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
-        if compiled.switched:
-            switches.append(k)
-            expected = impedance.step(k * 1e-3, state, reference, wrench)
-            np.testing.assert_allclose(forces[0], expected, rtol=1e-9, atol=1e-9)
-    assert switches == [5, 15, 25, 35, 45, 55]
+@pytest.mark.slow
+def test_one_recipe_per_law_the_backends_agree_on_every_sample_type():
+    """The same controllers run by the compiled kernels and by their Python source (the
+    backend is the one choice): the forces agree to 1e-12 on every sample type, impedance,
+    admittance, the switch with (11) and the handover's samples around each switch back,
+    on the arm's pose space and on a 3-D space with a fixed M_d."""
+    numba, python = _hybrid_forces("numba"), _hybrid_forces("python")
+    np.testing.assert_array_equal(numba[:, :3], python[:, :3])
+    phase, weight, hold = numba[:, 0], numba[:, 1], numba[:, 2]
+    kinds = {
+        "impedance": (phase == 0) & (weight == 1), "switch": phase == 1,
+        "admittance": (phase == 2) & (weight == 0), "handover before": (phase == 2) & (weight > 0),
+        "switch back": hold == 1, "handover after": (phase == 0) & (weight < 1) & (hold == 0),
+    }  # fmt: skip
+    assert all(rows.sum() >= 2 for rows in kinds.values()), {k: v.sum() for k, v in kinds.items()}
+    scale = np.abs(numba[:, 3:]).max()
+    np.testing.assert_allclose(python[:, 3:], numba[:, 3:], rtol=0, atol=1e-12 * scale)
 
 
 @pytest.mark.slow

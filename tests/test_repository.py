@@ -123,7 +123,9 @@ def test_the_readme_python_example_runs_and_presses_with_the_force_hookes_law_pr
     """The README's example, executed as a user would paste it: the controller in one's own
     loop presses the probe into the table; the printed force and depth obey the contact's
     spring (k = 5e4 N/m at rest, so force = k * depth) and the impedance's K_d z-stiffness
-    bounds the force (800 N/m times the 1.5 cm commanded penetration)."""
+    bounds the force (800 N/m times the 1.5 cm commanded penetration); with the handover its
+    largest torque step stays under 1 N m (the Panda's rate limit is 1 N m a sample), and
+    the 40 N safety limit does not trip."""
     import subprocess
     import sys
 
@@ -139,6 +141,9 @@ def test_the_readme_python_example_runs_and_presses_with_the_force_hookes_law_pr
     force, depth = float(match[1]), float(match[2]) * 1e-3
     assert 0.0 < force < 800.0 * 0.015
     assert force == pytest.approx(5e4 * depth, rel=0.05)
+    match = re.search(r"largest torque step ([\d.]+) N m, safe stop: None", result.stdout)
+    assert match, result.stdout
+    assert 0.05 < float(match[1]) < 1.0
 
 
 def test_the_extending_guide_s_law_registers_and_runs(tmp_path):

@@ -59,16 +59,16 @@ def test_no_limit_no_stop_and_a_run_unchanged():
 def test_a_divergence_during_the_safe_stop_is_reported_as_one(monkeypatch):
     """The stop holds the arm; if it diverges all the same (here: a held reference 0.5 m
     away), the run is reported as diverged, not as stopped."""
-    import unified_ic.scenarios.runner as runner
+    import unified_ic.controllers.arm as arm
 
-    original = runner.TaskReference
+    original = arm.TaskReference
 
     def far(position, velocity, acceleration):
         moved = np.array(position, dtype=float)
         moved[:, 3] += np.array([0.0, 0.0, 0.5])
         return original(moved, velocity, acceleration)
 
-    monkeypatch.setattr(runner, "TaskReference", far)
+    monkeypatch.setattr(arm, "TaskReference", far)
     result = run_scenario(load_scenario("table_press", ["safety.max_contact_force=8"]))
     assert result.summary["stopped_by"] is not None
     assert result.summary["diverged"] is True and verdict(result.summary) == "diverged"

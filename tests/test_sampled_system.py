@@ -53,8 +53,9 @@ def test_sampled_monodromy_is_the_implementations_period_map(md, delay_samples, 
 
     def controller():
         return HybridController(
-            ImpedanceController(target, dt), AdmittanceController(target, gains, dt), delta, n
-        )
+            ImpedanceController(target, dt), AdmittanceController(target, gains, dt), delta, n,
+            handover_time=0.0,
+        )  # fmt: skip
 
     simulated, _ = _simulated_period_map(controller, ke, mass, mass, dt, delta, delay_samples)
     system = SampledHybridSystem(

@@ -8,11 +8,14 @@ task coordinates: [kg], [N s/m], [N/m] for a translational task.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import numpy.typing as npt
+import scipy.linalg
 
 from unified_ic.exceptions import InvalidParameterError
+from unified_ic.kernels.records import pack_filter, pack_impedance, pack_loop
 from unified_ic.validation import FloatArray, as_gain_matrix, check_positive
 
 __all__ = [
@@ -20,6 +23,7 @@ __all__ = [
     "PositionLoopGains",
     "TargetImpedance",
     "damping_for_ratio",
+    "discrete_filter",
 ]
 
 _dot = np.dot  # the same BLAS products as ``@``, with less overhead per call
@@ -47,6 +51,24 @@ def damping_for_ratio(inertia: FloatArray, stiffness: FloatArray, ratio: float) 
         @ _sqrt_spd(inverse_root @ stiffness @ inverse_root)
         @ root_inertia
     )
+
+
+def discrete_filter(
+    inertia: FloatArray, damping: FloatArray, stiffness: FloatArray, dt: float
+) -> tuple[FloatArray, FloatArray]:
+    r"""The admittance filter (6) sampled exactly with a zero-order hold of the force:
+    :math:`(e, \dot e)_{k+1} = \Phi\, (e, \dot e)_k + \Gamma F_k` for
+    :math:`M \ddot e + D \dot e + K e = F`. Returns :math:`(\Phi, \Gamma)`, shapes
+    (2d, 2d) and (2d, d), from one matrix exponential."""
+    d = inertia.shape[0]
+    inverse_inertia = np.linalg.inv(inertia)
+    generator = np.zeros((3 * d, 3 * d))
+    generator[:d, d : 2 * d] = np.eye(d)
+    generator[d : 2 * d, :d] = -inverse_inertia @ stiffness
+    generator[d : 2 * d, d : 2 * d] = -inverse_inertia @ damping
+    generator[d : 2 * d, 2 * d :] = inverse_inertia
+    discrete = scipy.linalg.expm(generator * dt)
+    return discrete[: 2 * d, : 2 * d].copy(), discrete[: 2 * d, 2 * d :].copy()
 
 
 def _frozen(matrix: FloatArray) -> FloatArray:
@@ -124,6 +146,23 @@ class TargetImpedance:
         """:math:`M_d`, or the model's task inertia when the target uses the robot's own."""
         return model_inertia if self.inertia is None else self.inertia
 
+    @cached_property
+    def impedance_record(self) -> FloatArray:
+        """The impedance law's gains, packed for the kernels
+        (:class:`~unified_ic.kernels.records.ImpedanceGains`)."""
+        return pack_impedance(self.damping, self.stiffness, self.inertia)
+
+    def filter_record(self, dt: float) -> FloatArray:
+        r"""The admittance filter (6) over a sample of ``dt`` [s], packed for the kernels
+        (:class:`~unified_ic.kernels.records.FilterGains`): the exact zero-order-hold step
+        of a fixed :math:`M_d`, or the trapezoidal step of :math:`M_d = \Lambda`."""
+        dt = check_positive("dt", dt)
+        trapezoid = 0.5 * dt * self.damping + 0.25 * dt * dt * self.stiffness
+        if self.inertia is None:
+            return pack_filter(None, None, trapezoid, self.stiffness)
+        transition, input_matrix = discrete_filter(self.inertia, self.damping, self.stiffness, dt)
+        return pack_filter(transition, input_matrix, trapezoid, self.stiffness)
+
 
 @dataclass(frozen=True, eq=False, init=False)
 class PositionLoopGains:
@@ -162,6 +201,11 @@ class PositionLoopGains:
     ) -> FloatArray:
         """:math:`K_p^{-1}` (computed once; the task inertia is ignored)."""
         return self._stiffness_inverse
+
+    @cached_property
+    def loop_record(self) -> FloatArray:
+        """The gains packed for the kernels (:class:`~unified_ic.kernels.records.LoopGains`)."""
+        return pack_loop(self.damping, self.stiffness)
 
     @classmethod
     def with_damping_ratio(
@@ -221,6 +265,14 @@ class InertiaShapedGains:
     def rate_gain(self) -> float:
         r""":math:`2 \zeta \omega` [1/s]."""
         return self._rate_gain
+
+    @cached_property
+    def loop_record(self) -> FloatArray:
+        """The gains packed for the kernels (:class:`~unified_ic.kernels.records.LoopGains`)."""
+        return pack_loop(
+            None, None, rate_gain=self._rate_gain, offset_gain=self._offset_gain,
+            size=self.dimension,
+        )  # fmt: skip
 
     def matrices(self, task_inertia: FloatArray) -> tuple[FloatArray, FloatArray]:
         r""":math:`(K_p, K_v)` for the task inertia :math:`\Lambda` (d x d)."""

@@ -23,7 +23,7 @@ Everything is written for a task space of any dimension ``d`` with matrix gains.
 inertia :math:`m` and the controller's model :math:`\Lambda` (the paper's :math:`\hat m`) may
 differ; the paper's nominal analysis has them equal, and then :math:`A_i`, :math:`A_a` and
 :math:`S_{ai}` reduce to the printed ones. :math:`A_i`, :math:`A_a` and :math:`S_{ai}` are
-computed by applying the controllers' own laws (:mod:`unified_ic.controllers.laws`: the
+computed by applying the controllers' own laws (:mod:`unified_ic.kernels.laws`: the
 impedance law, the position loop, the filter's ODE and the reset map) to a basis of the state,
 never transcribed. The plant may have a viscous damping :math:`C` (the case study's
 :math:`c_v`; zero in the paper's analysis).
@@ -39,16 +39,18 @@ import numpy as np
 import numpy.typing as npt
 import scipy.linalg
 
-from unified_ic.controllers.laws import (
+from unified_ic.exceptions import InvalidParameterError
+from unified_ic.gains import PositionLoopGains, TargetImpedance
+from unified_ic.kernels import (
+    ImpedanceGains,
     error_acceleration,
     impedance_force,
     impedance_force_rate,
+    impedance_gains,
     position_loop_force,
     reset_admittance_state,
     target_acceleration,
 )
-from unified_ic.exceptions import InvalidParameterError
-from unified_ic.gains import PositionLoopGains, TargetImpedance
 from unified_ic.validation import FloatArray, as_gain_matrix, check_fraction, check_positive
 
 __all__ = ["LinearHybridSystem"]
@@ -113,6 +115,11 @@ class LinearHybridSystem:
         r""":math:`\Lambda M_d^{-1}`."""
         return self.model_inertia @ np.linalg.inv(self.desired_inertia)
 
+    @cached_property
+    def _impedance(self) -> ImpedanceGains:
+        """The impedance law's gains, as the controllers pack them."""
+        return impedance_gains(self.target.impedance_record)
+
     # -- the matrices of (10), (12), (14) ----------------------------------------------
     def plant_acceleration(
         self, error_rate: FloatArray, force: FloatArray, wrench: FloatArray
@@ -129,16 +136,15 @@ class LinearHybridSystem:
     @cached_property
     def A_i(self) -> FloatArray:
         """Impedance-phase system matrix, 2d x 2d: the plant under the impedance law (3),
-        from :func:`~unified_ic.controllers.laws.impedance_force`."""
-        d, target, zero = self.dimension, self.target, np.zeros(self.dimension)
+        from :func:`~unified_ic.kernels.impedance_force`."""
+        d, zero = self.dimension, np.zeros(self.dimension)
 
         def derivative(state: FloatArray) -> FloatArray:
-            error, error_rate = state[:d], state[d:]
+            error, error_rate = state[:d].copy(), state[d:].copy()
             wrench = -self.environment_stiffness @ error
             force = impedance_force(
-                error, error_rate, wrench, self.inertia_ratio, self.model_inertia, zero,
-                target.damping, target.stiffness,
-            )  # fmt: skip
+                error, error_rate, wrench, self.model_inertia, zero, self._impedance
+            )
             return np.concatenate([error_rate, self.plant_acceleration(error_rate, force, wrench)])
 
         return self._columns(2 * d, derivative)
@@ -147,19 +153,19 @@ class LinearHybridSystem:
     def A_a(self) -> FloatArray:
         """Admittance-phase system matrix, 4d x 4d (state e, de, e_d, de_d): the plant under
         the position loop (4) and the filter's ODE (6), from
-        :func:`~unified_ic.controllers.laws.position_loop_force` and
-        :func:`~unified_ic.controllers.laws.target_acceleration`."""
+        :func:`~unified_ic.kernels.position_loop_force` and
+        :func:`~unified_ic.kernels.target_acceleration`."""
         d, target, gains = self.dimension, self.target, self.position_gains
+        inverse_desired = np.linalg.inv(self.desired_inertia)
 
         def derivative(state: FloatArray) -> FloatArray:
-            error, error_rate = state[:d], state[d : 2 * d]
-            desired, desired_rate = state[2 * d : 3 * d], state[3 * d :]
+            error, error_rate = state[:d].copy(), state[d : 2 * d].copy()
+            desired, desired_rate = state[2 * d : 3 * d].copy(), state[3 * d :].copy()
             wrench = -self.environment_stiffness @ error
-            force = position_loop_force(error, error_rate, desired, gains.stiffness, gains.damping)
+            force = position_loop_force(error, error_rate, desired, gains.damping, gains.stiffness)
             filter_acceleration = target_acceleration(
-                desired, desired_rate, wrench, self.desired_inertia, target.damping,
-                target.stiffness,
-            )  # fmt: skip
+                desired, desired_rate, wrench, inverse_desired, target.damping, target.stiffness
+            )
             return np.concatenate([
                 error_rate, self.plant_acceleration(error_rate, force, wrench), desired_rate,
                 filter_acceleration,
@@ -173,36 +179,25 @@ class LinearHybridSystem:
         d = self.dimension
         columns = []
         zero = np.zeros(d)
-        ratio = self.inertia_ratio
+        inverse = np.linalg.inv(self.model_inertia)
+        gains = self.position_gains
         for j in range(2 * d):
             basis = np.zeros(2 * d)
             basis[j] = 1.0
-            error, error_rate = basis[:d], basis[d:]
+            error, error_rate = basis[:d].copy(), basis[d:].copy()
             wrench = -self.environment_stiffness @ error
             wrench_rate = -self.environment_stiffness @ error_rate
             force = impedance_force(
-                error,
-                error_rate,
-                wrench,
-                ratio,
-                self.model_inertia,
-                zero,
-                self.target.damping,
-                self.target.stiffness,
+                error, error_rate, wrench, self.model_inertia, zero, self._impedance
             )
-            accel = error_acceleration(force, wrench, self.model_inertia, zero)
+            accel = error_acceleration(force, wrench, inverse, zero)
             force_rate = impedance_force_rate(
-                error_rate, accel, wrench_rate, ratio, self.target.damping, self.target.stiffness
+                error_rate, accel, wrench_rate, self.model_inertia, self._impedance
             )
             desired, desired_rate = reset_admittance_state(
-                error,
-                error_rate,
-                force,
-                force_rate,
-                accel,
-                self.position_gains.stiffness,
-                self.position_gains.damping,
-            )
+                error, error_rate, force, force_rate, accel, gains.damping,
+                gains.stiffness_inverse(self.model_inertia),
+            )  # fmt: skip
             columns.append(np.concatenate([error, error_rate, desired, desired_rate]))
         return np.column_stack(columns)
 

@@ -32,6 +32,7 @@ exponentially stable iff :math:`\rho(\Phi_s) < 1`. As :math:`\Delta t \to 0` (no
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -44,17 +45,20 @@ from threadpoolctl import threadpool_limits
 from unified_ic.analysis.hybrid_system import LinearHybridSystem
 from unified_ic.analysis.sampled_plants import SampledPlant, SpringPlant
 from unified_ic.analysis.stability_map import StabilityMap, admittance_limit
-from unified_ic.controllers.admittance_filter import discrete_filter
-from unified_ic.controllers.hybrid import handover_split, handover_weight, impedance_samples
-from unified_ic.controllers.laws import (
-    error_acceleration,
-    impedance_force,
-    impedance_force_rate,
-    position_loop_force,
-    reset_admittance_state,
-)
+from unified_ic.controllers.clock import Phase, SampleStep, SwitchingClock
 from unified_ic.exceptions import InvalidParameterError
-from unified_ic.kernels import trapezoid_step
+from unified_ic.kernels import (
+    FilterGains,
+    ImpedanceGains,
+    LoopGains,
+    admittance_sample,
+    blend,
+    filter_gains,
+    impedance_force,
+    impedance_gains,
+    loop_gains,
+    switch_sample,
+)
 from unified_ic.validation import FloatArray, check_fraction, check_positive, samples_in
 
 __all__ = [
@@ -128,26 +132,14 @@ class SampledHybridSystem:
         return plant.step_matrices(self.dt)
 
     @cached_property
-    def _filter(self) -> tuple[FloatArray, FloatArray]:
-        """``(T, U)``: the filter's (e_d, de_d) one sample later from (e_d, de_d) and the
-        measured wrench, by the discretization the controllers use: exact with a fixed
-        :math:`M_d`, the trapezoidal rule with :math:`M_d = \\Lambda`."""
-        system, d = self.continuous, self.dimension
-        target = system.target
-        if target.inertia is not None:
-            return discrete_filter(target.inertia, target.damping, target.stiffness, self.dt)
-        quarter = 0.25 * self.dt * self.dt
-        trapezoid = 0.5 * self.dt * target.damping + quarter * target.stiffness
-
-        def step(z: FloatArray) -> FloatArray:
-            error, rate = trapezoid_step(
-                system.model_inertia, trapezoid, target.stiffness, z[:d].copy(),
-                z[d : 2 * d].copy(), z[2 * d :].copy(), self.dt,
-            )  # fmt: skip
-            return np.concatenate([error, rate])
-
-        columns = np.column_stack([step(basis) for basis in np.eye(3 * d)])
-        return columns[:, : 2 * d], columns[:, 2 * d :]
+    def _gains(self) -> tuple[ImpedanceGains, LoopGains, FilterGains]:
+        """The laws' gain records, as the controllers pack them."""
+        system = self.continuous
+        return (
+            impedance_gains(system.target.impedance_record),
+            loop_gains(system.position_gains.loop_record),
+            filter_gains(system.target.filter_record(self.dt)),
+        )
 
     def _measured(self, xi: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Measured wrench now and one sample ago, from the state's wrench history."""
@@ -156,24 +148,56 @@ class SampledHybridSystem:
         before = xi[(3 + delay) * d : (4 + delay) * d]
         return now, before
 
+    # -- the controllers' recipes on the state ----------------------------------------------
     def _impedance_force(self, xi: FloatArray) -> FloatArray:
+        """The impedance law (3) of the sample (:func:`~unified_ic.kernels.impedance_force`)."""
         d, system = self.dimension, self.continuous
         wrench, _ = self._measured(xi)
         return impedance_force(
-            xi[:d], xi[d : 2 * d], wrench, system.inertia_ratio, system.model_inertia,
-            np.zeros(d), system.target.damping, system.target.stiffness,
+            xi[:d].copy(), xi[d : 2 * d].copy(), wrench.copy(), system.model_inertia,
+            np.zeros(d), self._gains[0],
         )  # fmt: skip
 
-    def _basis_map(self, function: object, rows: int) -> FloatArray:
-        columns = []
-        for j in range(self.state_size):
-            basis = np.zeros(self.state_size)
-            basis[j] = 1.0
-            columns.append(function(basis))  # type: ignore[operator]
-        return np.column_stack(columns).reshape(rows, self.state_size)
+    def _admittance(self, z: FloatArray, weight: float) -> tuple[FloatArray, FloatArray]:
+        r"""An admittance sample on :math:`(\xi, w)` (:func:`~unified_ic.kernels.admittance_sample`,
+        blended with the impedance force by ``weight`` as the handover does): its force and
+        the filter's next state."""
+        d, size = self.dimension, self.state_size
+        xi, w = z[:size], z[size:]
+        _, loop, filter_record = self._gains
+        force, error, rate = admittance_sample(
+            xi[:d].copy(), xi[d : 2 * d].copy(), w[:d].copy(), w[d:].copy(),
+            self._measured(xi)[0].copy(), self.continuous.model_inertia, loop, filter_record,
+            self.dt,
+        )  # fmt: skip
+        if weight:
+            force = blend(self._impedance_force(xi), force, weight)
+        return force, np.concatenate([error, rate])
+
+    def _switch(self, xi: FloatArray) -> FloatArray:
+        """The filter's state set by the reset (11) at a switch
+        (:func:`~unified_ic.kernels.switch_sample`), from the delayed wrench and its backward
+        difference."""
+        d, system = self.dimension, self.continuous
+        wrench, previous = self._measured(xi)
+        impedance, loop, _ = self._gains
+        desired, desired_rate = switch_sample(
+            xi[:d].copy(), xi[d : 2 * d].copy(), wrench.copy(), (wrench - previous) / self.dt,
+            system.model_inertia, self._inverse_inertia, np.zeros(d), impedance, loop,
+        )  # fmt: skip
+        return np.concatenate([desired, desired_rate])
+
+    @cached_property
+    def _inverse_inertia(self) -> FloatArray:
+        return np.linalg.inv(self.continuous.model_inertia)
+
+    def _linear(self, function: Callable[[FloatArray], FloatArray], size: int) -> FloatArray:
+        """The matrix of the linear map ``function`` on vectors of ``size``, column by column
+        from the basis (the recipes are linear in the state)."""
+        return np.column_stack([function(basis) for basis in np.eye(size)])
 
     def _advance(self, force: FloatArray) -> FloatArray:
-        """Rows of the next :math:`\\xi` given the rows ``force`` (d, columns) of the held
+        r"""Rows of the next :math:`\xi` given the rows ``force`` (d, columns) of the held
         force in terms of the same columns: the plant's step and the history's shift."""
         d, size = self.dimension, self.state_size
         columns = force.shape[1]
@@ -189,143 +213,126 @@ class SampledHybridSystem:
 
     # -- per-sample transitions ------------------------------------------------------------
     @cached_property
+    def _impedance_rows(self) -> FloatArray:
+        r"""The impedance law (3) on :math:`\xi`, (d, size)."""
+        return self._linear(self._impedance_force, self.state_size)
+
+    @cached_property
     def impedance_step(self) -> FloatArray:
-        """:math:`\\xi_{k+1} = A_{imp} \\xi_k` for an impedance sample."""
+        r""":math:`\xi_{k+1} = A_{imp} \xi_k` for an impedance sample."""
         return self._advance(self._impedance_rows)
 
     @cached_property
     def admittance_step(self) -> FloatArray:
-        """:math:`(\\xi, w)_{k+1} = A_{adm} (\\xi, w)_k` for an admittance sample."""
+        r""":math:`(\xi, w)_{k+1} = A_{adm} (\xi, w)_k` for an admittance sample."""
         return self._admittance_step(0.0)
 
-    def handover(self, before: int, after: int) -> FloatArray:
-        """The map from :math:`(\\xi, w)` at the first sample of a handover of ``before``
-        samples before the switch back and ``after`` samples after it to :math:`\\xi` at
-        its end: admittance samples commanding :math:`(1-\\alpha_j) F_a + \\alpha_j F_i`,
-        then at the switch back the admittance force :math:`h = F_a` of that sample held and
-        the filter dropped, then impedance samples commanding
-        :math:`\\alpha_j F_i + (1-\\alpha_j) h`."""
-        key = (before, after)
-        if key not in self._handovers:
-            d, size, length = self.dimension, self.state_size, before + after
-            product = np.eye(size + 2 * d)
-            for j in range(1, before + 1):
-                product = self._admittance_step(handover_weight(j, length)) @ product
-            hold = np.zeros((size + d, size + 2 * d))
-            hold[:size, :size] = np.eye(size)
-            hold[size:] = self._position_loop_force
-            product = hold @ product
-            for j in range(before + 1, length + 1):
-                product = self._held_step(handover_weight(j, length)) @ product
-            self._handovers[key] = product[:size]
-        return self._handovers[key]
-
     @cached_property
-    def _handovers(self) -> dict[tuple[int, int], FloatArray]:
+    def _by_weight(self) -> dict[tuple[bool, float], FloatArray]:
+        """The handover's sample maps made so far, by (admittance?, weight)."""
         return {}
 
-    @cached_property
-    def _position_loop_force(self) -> FloatArray:
-        """The position loop (4) on :math:`(\\xi, w)`, (d, size + 2d), from the law itself."""
-        d, size = self.dimension, self.state_size
-        gains = self.continuous.position_gains
-        return np.column_stack([
-            position_loop_force(
-                z[:d], z[d : 2 * d], z[size : size + d], gains.stiffness, gains.damping
-            )
-            for z in np.eye(size + 2 * d)
-        ])  # fmt: skip
+    def _admittance_step(self, weight: float) -> FloatArray:
+        r"""An admittance sample commanding :math:`(1 - \alpha) F_a + \alpha F_i` with
+        :math:`\alpha` = ``weight``."""
+        if (True, weight) not in self._by_weight:
+            self._by_weight[True, weight] = self._make_admittance_step(weight)
+        return self._by_weight[True, weight]
 
-    @cached_property
-    def _impedance_rows(self) -> FloatArray:
-        """The impedance law (3) on :math:`\\xi`, (d, size)."""
-        return self._basis_map(self._impedance_force, self.dimension)
+    def _make_admittance_step(self, weight: float) -> FloatArray:
+        d, size = self.dimension, self.state_size
+        columns = [self._admittance(z, weight) for z in np.eye(size + 2 * d)]
+        step = np.zeros((size + 2 * d, size + 2 * d))
+        step[:size] = self._advance(np.column_stack([force for force, _ in columns]))
+        step[size:] = np.column_stack([state for _, state in columns])
+        return step
 
     def _held_step(self, weight: float) -> FloatArray:
-        """An impedance sample of a handover on :math:`(\\xi, h)`: it commands
-        :math:`\\alpha F_i + (1 - \\alpha) h` with :math:`\\alpha` = ``weight``; ``h`` is
+        r"""An impedance sample of a handover on :math:`(\xi, h)`: it commands
+        :math:`\alpha F_i + (1 - \alpha) h` with :math:`\alpha` = ``weight``; ``h`` is
         kept."""
+        if (False, weight) not in self._by_weight:
+            self._by_weight[False, weight] = self._make_held_step(weight)
+        return self._by_weight[False, weight]
+
+    def _make_held_step(self, weight: float) -> FloatArray:
         d, size = self.dimension, self.state_size
-        force = np.zeros((d, size + d))
-        force[:, :size] = weight * self._impedance_rows
-        force[:, size:] = (1.0 - weight) * np.eye(d)
+        force = self._linear(
+            lambda z: blend(self._impedance_force(z[:size]), z[size:].copy(), weight), size + d
+        )
         step = np.zeros((size + d, size + d))
         step[:size] = self._advance(force)
         step[size:, size:] = np.eye(d)
         return step
 
-    def _admittance_step(self, weight: float) -> FloatArray:
-        """An admittance sample commanding :math:`(1 - \\alpha) F_a + \\alpha F_i` with
-        :math:`\\alpha` = ``weight``."""
+    @cached_property
+    def _hold(self) -> FloatArray:
+        r""":math:`(\xi, h)` from :math:`(\xi, w)` at a handover's switch back: the filter
+        dropped, the position loop's force (4) of the sample held."""
         d, size = self.dimension, self.state_size
-        filter_transition, filter_input = self._filter
-        step = np.zeros((size + 2 * d, size + 2 * d))
-        force = self._position_loop_force
-        if weight:  # blended with the impedance law (3) of the same sample
-            force = (1.0 - weight) * force
-            force[:, :size] += weight * self._impedance_rows
-        step[:size] = self._advance(force)
-        measured = self._basis_map(lambda xi: self._measured(xi)[0], d)
-        step[size:, :size] = filter_input @ measured
-        step[size:, size:] = filter_transition
-        return step
+        hold = np.zeros((size + d, size + 2 * d))
+        hold[:size, :size] = np.eye(size)
+        hold[size:] = self._linear(lambda z: self._admittance(z, 0.0)[0], size + 2 * d)
+        return hold
 
     @cached_property
     def reset(self) -> FloatArray:
-        """:math:`(\\xi, w) = R\\, \\xi` at the switch: the law (11) from the sample's state."""
-        d, system = self.dimension, self.continuous
-        gains = system.position_gains
-        inverse = np.linalg.inv(system.model_inertia)
-
-        def filter_state(xi: FloatArray) -> FloatArray:
-            wrench, previous = self._measured(xi)
-            force = self._impedance_force(xi)
-            accel = error_acceleration(force, wrench, system.model_inertia, np.zeros(d), inverse)
-            rate = impedance_force_rate(
-                xi[d : 2 * d], accel, (wrench - previous) / self.dt, system.inertia_ratio,
-                system.target.damping, system.target.stiffness,
-            )  # fmt: skip
-            desired, desired_rate = reset_admittance_state(
-                xi[:d], xi[d : 2 * d], force, rate, accel, gains.stiffness, gains.damping
-            )
-            return np.concatenate([desired, desired_rate])
-
-        return np.vstack([np.eye(self.state_size), self._basis_map(filter_state, 2 * d)])
+        r""":math:`(\xi, w) = R\, \xi` at the switch: the law (11) from the sample's state."""
+        return np.vstack([np.eye(self.state_size), self._linear(self._switch, self.state_size)])
 
     # -- one period ------------------------------------------------------------------------
-    def monodromy(self, n: float, delta: float) -> FloatArray:
-        """:math:`\\Phi_s`: the state :math:`\\xi` one period later, from the period's start
-        (from the end of the handover, where the filter is dropped, with a handover: the same
-        nonzero eigenvalues, as the two are cyclic products of the same sample maps)."""
+    def steps(self, n: float, delta: float) -> list[SampleStep]:
+        """The samples of one steady period of duty cycle ``n`` and period ``delta`` [s], as
+        the controller's clock gives them."""
         n = check_fraction("n", n)
-        period = samples_in("delta", delta, self.dt)
-        impedance = impedance_samples(n, period)
-        return self._period_map(
-            impedance,
-            period - impedance,
-            lambda exponent: np.linalg.matrix_power(self.impedance_step, exponent),
-            lambda exponent: np.linalg.matrix_power(self.admittance_step, exponent),
-        )
+        return _steady_steps(n, samples_in("delta", delta, self.dt), self.handover_samples)
 
-    def _period_map(
-        self,
-        impedance: int,
-        admittance: int,
-        impedance_power: Callable[[int], FloatArray],
-        admittance_power: Callable[[int], FloatArray],
-    ) -> FloatArray:
-        """The period map for phases of ``impedance`` and ``admittance`` samples, from the
-        powers of the per-sample matrices that the callables give."""
-        if admittance == 0:
-            return impedance_power(impedance)
-        before, after = handover_split(self.handover_samples, impedance, admittance)
-        phase = admittance_power(admittance - before) @ self.reset
-        ending = self.handover(before, after) if before + after else None
-        phase = phase[: self.state_size] if ending is None else ending @ phase
-        return phase @ impedance_power(impedance - after)
+    def monodromy(self, n: float, delta: float) -> FloatArray:
+        r""":math:`\Phi_s`: the state :math:`\xi` one period later, from the first impedance
+        sample of the law alone (after the handover, where the filter is dropped; from the
+        switch where a period has none): the same nonzero eigenvalues from any sample, the
+        maps being cyclic products of the same sample maps."""
+        return self.period_map(self.steps(n, delta), _Powers(self))
+
+    def period_map(self, steps: list[SampleStep], powers: _Powers) -> FloatArray:
+        r"""The product of the sample maps of one period ``steps`` (:meth:`steps`), from a
+        sample whose state is :math:`\xi`; runs of plain samples by ``powers``."""
+        start = next(
+            i for i, s in enumerate(steps)
+            if (s.phase == Phase.IMPEDANCE and s.weight == 1.0) or s.phase == Phase.SWITCH
+        )  # fmt: skip
+        size = self.state_size
+        product = np.eye(size)
+        for step, count in _runs(steps[start:] + steps[:start]):
+            if product.shape[0] != self._size_before(step):  # the filter (or h) dropped
+                product = product[:size]
+            if step.phase == Phase.SWITCH:
+                product = powers(False, count - 1) @ self.admittance_step @ self.reset @ product
+            elif step.phase == Phase.ADMITTANCE:
+                matrix = powers(False, count) if step.weight == 0.0 else None
+                product = (
+                    matrix if matrix is not None
+                    else np.linalg.matrix_power(self._admittance_step(step.weight), count)
+                ) @ product  # fmt: skip
+            elif step.hold:
+                product = self._held_step(step.weight) @ self._hold @ product
+            elif step.weight != 1.0:
+                product = np.linalg.matrix_power(self._held_step(step.weight), count) @ product
+            else:
+                product = powers(True, count) @ product
+        return product[:size]
+
+    def _size_before(self, step: SampleStep) -> int:
+        r"""The state a sample takes: :math:`\xi`, :math:`(\xi, w)` or :math:`(\xi, h)`."""
+        d, size = self.dimension, self.state_size
+        if step.phase == Phase.ADMITTANCE or step.hold:
+            return size + 2 * d
+        if step.phase == Phase.IMPEDANCE and step.weight != 1.0:
+            return size + d
+        return size
 
     def spectral_radius(self, n: float, delta: float) -> float:
-        """:math:`\\rho(\\Phi_s)`; the sampled closed loop is stable iff it is < 1."""
+        r""":math:`\rho(\Phi_s)`; the sampled closed loop is stable iff it is < 1."""
         return float(np.max(np.abs(np.linalg.eigvals(self.monodromy(n, delta)))))
 
     def is_stable(self, n: float, delta: float) -> bool:
@@ -347,32 +354,57 @@ class SampledHybridSystem:
         return math.log(radius) / self.dt if radius > 0.0 else -math.inf
 
 
+def _runs(steps: list[SampleStep]) -> list[tuple[SampleStep, int]]:
+    """Consecutive equal samples as (sample, count); a switch takes the plain admittance
+    samples after it into its run."""
+    runs: list[tuple[SampleStep, int]] = []
+    for step in steps:
+        key = (step.phase, step.weight, step.hold)
+        if runs and not step.hold:
+            last, count = runs[-1]
+            same = (last.phase, last.weight, last.hold) == key
+            follows_switch = last.phase == Phase.SWITCH and key == (Phase.ADMITTANCE, 0.0, False)
+            if same or follows_switch:
+                runs[-1] = (last, count + 1)
+                continue
+        runs.append((step, 1))
+    return runs
+
+
+@functools.lru_cache(maxsize=4096)
+def _steady_steps(n: float, period: int, handover: int) -> list[SampleStep]:
+    return SwitchingClock(period, handover, lambda t: n, 1.0).steady_period()
+
+
+class _Powers:
+    """Powers of a system's plain impedance and admittance sample maps, each computed once
+    (by squaring)."""
+
+    def __init__(self, system: SampledHybridSystem) -> None:
+        self.system = system
+        self._powers: dict[tuple[bool, int], FloatArray] = {}
+
+    def __call__(self, impedance: bool, exponent: int) -> FloatArray:
+        key = (impedance, exponent)
+        if key not in self._powers:
+            step = self.system.impedance_step if impedance else self.system.admittance_step
+            self._powers[key] = np.linalg.matrix_power(step, exponent)
+        return self._powers[key]
+
+
 def period_maps(
     system: SampledHybridSystem, periods: list[int], ns: FloatArray
 ) -> list[FloatArray]:
-    """:math:`\\Phi_s` for every (period, n), periods outer: each power of the per-sample
-    matrices computed once (by squaring), then a product with the reset."""
-    powers: dict[tuple[bool, int], FloatArray] = {}
-
-    def power(impedance: bool, exponent: int) -> FloatArray:
-        if (impedance, exponent) not in powers:
-            step = system.impedance_step if impedance else system.admittance_step
-            powers[impedance, exponent] = np.linalg.matrix_power(step, exponent)
-        return powers[impedance, exponent]
-
-    matrices = []
-    for period in periods:
-        for n in ns:
-            impedance = impedance_samples(check_fraction("n", float(n)), period)
-            matrices.append(
-                system._period_map(
-                    impedance,
-                    period - impedance,
-                    lambda exponent: power(True, exponent),
-                    lambda exponent: power(False, exponent),
-                )
-            )
-    return matrices
+    r""":math:`\Phi_s` for every (period, n), periods outer: each power of the per-sample
+    matrices computed once (by squaring), then the products of each period."""
+    powers = _Powers(system)
+    return [
+        system.period_map(
+            _steady_steps(check_fraction("n", float(n)), period, system.handover_samples), powers
+        )
+        for period in periods
+        for n in ns
+    ]
 
 
 def spectral_radius_of(matrix: FloatArray) -> float:

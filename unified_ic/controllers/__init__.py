@@ -1,16 +1,18 @@
 """Task-space interaction controllers: impedance, admittance and their unified switching."""
 
 from unified_ic.controllers.admittance import AdmittanceController
-from unified_ic.controllers.admittance_filter import AdmittanceFilter
-from unified_ic.controllers.arm import ArmController, ArmSample, NullspacePosture, TorqueLimits
+from unified_ic.controllers.arm import AUTO, ArmController, ArmSample, fallback_law
 from unified_ic.controllers.base import (
     ADMITTANCE,
     IMPEDANCE,
     ControlMode,
     InteractionController,
 )
-from unified_ic.controllers.hybrid import RESET_MAPS, HybridController
+from unified_ic.controllers.clock import Phase, SampleStep, SwitchingClock
+from unified_ic.controllers.faults import FaultState, SensorChecks, SensorMonitor
+from unified_ic.controllers.hybrid import DEFAULT_HANDOVER_TIME, RESET_MAPS, HybridController
 from unified_ic.controllers.impedance import ImpedanceController
+from unified_ic.controllers.safety import SafetyLimits, SafetyMonitor
 from unified_ic.controllers.schedules import (
     ConstantDutyCycle,
     DutyCycleSchedule,
@@ -23,27 +25,38 @@ from unified_ic.controllers.stiffness import (
     RecursiveStiffnessEstimator,
     StiffnessSource,
 )
+from unified_ic.controllers.torque import NullspacePosture, TorqueLimits
 
 __all__ = [
     "ADMITTANCE",
+    "AUTO",
+    "DEFAULT_HANDOVER_TIME",
     "IMPEDANCE",
     "RESET_MAPS",
     "AdmittanceController",
-    "AdmittanceFilter",
     "ArmController",
     "ArmSample",
     "ConstantDutyCycle",
     "ContactStiffnessEstimator",
     "ControlMode",
     "DutyCycleSchedule",
+    "FaultState",
     "HybridController",
     "ImpedanceController",
     "InteractionController",
     "KnownStiffness",
     "NullspacePosture",
+    "Phase",
     "RecursiveStiffnessEstimator",
+    "SafetyLimits",
+    "SafetyMonitor",
+    "SampleStep",
+    "SensorChecks",
+    "SensorMonitor",
     "StiffnessAdaptiveDutyCycle",
     "StiffnessSource",
+    "SwitchingClock",
     "TimeVaryingDutyCycle",
     "TorqueLimits",
+    "fallback_law",
 ]

@@ -4,18 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from unified_ic.controllers.admittance_filter import AdmittanceFilter
-from unified_ic.controllers.base import ADMITTANCE, InteractionController
-from unified_ic.controllers.laws import (
-    error_acceleration,
-    position_loop_force,
-    reset_admittance_state,
-)
-from unified_ic.exceptions import DimensionError, InvalidParameterError
+from unified_ic.controllers.base import ADMITTANCE, InteractionController, checked_space
+from unified_ic.exceptions import DimensionError
 from unified_ic.gains import InertiaShapedGains, PositionLoopGains, TargetImpedance
-from unified_ic.kernels import admittance_pose_sample_into as _admittance_pose_sample_into
-from unified_ic.kernels import admittance_pose_step as _admittance_pose_step
-from unified_ic.kernels import hybrid_pose_switch_into as _hybrid_pose_switch_into
+from unified_ic.kernels import admittance_force_into as _admittance_force_into
+from unified_ic.kernels import admittance_point_into as _admittance_point_into
+from unified_ic.kernels import switch_point_into as _switch_point_into
 from unified_ic.spaces import PoseSpace, TaskSpace
 from unified_ic.task import TaskReference, TaskState, WrenchMeasurement
 from unified_ic.validation import FloatArray
@@ -28,7 +22,17 @@ class AdmittanceController(InteractionController):
 
     .. math::
         M_d \ddot e_d + D_d \dot e_d + K_d e_d = F_{ext}, \qquad
-        F = K_p (e_d - e) - K_v \dot e
+        F = K_p (e_d - e) - K_v \dot e                                         \quad (4), (6)
+
+    The filter keeps :math:`x_d` as a point of the task space and its velocity. Each sample
+    forms :math:`(e_d, \dot e_d) = (x_d \ominus x_0, \dot x_d - \dot x_0)`, commands the
+    position loop's force, advances (6) over one sample with :math:`F_{ext}` held, and places
+    :math:`x_d` again relative to where :math:`x_0` will be after the sample. With a fixed
+    :math:`M_d` the advance is the exact zero-order-hold solution (one matrix exponential at
+    construction); with ``target.inertia is None`` (:math:`M_d = \Lambda`, which varies with
+    the posture) it is the trapezoidal rule with the :math:`\Lambda` of the sample. One call
+    per sample (:func:`~unified_ic.kernels.admittance_point_into`, the recipe
+    :func:`~unified_ic.kernels.admittance_sample` that the analysis evaluates too).
 
     At the first sample after :meth:`reset` the filter starts at the measured motion,
     :math:`x_d = x`, :math:`\dot x_d = \dot x`.
@@ -55,19 +59,33 @@ class AdmittanceController(InteractionController):
             )
         self.target = target
         self.position_gains = position_gains
-        self.filter = AdmittanceFilter(target, dt, space)
-        self.space = self.filter.space
+        self.space = checked_space(space, target.dimension)
+        #: the packed position-loop and filter gains the kernels read
+        self.loop_record = position_gains.loop_record
+        self.filter_record = target.filter_record(self.dt)
+        shape = (3, 4) if isinstance(self.space, PoseSpace) else (self.dimension,)
+        self._position = np.zeros(shape)  # x_d, a point of the space
+        self._velocity = np.zeros(self.dimension)  # dx_d
+        self._no_blend = target.impedance_record  # not read with a weight of 0
         self.mode = ADMITTANCE
         self.duty_cycle = 1.0
         self._started = False
-        # on a pose space with inertia-shaped gains and M_d = Lambda (the arm's default) one
-        # compiled call does the filter error, the position loop and the filter's advance
-        #: one compiled call per sample (a pose space, inertia-shaped gains, M_d = Lambda);
-        #: False runs the same kernels step by step
-        self.compiled_step = (
-            isinstance(self.space, PoseSpace)
-            and isinstance(position_gains, InertiaShapedGains)
-            and target.inertia is None
+
+    @property
+    def filter_position(self) -> FloatArray:
+        """:math:`x_d`, a point of the task space (a copy)."""
+        return self._position.copy()
+
+    @property
+    def filter_velocity(self) -> FloatArray:
+        r""":math:`\dot x_d` (a copy)."""
+        return self._velocity.copy()
+
+    def filter_error(self, reference: TaskReference) -> tuple[FloatArray, FloatArray]:
+        r""":math:`(e_d, \dot e_d)` relative to ``reference``."""
+        return (
+            self.space.difference(self._position, reference.position),
+            self._velocity - reference.velocity,
         )
 
     def reset(self) -> None:
@@ -76,103 +94,87 @@ class AdmittanceController(InteractionController):
 
     def start_at_motion(self, state: TaskState) -> None:
         r"""Set :math:`x_d = x`, :math:`\dot x_d = \dot x` (force :math:`-K_v \dot e` next)."""
-        self.filter.set_state(state.position, state.velocity)
+        self._position[:] = state.position
+        self._velocity[:] = state.velocity
         self._started = True
 
-    def start_at_force(
+    def sample(
         self,
         state: TaskState,
         reference: TaskReference,
         measurement: WrenchMeasurement,
-        force: FloatArray,
-        force_rate: FloatArray,
-        error: FloatArray | None = None,
-        error_rate: FloatArray | None = None,
-    ) -> None:
-        r"""Apply the reset map :math:`S_{ai}` (11): continue ``force`` and ``force_rate``.
-
-        ``error`` :math:`= x \ominus x_0` and ``error_rate`` :math:`= \dot x - \dot x_0`, if
-        given, are the errors the caller has formed already on this controller's space."""
-        if error is None:
-            error = self.space.difference(state.position, reference.position)
-        if error_rate is None:
-            error_rate = state.velocity - reference.velocity
-        error_accel = error_acceleration(
-            force, measurement.wrench, state.inertia, reference.acceleration, state.inverse_inertia
-        )
-        gains = self.position_gains
-        stiffness, damping = gains.matrices(state.inertia)
-        desired_error, desired_error_rate = reset_admittance_state(
-            error,
-            error_rate,
-            force,
-            force_rate,
-            error_accel,
-            stiffness,
-            damping,
-            gains.stiffness_inverse(state.inertia, state.inverse_inertia),
-        )
-        self.filter.set_state(
-            self.space.retract(reference.position, desired_error),
-            reference.velocity + desired_error_rate,
-        )
-        self._started = True
-
-    def switch_from_impedance(
-        self,
-        state: TaskState,
-        reference: TaskReference,
-        measurement: WrenchMeasurement,
-        impedance: TargetImpedance,
+        impedance_record: FloatArray | None = None,
+        weight: float = 0.0,
     ) -> FloatArray:
-        r"""The first sample after a switch from impedance control with ``impedance``
-        (:math:`M_d = \Lambda`), in one compiled call
-        (:func:`~unified_ic.kernels.hybrid_pose_switch_into`): the errors, the impedance force
-        (3) and its rate, the reset map (11), and this sample of (4) and (6). Needs
-        :attr:`compiled_step` and the model's :math:`\Lambda^{-1}` in ``state``."""
-        gains = self.position_gains
-        if not self.compiled_step or state.inverse_inertia is None:
-            raise InvalidParameterError(
-                "switch_from_impedance", type(self.space).__name__,
-                "a pose space, inertia-shaped gains, M_d = Lambda and the model's inverse inertia",
-            )  # fmt: skip
-        assert isinstance(gains, InertiaShapedGains)
-        self.filter.set_state(np.empty((3, 4)), np.empty(self.dimension))
-        position, velocity = self.filter.state_arrays()
+        r"""The position loop's force [N] of this sample, then the filter advances; with
+        ``weight`` :math:`\alpha > 0`, :math:`(1 - \alpha) F + \alpha F_i` with the
+        impedance force (3) of the law whose packed gains are ``impedance_record`` (a
+        handover's sample before the switch back)."""
         force = np.empty(self.dimension)
-        _hybrid_pose_switch_into(
+        _admittance_point_into(
+            state.position,
+            state.velocity,
+            self._position,
+            self._velocity,
+            reference.position,
+            reference.velocity,
+            reference.acceleration,
+            measurement.wrench,
             state.inertia,
-            state.inverse_inertia,
+            self.loop_record,
+            self.filter_record,
+            self._no_blend if impedance_record is None else impedance_record,
+            weight,
+            self.dt,
+            force,
+        )
+        return force
+
+    def switch(
+        self,
+        state: TaskState,
+        reference: TaskReference,
+        measurement: WrenchMeasurement,
+        wrench_rate: FloatArray,
+        impedance_record: FloatArray,
+        inverse_inertia: FloatArray,
+    ) -> FloatArray:
+        r"""The first sample after a switch from the impedance law whose packed gains are
+        ``impedance_record``: the reset :math:`S_{ai}` (11) continues that law's force and
+        its rate (``wrench_rate`` :math:`\dot F_{ext}` is read with a fixed :math:`M_d`;
+        ``inverse_inertia`` is the model's :math:`\Lambda^{-1}`), then this sample's
+        admittance law, in one call (:func:`~unified_ic.kernels.switch_point_into`)."""
+        force = np.empty(self.dimension)
+        _switch_point_into(
             state.position,
             state.velocity,
             reference.position,
             reference.velocity,
             reference.acceleration,
             measurement.wrench,
-            impedance.damping,
-            impedance.stiffness,
-            self.filter.trapezoid,
-            gains.offset_gain,
-            gains.rate_gain,
+            wrench_rate,
+            state.inertia,
+            inverse_inertia,
+            impedance_record,
+            self.loop_record,
+            self.filter_record,
             self.dt,
-            position,
-            velocity,
+            self._position,
+            self._velocity,
             force,
         )
         self._started = True
         return force
 
-    def force(self, state: TaskState, reference: TaskReference) -> FloatArray:
-        """The position-loop force (4) [N] for the current filter state."""
-        stiffness, damping = self.position_gains.matrices(state.inertia)
-        error, error_rate = self.space.errors(state, reference)
-        return position_loop_force(
-            error,
-            error_rate,
-            self.filter.error(reference)[0],
-            stiffness,
-            damping,
-        )
+    def hold_force(self, state: TaskState, reference: TaskReference) -> FloatArray:
+        """The position loop's force (4) [N] at the filter's present state, which does not
+        advance (what a handover holds at the switch back)."""
+        force = np.empty(self.dimension)
+        _admittance_force_into(
+            state.position, state.velocity, self._position, self._velocity, reference.position,
+            reference.velocity, state.inertia, self.loop_record, force,
+        )  # fmt: skip
+        return force
 
     def step(
         self,
@@ -182,67 +184,6 @@ class AdmittanceController(InteractionController):
         measurement: WrenchMeasurement,
     ) -> FloatArray:
         """Commanded task force [N]; then the filter advances one sample."""
-        if self.compiled_step and self._started:  # the errors too, in the same call
-            gains, flt, force = self.position_gains, self.filter, np.empty(self.dimension)
-            assert isinstance(gains, InertiaShapedGains)
-            position, velocity = flt.state_arrays()  # x_d and dx_d: updated in place
-            _admittance_pose_sample_into(
-                state.inertia,
-                state.position,
-                state.velocity,
-                position,
-                velocity,
-                reference.position,
-                reference.velocity,
-                reference.acceleration,
-                measurement.wrench,
-                flt.trapezoid,
-                self.target.stiffness,
-                gains.offset_gain,
-                gains.rate_gain,
-                self.dt,
-                force,
-            )
-            return force
-        return self.step_from_errors(
-            state, reference, measurement, *self.space.errors(state, reference)
-        )
-
-    def step_from_errors(
-        self,
-        state: TaskState,
-        reference: TaskReference,
-        measurement: WrenchMeasurement,
-        error: FloatArray,
-        error_rate: FloatArray,
-    ) -> FloatArray:
-        r""":meth:`step` for errors the caller has formed already: ``error``
-        :math:`= x \ominus x_0` and ``error_rate`` :math:`= \dot x - \dot x_0` on this
-        controller's space (the hybrid controller forms them once at a switch)."""
         if not self._started:
             self.start_at_motion(state)
-        if self.compiled_step:  # the three steps below in one compiled call, same kernels
-            gains, flt = self.position_gains, self.filter
-            assert isinstance(gains, InertiaShapedGains)
-            position, velocity = flt.state_arrays()  # x_d and dx_d: updated in place
-            return _admittance_pose_step(
-                state.inertia,
-                position,
-                velocity,
-                reference.position,
-                reference.velocity,
-                reference.acceleration,
-                error,
-                error_rate,
-                measurement.wrench,
-                flt.trapezoid,
-                self.target.stiffness,
-                gains.offset_gain,
-                gains.rate_gain,
-                self.dt,
-            )
-        filter_error = self.filter.error(reference)
-        stiffness, damping = self.position_gains.matrices(state.inertia)
-        force = position_loop_force(error, error_rate, filter_error[0], stiffness, damping)
-        self.filter.advance(measurement.wrench, reference, state.inertia, filter_error)
-        return force
+        return self.sample(state, reference, measurement)

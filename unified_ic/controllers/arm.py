@@ -1,52 +1,66 @@
-r"""Run a task-space interaction controller on an arm: torques, posture, limits.
+r"""The arm controller: one component, wherever it runs.
+
+:class:`ArmController` is the whole controller of an arm: the interaction law (any
+registered kind), the torque mapping with the null-space posture, the torque and torque-rate
+limits, the wrench sensor's monitor with its hold and impedance fallback, the safety limits
+with the safe stop, and the stiffness estimate of an adaptive law. Whoever owns the clock (a
+scenario run, a user's loop, a robot's 1 kHz cycle) calls :meth:`ArmController.sample` once
+per sample and gets one :class:`ArmSample` record; none of them holds controller logic. Its
+defaults are the scenarios' (:mod:`unified_ic.controllers.settings`), so a controller built
+by hand and one built from a scenario are the same object with the same numbers.
 
 The task is the pose of the robot's task frame (:class:`~unified_ic.spaces.PoseSpace`). With
 the model's :class:`~unified_ic.models.TaskSpaceDynamics` at :math:`(q, \dot q)` and the task
-force :math:`F` of the interaction controller, the joint torque is
+force :math:`F` of the interaction law, the joint torque is
 
 .. math::
     \tau = J^T (F - \Lambda \dot J \dot q) + C \dot q + g + N \tau_0,
     \qquad \tau_0 = K_n (q_n - q) - D_n \dot q
 
 so that (for a model equal to the arm) the task obeys :math:`\Lambda \ddot x = F + F_{ext}`,
-the dynamics every law of :mod:`unified_ic.controllers.laws` is written for, and the posture
+the dynamics every law of :mod:`unified_ic.kernels.laws` is written for, and the posture
 torque :math:`\tau_0` acts in the dynamically consistent null space only. The torque is then
-saturated to the robot's limits, first its rate (:math:`|\Delta\tau| \le \dot\tau_{max}
-\Delta t`), then its magnitude.
+saturated to the limits, first its rate (:math:`|\Delta\tau| \le \dot\tau_{max} \Delta t`),
+then its magnitude.
 
 Near a singularity the model caps :math:`\Lambda` (:class:`~unified_ic.models.TaskInertiaBound`),
-which bounds every torque of the form :math:`J^T \Lambda y` (the inertia-shaped gains,
-:math:`\Lambda \dot J \dot q`, the null-space correction). Along the capped directions the arm
-is then heavier than the model says: it responds more slowly to :math:`F` there, and
-:math:`N \tau_0` is no longer exactly dynamically consistent along them. Elsewhere, and at every
-posture away from singularities, the relations above are exact.
+which bounds every torque of the form :math:`J^T \Lambda y`. Along the capped directions the
+arm is then heavier than the model says; elsewhere the relations above are exact.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Any, NamedTuple
+import enum
+import math
+from typing import NamedTuple
 
 import numpy as np
-import numpy.typing as npt
 
+from unified_ic.controllers.admittance import AdmittanceController
 from unified_ic.controllers.base import ControlMode, InteractionController
-from unified_ic.controllers.faults import FaultState, SensorMonitor
+from unified_ic.controllers.faults import FaultState, SensorChecks, SensorMonitor
+from unified_ic.controllers.hybrid import HybridController
+from unified_ic.controllers.impedance import ImpedanceController
+from unified_ic.controllers.safety import SafetyLimits, SafetyMonitor
+from unified_ic.controllers.stiffness import StiffnessSource
+from unified_ic.controllers.torque import NullspacePosture, TorqueLimits
 from unified_ic.exceptions import DimensionError, InvalidParameterError
 from unified_ic.kernels import arm_torque_into as _arm_torque_into
-from unified_ic.kernels import saturate as _saturate
 from unified_ic.models.base import TaskSpaceDynamics
 from unified_ic.models.robot import RobotModel
 from unified_ic.spaces import pose_array
 from unified_ic.task import TaskReference, TaskState, WrenchMeasurement
-from unified_ic.validation import FloatArray, as_vector
+from unified_ic.validation import FloatArray
 
-__all__ = [
-    "ArmController",
-    "ArmSample",
-    "NullspacePosture",
-    "TorqueLimits",
-]
+__all__ = ["AUTO", "ArmController", "ArmSample", "fallback_law"]
+
+
+class _Auto(enum.Enum):
+    AUTO = "auto"
+
+
+#: A part of :class:`ArmController` made as the scenarios make it (the default).
+AUTO = _Auto.AUTO
 
 
 class ArmSample(NamedTuple):
@@ -55,14 +69,23 @@ class ArmSample(NamedTuple):
     Attributes:
         torque: The commanded joint torques [N m], after the limits.
         raw_torque: The torques before the limits.
-        task_force: The interaction controller's task force [N, N m].
+        task_force: The interaction law's task force [N, N m].
         dynamics: The model's terms at this sample (pose, J, Lambda, ...).
         saturated: Whether a limit changed the torques.
-        mode: The interaction controller's causality (impedance 0, admittance 1).
+        mode: The causality of the law that ran (impedance 0, admittance 1).
         duty_cycle: Its admittance fraction n of the current period.
-        switched: Whether the admittance filter was reset at this sample.
+        switched: Whether the scheduled law reset its admittance filter at this sample.
         fault: What the sensor monitor made of the sample
             (:class:`~unified_ic.controllers.faults.FaultState`; 0 without a monitor).
+        wrench: The wrench the law was given, as the monitor passed it (the sample, or the
+            last good one) [N, N m].
+        stiffness: The adaptive law's contact-stiffness estimate [N/m] (nan without one).
+        reference: The reference the law tracked (the held pose during a safe stop).
+        trip: Why a safe stop holds the arm (one line, from the sample that tripped on),
+            else ``None``.
+        stopped_at: The time of the trip [s], else ``None``.
+        stop_over: The stop has held for the safety limits' ``stop_duration``: the loop ends
+            the motion after this sample.
     """
 
     torque: FloatArray
@@ -73,98 +96,26 @@ class ArmSample(NamedTuple):
     mode: ControlMode
     duty_cycle: float
     switched: bool
-    fault: int = 0
+    fault: int
+    wrench: FloatArray
+    stiffness: float
+    reference: TaskReference
+    trip: str | None
+    stopped_at: float | None
+    stop_over: bool
 
 
-@dataclass(frozen=True, eq=False, init=False)
-class NullspacePosture:
-    """Joint-space PD toward a posture, applied through the null-space projector.
-
-    Attributes:
-        posture: :math:`q_n` [rad].
-        stiffness: :math:`K_n` per joint [N m/rad].
-        damping: :math:`D_n` per joint [N m s/rad].
-    """
-
-    posture: FloatArray
-    stiffness: FloatArray
-    damping: FloatArray
-
-    def __init__(
-        self, posture: npt.ArrayLike, stiffness: npt.ArrayLike = 10.0, damping: npt.ArrayLike = 1.0
-    ) -> None:
-        q = np.asarray(posture, dtype=float).reshape(-1)
-        object.__setattr__(self, "posture", as_vector("nullspace.posture", q, q.size))
-        for name, value in (("stiffness", stiffness), ("damping", damping)):
-            vector = as_vector(f"nullspace.{name}", value, q.size)
-            if np.any(vector < 0.0):
-                raise InvalidParameterError(f"nullspace.{name}", value, "values >= 0")
-            object.__setattr__(self, name, vector)
-
-    def torque(self, q: FloatArray, v: FloatArray) -> FloatArray:
-        """:math:`\\tau_0` [N m]."""
-        return self.stiffness * (self.posture - q) - self.damping * v
-
-
-@dataclass(frozen=True, eq=False, init=False)
-class TorqueLimits:
-    r"""Per-joint torque and torque-rate limits.
-
-    .. math::
-        \tau = \mathrm{clip}\big(\mathrm{clip}(\tau_{raw},\; \tau_{prev} \pm
-        \dot\tau_{max} \Delta t),\; \pm\tau_{max}\big)
-
-    Attributes:
-        torque: :math:`|\tau_i| \le \tau_{max,i}` [N m].
-        rate: :math:`|\dot\tau_i| \le \dot\tau_{max,i}` [N m/s] (``None``: no rate limit).
-    """
-
-    torque: FloatArray
-    rate: FloatArray | None
-    _step: list[Any] = field(repr=False)
-
-    def __init__(self, torque: npt.ArrayLike, rate: npt.ArrayLike | None = None) -> None:
-        limit = np.array(torque, dtype=float).reshape(-1)
-        if limit.size == 0 or np.any(np.isnan(limit)) or np.any(limit <= 0.0):
-            raise InvalidParameterError("torque_limit", torque, "values > 0 (inf: no limit)")
-        limit.setflags(write=False)
-        object.__setattr__(self, "torque", limit)
-        object.__setattr__(self, "_step", [float("nan"), None])  # (dt, packed limits) of last call
-        if rate is None:
-            object.__setattr__(self, "rate", None)
-        else:
-            rates = np.array(as_vector("torque_rate_limit", rate, limit.size), dtype=float)
-            if np.any(rates <= 0.0):
-                raise InvalidParameterError("torque_rate_limit", rate, "values > 0")
-            rates.setflags(write=False)
-            object.__setattr__(self, "rate", rates)
-
-    def apply(self, torque: FloatArray, previous: FloatArray | None, dt: float) -> FloatArray:
-        """Saturate ``torque`` [N m]: its rate against ``previous`` (if given), then its
-        magnitude; ``dt`` is the sample period [s]. Returns a new array."""
-        torque = np.ascontiguousarray(torque, dtype=float)
-        packed = self.packed(dt)
-        if packed.shape[1] != torque.size:  # one limit for every joint, as NumPy broadcasts it
-            if packed.shape[1] != 1 or torque.ndim != 1:
-                raise DimensionError("torque", torque.shape, f"({packed.shape[1]},)")
-            packed = np.repeat(packed, torque.size, axis=1)
-        if previous is None:
-            return _saturate(torque, torque, False, packed)[0]
-        last = np.ascontiguousarray(np.broadcast_to(np.asarray(previous, float), torque.shape))
-        return _saturate(torque, last, True, packed)[0]
-
-    def packed(self, dt: float) -> FloatArray:
-        r"""The limits as the compiled kernels take them: a (2, n) array of
-        :math:`\tau_{max}` and the rate step :math:`\dot\tau_{max} \Delta t` (``inf``
-        without a rate limit) for the sample period ``dt`` [s]."""
-        cache = self._step
-        if cache[0] != dt:
-            step = np.full(self.torque.size, np.inf) if self.rate is None else self.rate * dt
-            packed = np.vstack([self.torque, step])
-            packed.setflags(write=False)
-            cache[0], cache[1] = dt, packed
-        packed_limits: FloatArray = cache[1]
-        return packed_limits
+def fallback_law(law: InteractionController) -> ImpedanceController | None:
+    """The impedance law that stands in for ``law`` when its force sensor fails or a safe stop
+    holds the arm: its own impedance law (the hybrid's, or the impedance controller itself),
+    the impedance law of an admittance controller's target, else ``None``."""
+    if isinstance(law, ImpedanceController):
+        return law
+    if isinstance(law, HybridController):
+        return law.impedance
+    if isinstance(law, AdmittanceController):
+        return ImpedanceController(law.target, law.dt, law.space)
+    return None
 
 
 def _no_force(measurement: WrenchMeasurement) -> WrenchMeasurement:
@@ -173,25 +124,25 @@ def _no_force(measurement: WrenchMeasurement) -> WrenchMeasurement:
 
 
 class ArmController:
-    """A task-space interaction controller driving an arm through joint torques.
+    """The whole controller of an arm (see the module's docstring).
 
     Args:
-        model: The controller's model of the arm (it may differ from the simulated one).
-        controller: A 6-D interaction controller built on :class:`~unified_ic.spaces.PoseSpace`.
-        nullspace: Posture control in the null space (``None``: none).
-        limits: Torque saturation (``None``: none).
-        monitor: Checks every wrench sample (``None``: the samples are used as they come).
-        fallback: The law run while the monitor says the sensor fails (an impedance
-            controller: it needs no force sensor); required with a monitor. On the way back
-            the scheduled law restarts from the current state (:meth:`InteractionController.reset`).
+        model: The controller's model of the arm (it may differ from the real one).
+        controller: A 6-D interaction law on :class:`~unified_ic.spaces.PoseSpace`.
+        nullspace: Posture control in the null space; :data:`AUTO`: toward the robot's home
+            with the scenarios' gains; ``None``: none.
+        limits: Torque saturation; :data:`AUTO`: the robot's torque and torque-rate limits;
+            ``None``: none.
+        monitor: Checks every wrench sample; :data:`AUTO`: the scenarios' checks
+            (:class:`~unified_ic.controllers.faults.SensorChecks`); ``None``: the samples are
+            used as they come.
+        fallback: The impedance law run while the sensor fails and during a safe stop (it
+            needs no force sensor); :data:`AUTO`: :func:`fallback_law` of ``controller``.
+        safety: Safety limits with the safe stop (``None``: none, as the scenarios' default).
+        estimator: The adaptive law's stiffness estimate, recorded every sample.
 
     Attributes:
-        last_dynamics: Model quantities of the last step.
-        last_task_force: :math:`F` of the last step [N, N m].
-        last_raw_torque: The torque before saturation [N m].
-        saturated: Whether the last torque was clipped.
-        checked_wrench: The wrench of the last sample as the monitor passed it (the sample, or
-            the last good one) [N, N m].
+        last_dynamics: Model quantities of the last sample.
     """
 
     def __init__(
@@ -199,73 +150,95 @@ class ArmController:
         model: RobotModel,
         controller: InteractionController,
         *,
-        nullspace: NullspacePosture | None = None,
-        limits: TorqueLimits | None = None,
-        monitor: SensorMonitor | None = None,
-        fallback: InteractionController | None = None,
+        nullspace: NullspacePosture | _Auto | None = AUTO,
+        limits: TorqueLimits | _Auto | None = AUTO,
+        monitor: SensorMonitor | _Auto | None = AUTO,
+        fallback: InteractionController | _Auto | None = AUTO,
+        safety: SafetyLimits | None = None,
+        estimator: StiffnessSource | None = None,
     ) -> None:
-        if (monitor is None) != (fallback is None):
-            raise InvalidParameterError(
-                "fallback", fallback, "a fallback law with a monitor, and none without"
-            )
-        self.monitor, self.fallback = monitor, fallback
-        self._stopping = False
         if controller.dimension != 6:
             raise DimensionError("controller", (controller.dimension,), "(6,): a pose task")
-        sizes = {
-            "nullspace.posture": None if nullspace is None else nullspace.posture.shape,
-            "torque_limit": None if limits is None else limits.torque.shape,
-        }
-        for name, shape in sizes.items():
-            if shape is not None and shape != (model.nv,):
-                raise DimensionError(name, shape, f"({model.nv},)")
-        self.model = model
-        self.controller = controller
-        self.nullspace = nullspace
-        self.limits = limits
-        self.dt = controller.dt
+        settings = model.settings
+        self.model, self.controller, self.dt = model, controller, controller.dt
+        self.nullspace = NullspacePosture(model.home) if nullspace is AUTO else nullspace
+        self.limits = (
+            TorqueLimits(settings.torque_limit, settings.torque_rate_limit)
+            if limits is AUTO else limits
+        )  # fmt: skip
+        self.monitor = SensorMonitor(SensorChecks(), self.dt) if monitor is AUTO else monitor
+        self.fallback = fallback_law(controller) if fallback is AUTO else fallback
+        self.safety = None if safety is None or not safety.active else safety
+        self.estimator = estimator
+        self._check_parts()
         # the posture PD and the limits packed for the compiled torque kernel: zero gains
         # without posture control, infinite limits without saturation
         self._posture = np.zeros((3, model.nv))
-        if nullspace is not None:
-            self._posture[:] = (nullspace.posture, nullspace.stiffness, nullspace.damping)
+        if self.nullspace is not None:
+            posture = self.nullspace
+            self._posture[:] = (posture.posture, posture.stiffness, posture.damping)
         self._run_limits = (
-            np.full((2, model.nv), np.inf) if limits is None else limits.packed(self.dt)
+            np.full((2, model.nv), np.inf) if self.limits is None else self.limits.packed(self.dt)
         )
         # a safe stop limits the torque rate to the robot's, whatever the run's limits
-        rate = TorqueLimits(
-            model.settings.torque_limit if limits is None else limits.torque,
-            model.settings.torque_rate_limit,
+        stop = TorqueLimits(
+            settings.torque_limit if self.limits is None else self.limits.torque,
+            settings.torque_rate_limit,
         )
-        self._stop_limits = rate.packed(self.dt)
+        self._stop_limits = stop.packed(self.dt)
+        self._safety = (
+            None if self.safety is None
+            else SafetyMonitor(self.safety, settings.velocity_limit, settings.torque_rate_limit,
+                               self.dt)
+        )  # fmt: skip
         self.reset()
 
-    def safe_stop(self) -> None:
-        """From the next sample on, run the fallback impedance law (it needs no force sensor)
-        with the robot's torque-rate limit, until :meth:`reset`: give it the reference to
-        hold (the pose where the arm is, for a safety stop)."""
-        if self.fallback is None:
-            raise InvalidParameterError("fallback", None, "a fallback law for a safe stop")
-        if not self._stopping:
-            self.fallback.reset()
-        self._stopping = True
-        self._limits = self._stop_limits
+    def _check_parts(self) -> None:
+        nv = self.model.nv
+        sizes = {
+            "nullspace.posture": None if self.nullspace is None else self.nullspace.posture.shape,
+            "torque_limit": None if self.limits is None else self.limits.torque.shape,
+        }
+        for name, shape in sizes.items():
+            if shape is not None and shape != (nv,):
+                raise DimensionError(name, shape, f"({nv},)")
+        needs = "a sensor monitor" if self.monitor is not None else "safety limits"
+        if self.fallback is None and (self.monitor is not None or self.safety is not None):
+            raise InvalidParameterError(
+                "fallback", None,
+                f"an impedance law for {needs} (give fallback=..., or monitor=None and no "
+                "safety limits)",
+            )  # fmt: skip
 
     def reset(self) -> None:
-        """Restart the interaction controller and forget the last torque."""
+        """Start again: the law, the monitor, the safety checks and the last torque."""
         self.controller.reset()
-        if self.monitor is not None and self.fallback is not None:
+        if self.monitor is not None:
             self.monitor.reset()
+        if self.fallback is not None:
             self.fallback.reset()
+        if self._safety is not None:
+            self._safety.reset()
         self._in_fallback = False
-        self._stopping = False
         self._limits = self._run_limits
         self._previous: FloatArray | None = None
+        self._trip: str | None = None
+        self._requested_stop: str | None = None
+        self._stopped_at: float | None = None
+        self._held: TaskReference | None = None
         self.last_dynamics: TaskSpaceDynamics | None = None
-        self.last_task_force: FloatArray = np.zeros(6)
-        self.last_raw_torque: FloatArray = np.zeros(self.model.nv)
-        self.saturated = False
-        self.checked_wrench: FloatArray = np.zeros(6)
+
+    def request_stop(self, reason: str = "stop requested") -> None:
+        """Bring the arm to a safe stop at the next sample (held where it is then), as a
+        safety limit does (needs a fallback law)."""
+        if self.fallback is None:
+            raise InvalidParameterError("fallback", None, "a fallback law for a safe stop")
+        self._requested_stop = reason
+
+    @property
+    def bad_samples(self) -> int:
+        """The wrench samples the monitor found bad since the reset (0 without one)."""
+        return 0 if self.monitor is None else self.monitor.bad_samples
 
     def task_state(self, q: FloatArray, v: FloatArray) -> tuple[TaskState, TaskSpaceDynamics]:
         """The task state (pose ``[R | p]``, twist, Lambda and its inverse) and the model
@@ -303,29 +276,72 @@ class ArmController:
         """One sample at time ``t`` [s]: the torques and everything a log needs of it."""
         q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
         state, dynamics = self.task_state(q, v)
-        law, fault = self.controller, 0
+        fault = 0
         if self.monitor is not None:  # a good sample, or the last good one
             measurement = self.monitor.check(t, measurement)
             fault = int(self.monitor.state)
-        self.checked_wrench = measurement.wrench
-        if self._stopping and self.fallback is not None:
-            law = self.fallback
-            measurement = _no_force(measurement)
-        elif self.monitor is not None and self.fallback is not None:
+        checked = measurement.wrench
+        if self._requested_stop is not None and self._trip is None:
+            self._stop(t, self._requested_stop, dynamics)
+        law, reference, measurement = self._law(reference, measurement, fault)
+        force = law.step(t, state, reference, measurement)
+        raw, torque, saturated = self._torques(force, dynamics, q, v)
+        if self._safety is not None and self._trip is None:
+            reason = self._safety.check(v, checked[:3], raw, dynamics.position)
+            if reason is not None:  # hold here from this sample on, the torque rate limited
+                self._stop(t, reason, dynamics)
+                law, reference, measurement = self._law(reference, measurement, fault)
+                force = law.step(t, state, reference, measurement)
+                raw, torque, saturated = self._torques(force, dynamics, q, v)
+        self._previous = torque
+        self.last_dynamics = dynamics
+        stopped_at = self._stopped_at
+        stop_over = stopped_at is not None and (
+            self.safety is None or t >= stopped_at + self.safety.stop_duration - 1e-9
+        )
+        estimate = math.nan if self.estimator is None else self.estimator.estimate(t)
+        return ArmSample(
+            torque, raw, force, dynamics, saturated, law.mode, law.duty_cycle,
+            law.switched and law is self.controller, fault, checked, estimate, reference,
+            self._trip, stopped_at, stop_over,
+        )  # fmt: skip
+
+    def _stop(self, t: float, reason: str, dynamics: TaskSpaceDynamics) -> None:
+        """A safe stop from this sample: hold the pose where the arm is."""
+        assert self.fallback is not None
+        self._trip, self._stopped_at = reason, t
+        held = pose_array(np.asarray(dynamics.rotation), dynamics.position)
+        self._held = TaskReference(held, np.zeros(6), np.zeros(6))
+        self.fallback.reset()
+        self._limits = self._stop_limits
+
+    def _law(
+        self, reference: TaskReference, measurement: WrenchMeasurement, fault: int
+    ) -> tuple[InteractionController, TaskReference, WrenchMeasurement]:
+        """The law of this sample, with its reference and measurement: the fallback (no force:
+        the sensor is not trusted) during a safe stop or while the sensor fails, else the
+        scheduled law (restarted from this state on the way back from the fallback)."""
+        if self._held is not None and self.fallback is not None:
+            return self.fallback, self._held, _no_force(measurement)
+        if self.fallback is not None and self.monitor is not None:
             if fault == FaultState.FALLBACK:
                 if not self._in_fallback:
                     self.fallback.reset()
                     self._in_fallback = True
-                law = self.fallback
-                measurement = _no_force(measurement)  # the sensor is not trusted
-            elif self._in_fallback:  # back: the scheduled law restarts from this state
+                return self.fallback, reference, _no_force(measurement)
+            if self._in_fallback:  # back: the scheduled law restarts from this state
                 self.controller.reset()
                 self._in_fallback = False
-        force = law.step(t, state, reference, measurement)
+        return self.controller, reference, measurement
+
+    def _torques(
+        self, force: FloatArray, dynamics: TaskSpaceDynamics, q: FloatArray, v: FloatArray
+    ) -> tuple[FloatArray, FloatArray, bool]:
+        """The torque mapping with the null-space posture torque, then the limits: one call,
+        into fresh arrays made here."""
         previous = self._previous
-        # the torque mapping with the null-space posture torque, then the limits: one call,
-        # into fresh arrays made here
-        raw, torque = np.empty(self.model.nv), np.empty(self.model.nv)
+        nv = self.model.nv
+        raw, torque = np.empty(nv), np.empty(nv)
         saturated = _arm_torque_into(
             force,
             dynamics.jacobian,
@@ -342,12 +358,4 @@ class ArmController:
             raw,
             torque,
         )
-        self.last_dynamics = dynamics
-        self.last_task_force = force
-        self.last_raw_torque = raw
-        self.saturated = saturated and self.limits is not None
-        self._previous = torque
-        return ArmSample(
-            torque, raw, force, dynamics, self.saturated, law.mode, law.duty_cycle,
-            law.switched, fault,
-        )  # fmt: skip
+        return raw, torque, saturated and (self.limits is not None or self._held is not None)

@@ -5,10 +5,12 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from enum import IntEnum
 
+from unified_ic.exceptions import DimensionError, InvalidParameterError
+from unified_ic.spaces import EuclideanSpace, PoseSpace, TaskSpace
 from unified_ic.task import TaskReference, TaskState, WrenchMeasurement
 from unified_ic.validation import FloatArray, check_positive
 
-__all__ = ["ADMITTANCE", "IMPEDANCE", "ControlMode", "InteractionController"]
+__all__ = ["ADMITTANCE", "IMPEDANCE", "ControlMode", "InteractionController", "checked_space"]
 
 
 class ControlMode(IntEnum):
@@ -22,6 +24,19 @@ class ControlMode(IntEnum):
 IMPEDANCE = ControlMode.IMPEDANCE
 #: Mode of a sample with admittance causality.
 ADMITTANCE = ControlMode.ADMITTANCE
+
+
+def checked_space(space: TaskSpace | None, dimension: int) -> TaskSpace:
+    """``space`` (default Euclidean of ``dimension``), checked: one of the two spaces the
+    laws' samples run on (:mod:`unified_ic.kernels.points`), of the laws' dimension."""
+    space = space if space is not None else EuclideanSpace(dimension)
+    if type(space) not in (EuclideanSpace, PoseSpace):
+        raise InvalidParameterError(
+            "space", type(space).__name__, "EuclideanSpace or PoseSpace (the laws' samples)"
+        )
+    if space.dimension != dimension:
+        raise DimensionError("space", (space.dimension,), f"({dimension},) as the target")
+    return space
 
 
 class InteractionController(ABC):

@@ -1,47 +1,35 @@
-r"""Compiled kernels for the per-sample algebra of the control path.
+r"""Compiled kernels for the per-sample algebra of the control path: each law once.
 
 Every sample, the arm stack does a few dozen operations on 6 x 6 matrices and 7-vectors. In
 NumPy each of them costs about half a microsecond of call overhead, more than its
-arithmetic. These kernels, compiled by Numba on first use and cached on disk, each do one
-group of them in one call. The controllers call them where the formula is theirs: the task
-inertia in :class:`~unified_ic.models.RobotModel`, the torque mapping and the limits in
-:class:`~unified_ic.controllers.ArmController`, the impedance law with :math:`M_d = \Lambda`,
-the inertia-shaped position loop, the trapezoidal admittance filter, the SO(3) maps of
-:class:`~unified_ic.spaces.PoseSpace`, and on the pose space one whole sample of each law,
-its errors included (:func:`impedance_pose_force`, :func:`admittance_pose_sample`), and the
-hybrid controller's switch to admittance with its reset map (:func:`hybrid_pose_switch_into`).
+arithmetic. These kernels, compiled by Numba on first use and cached on disk, do one sample of
+a law in one call. Each law and each sample is written once, and every caller runs that one
+source:
 
-The four kernels of the arm's sample have an ``_into`` form that writes its results into
-arrays the caller passes (:func:`task_inertia_terms_into`, :func:`impedance_pose_force_into`,
-:func:`admittance_pose_sample_into`, :func:`arm_torque_into`); the form without the suffix
-allocates them and calls it (the hybrid's switch, :func:`hybrid_pose_switch_into`, has only
-the ``_into`` form). The control path uses the ``_into`` forms: Numba wraps every
-array a kernel returns in a new Python object, which costs more than the kernel's arithmetic
-and two to three times an ``np.empty`` in the caller (``benchmarks/bench_controller_call.py``
-measures both).
+- :mod:`~unified_ic.kernels.laws`: the equations, in error coordinates (impedance (3) and its
+  rate, the error acceleration, the position loop (4), the reset (11));
+  :mod:`~unified_ic.kernels.filter`: the admittance filter (6) over a sample;
+- :mod:`~unified_ic.kernels.samples`: the recipes, one sample of each law (an admittance
+  sample, the switch with (11), the handover's blend), which the sampled analysis evaluates
+  on basis vectors;
+- :mod:`~unified_ic.kernels.points`: the controllers' samples in one call each, on either
+  task space (a vector or a 3 x 4 pose), gains packed as records
+  (:mod:`~unified_ic.kernels.records`);
+- :mod:`~unified_ic.kernels.arm` (task inertia, torque mapping and limits),
+  :mod:`~unified_ic.kernels.so3` (the pose errors) and :mod:`~unified_ic.kernels.linalg`.
+
+The control path's kernels write into arrays their callers make (the ``_into`` forms):
+Numba wraps every array a kernel returns in a new Python object, which costs more than the
+kernel's arithmetic (``benchmarks/bench_controller_call.py`` measures it).
 
 Each kernel evaluates the formula of its docstring for any task dimension ``d`` (the tests
-use d = 1, 3 and 6). The paths they do not cover stay in NumPy: a fixed :math:`M_d` (the
-paper's 1-DoF case study), fixed position-loop gains, the reset map but on the arm's
-pose space (and the naive ``"position"`` map everywhere). The tests check each
-kernel against the NumPy form of its formula (:mod:`unified_ic.controllers.laws` where the
-law is there). The results agree to rounding: a kernel sums its products in its own order,
-not BLAS's.
-
-Arguments are float arrays of any memory layout (Numba compiles one version per layout; the
-control path passes C-contiguous ones, as NumPy and Pinocchio produce them). Each kernel checks
-that the shapes of its arguments agree (a ``ValueError`` otherwise: a compiled loop does not
-check its indices). A nan or inf in the input gives nan in the output (torques, forces, the
-filter state, the rotation vector), so that a diverging run stays detectable. The backend
-(Numba, or plain Python with ``UNIFIED_IC_KERNELS=python``) and the cache, which lives in the
-user's cache folder (:func:`unified_ic.data.cache_folder`, set by ``UNIFIED_IC_CACHE``), never
-in the package's folder, are in :mod:`unified_ic.kernels._compile`.
-
-Modules: :mod:`~unified_ic.kernels.laws` (the paper's laws, the one source of each),
-:mod:`~unified_ic.kernels.filter` (the admittance filter: its ODE, step and anchor),
-:mod:`~unified_ic.kernels.arm` (task inertia, torque mapping and limits),
-:mod:`~unified_ic.kernels.so3` (the pose errors), :mod:`~unified_ic.kernels.pose` (one call per
-sample of each law on the arm) and :mod:`~unified_ic.kernels.linalg`.
+use d = 1, 3 and 6) and checks that the shapes of its arguments agree (a ``ValueError``
+otherwise: a compiled loop does not check its indices). A nan or inf in the input gives nan
+in the output (torques, forces, the filter state, the rotation vector), so that a diverging
+run stays detectable. The backend is the one choice: Numba, or the same functions as plain
+Python with ``UNIFIED_IC_KERNELS=python`` (the tests compare the two); the cache lives in the
+user's cache folder (:func:`unified_ic.data.cache_folder`, set by ``UNIFIED_IC_CACHE``),
+never in the package's folder (:mod:`unified_ic.kernels._compile`).
 """
 
 from unified_ic.kernels._compile import BACKEND, BACKENDS
@@ -53,22 +41,41 @@ from unified_ic.kernels.arm import (
     task_inertia_terms,
     task_inertia_terms_into,
 )
-from unified_ic.kernels.filter import anchor_drift, target_acceleration, trapezoid_step
+from unified_ic.kernels.filter import (
+    anchor_drift,
+    filter_step,
+    target_acceleration,
+    trapezoid_step,
+)
 from unified_ic.kernels.laws import (
     error_acceleration,
     impedance_force,
     impedance_force_rate,
+    loop_matrices,
+    loop_stiffness_inverse,
     position_loop_force,
     reset_admittance_state,
 )
-from unified_ic.kernels.pose import (
-    admittance_pose_sample,
-    admittance_pose_sample_into,
-    admittance_pose_step,
-    hybrid_pose_switch_into,
-    impedance_pose_force,
-    impedance_pose_force_into,
+from unified_ic.kernels.points import (
+    admittance_force_into,
+    admittance_point_into,
+    impedance_point_into,
+    space_difference,
+    space_retract,
+    switch_point_into,
 )
+from unified_ic.kernels.records import (
+    FilterGains,
+    ImpedanceGains,
+    LoopGains,
+    filter_gains,
+    impedance_gains,
+    loop_gains,
+    pack_filter,
+    pack_impedance,
+    pack_loop,
+)
+from unified_ic.kernels.samples import admittance_sample, blend, switch_sample
 from unified_ic.kernels.so3 import (
     pose_difference,
     pose_retract,
@@ -77,24 +84,39 @@ from unified_ic.kernels.so3 import (
 __all__ = [
     "BACKEND",
     "BACKENDS",
-    "admittance_pose_sample",
-    "admittance_pose_sample_into",
-    "admittance_pose_step",
+    "FilterGains",
+    "ImpedanceGains",
+    "LoopGains",
+    "admittance_force_into",
+    "admittance_point_into",
+    "admittance_sample",
     "anchor_drift",
     "arm_torque",
     "arm_torque_into",
+    "blend",
     "error_acceleration",
-    "hybrid_pose_switch_into",
+    "filter_gains",
+    "filter_step",
     "impedance_force",
     "impedance_force_rate",
-    "impedance_pose_force",
-    "impedance_pose_force_into",
+    "impedance_gains",
+    "impedance_point_into",
+    "loop_gains",
+    "loop_matrices",
+    "loop_stiffness_inverse",
+    "pack_filter",
+    "pack_impedance",
+    "pack_loop",
     "pose_difference",
     "pose_retract",
     "position_loop_force",
     "regular_task_inertia",
     "reset_admittance_state",
     "saturate",
+    "space_difference",
+    "space_retract",
+    "switch_point_into",
+    "switch_sample",
     "target_acceleration",
     "task_inertia_terms",
     "task_inertia_terms_into",

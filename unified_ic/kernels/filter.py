@@ -11,9 +11,10 @@ import numpy as np
 
 from unified_ic.kernels._compile import compiled as _compile
 from unified_ic.kernels.linalg import _cholesky, _square, _vectors
+from unified_ic.kernels.records import FilterGains
 from unified_ic.validation import FloatArray
 
-__all__ = ["anchor_drift", "target_acceleration", "trapezoid_step"]
+__all__ = ["anchor_drift", "filter_step", "target_acceleration", "trapezoid_step"]
 
 
 @_compile
@@ -109,6 +110,44 @@ def trapezoid_step(
     for i in range(size):
         new_error[i] = error[i] + half * (error_rate[i] + rate[i])
     return new_error, rate
+
+
+@_compile
+def filter_step(
+    error: FloatArray,
+    error_rate: FloatArray,
+    wrench: FloatArray,
+    inertia: FloatArray,
+    gains: FilterGains,
+    dt: float,
+) -> tuple[FloatArray, FloatArray]:
+    r"""The admittance filter (6) over one sample with ``wrench`` held, in its error
+    coordinates :math:`(e_d, \dot e_d)`: with a fixed :math:`M_d` the exact zero-order-hold
+    step :math:`(e_d, \dot e_d)^+ = \Phi (e_d, \dot e_d) + \Gamma F_{ext}`; with
+    :math:`M_d = \Lambda` (``inertia``, the model's) the trapezoidal step
+    (:func:`trapezoid_step`). Returns :math:`(e_d^+, \dot e_d^+)`."""
+    if not gains.exact:
+        return trapezoid_step(inertia, gains.trapezoid, gains.stiffness, error, error_rate,
+                              wrench, dt)  # fmt: skip
+    size = error.size
+    transition, input_matrix = gains.transition, gains.input
+    if (
+        error_rate.shape != (size,)
+        or wrench.shape != (size,)
+        or transition.shape != (2 * size, 2 * size)
+        or input_matrix.shape != (2 * size, size)
+    ):
+        raise ValueError("filter_step: expected (d,) vectors and a (2d, 2d) transition")
+    state = np.empty(2 * size)
+    for i in range(2 * size):
+        total = 0.0
+        for k in range(size):
+            total += transition[i, k] * error[k] + transition[i, size + k] * error_rate[k]
+        driven = 0.0
+        for k in range(size):
+            driven += input_matrix[i, k] * wrench[k]
+        state[i] = total + driven
+    return state[:size].copy(), state[size:].copy()
 
 
 @_compile

@@ -12,8 +12,10 @@ from unified_ic.controllers import (
     ImpedanceController,
     InteractionController,
 )
-from unified_ic.controllers.arm import ArmController, NullspacePosture, TorqueLimits
+from unified_ic.controllers.arm import ArmController
 from unified_ic.controllers.faults import SensorChecks, SensorMonitor
+from unified_ic.controllers.safety import SafetyLimits
+from unified_ic.controllers.torque import NullspacePosture, TorqueLimits
 from unified_ic.exceptions import InvalidParameterError
 from unified_ic.gains import InertiaShapedGains, TargetImpedance, damping_for_ratio
 from unified_ic.models.robot import RobotModel
@@ -205,9 +207,13 @@ def build_scenario(
         spec.sensor_force_range, spec.sensor_torque_range, c.fallback_hold_time,
         c.fallback_recovery_time,
     )  # fmt: skip
+    safety = spec.safety
     controller = ArmController(
         model, interaction, nullspace=nullspace, limits=limits,
-        monitor=SensorMonitor(checks, spec.dt), fallback=law_parts(spec, model).impedance,
+        monitor=SensorMonitor(checks, spec.dt), safety=SafetyLimits(
+            safety.max_contact_force, safety.joint_velocity_scale, safety.torque_rate_scale,
+            safety.workspace, safety.stop_duration,
+        ), estimator=estimator,
     )  # fmt: skip
     start = model.frame_pose(model.home)
     origin = start.translation if spec.motion_frame == "start" else np.zeros(3)

@@ -6,40 +6,33 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from unified_ic.controllers.arm import ArmSample
 from unified_ic.exceptions import UnifiedICError
 from unified_ic.kernels import BACKEND as KERNELS_BACKEND
-from unified_ic.kernels import pose_difference
 from unified_ic.progress import progress_bar
 from unified_ic.scenarios.build import ScenarioSetup, build_scenario
-from unified_ic.scenarios.metrics import CONTACT_FORCE_MIN_N, summarize
-from unified_ic.scenarios.safety import SafetyStops
+from unified_ic.scenarios.log import LOG_FIELDS, RunLog, log_shapes
+from unified_ic.scenarios.metrics import summarize
 from unified_ic.scenarios.spec import ScenarioSpec
 from unified_ic.simulation import Stop, closed_loop
-from unified_ic.spaces import pose_array
-from unified_ic.task import TaskReference
 
-__all__ = ["DIVERGENCE_ERROR_M", "ScenarioResult", "run_scenario", "summary_keys", "warm_up"]
+__all__ = [
+    "DIVERGENCE_ERROR_M",
+    "LOG_FIELDS",
+    "ScenarioResult",
+    "run_scenario",
+    "summary_keys",
+    "warm_up",
+]
 
 #: A run is stopped as diverged when the probe is farther than this from x_0 [m] ...
 DIVERGENCE_ERROR_M = 0.3
 #: ... or a joint moves faster than this multiple of its velocity limit.
 DIVERGENCE_VELOCITY_FACTOR = 2.0
-
-
-def _log_shapes(nq: int, nv: int) -> dict[str, int]:
-    """The width of every logged array (0: one value per sample) of an arm with ``nq``
-    joint coordinates and ``nv`` velocities."""
-    return {
-        "q": nq, "dq": nv, "tau": nv, "tau_raw": nv, "x_ee": 3, "x0": 3,
-        "orientation_error": 3, "f_contact": 3, "f_contact_true": 3, "wrench_measured": 6,
-        "k_estimate": 0, "n": 0, "mode": 0, "switched": 0, "saturated": 0, "penetration": 0,
-        "f_other": 0, "fault": 0,
-    }  # fmt: skip
 
 
 @dataclass
@@ -59,16 +52,6 @@ class ScenarioResult:
     summary: dict[str, object] = field(default_factory=dict)
     diverged: bool = False
     wall_time: float = 0.0
-
-
-#: Logged arrays: t [s], q [rad], dq [rad/s], tau (commanded, after saturation) and tau_raw
-#: (before) [N m], x_ee (probe centre) and x0 (virtual equilibrium) [m],
-#: orientation_error (log of R R0^T) [rad], f_contact (measured contact force, world) and
-#: f_contact_true (from the simulator) [N], wrench_measured [N, N m], k_estimate [N/m],
-#: n, mode (0 impedance, 1 admittance), switched, saturated, penetration [m], f_other (the
-#: table's normal force on robot links other than the probe, summed) [N], fault (what the
-#: sensor monitor made of the sample: 0 good, 1 replaced by the last good one, 2 fallback).
-LOG_FIELDS = ("t", *_log_shapes(0, 0))
 
 
 #: Samples of the warm-up before the clock starts (at least two switching periods).
@@ -123,84 +106,38 @@ def _run(
     progress: bool,
     observer: Callable[[np.ndarray, np.ndarray, np.ndarray, int], None] | None,
 ) -> ScenarioResult:
+    """The loop: read the world, one sample of the controller, log it, step the world."""
     world, controller, motion = setup.world, setup.controller, setup.motion
     steps = round(spec.duration / spec.dt) + 1
-    shapes = _log_shapes(setup.model.nq, setup.model.nv)
-    log: dict[str, np.ndarray] = {
-        name: np.zeros((steps, size) if size else steps) for name, size in shapes.items()
-    }
-    log["t"] = np.arange(steps) * spec.dt
+    run_log = RunLog(steps, spec.dt, setup.model.nq, setup.model.nv)
     velocity_limit = (
         DIVERGENCE_VELOCITY_FACTOR * np.array(setup.model.settings.velocity_limit)
     ).tolist()
-    estimator = setup.estimator
     with threadpool_limits(limits=1, user_api="blas"):
         _warm_up(setup, spec.dt, steps)
     world.reset()
     controller.reset()
-    # local views: one array write per field and sample, no dictionary lookups
-    q_log, dq_log, tau_log, raw_log = log["q"], log["dq"], log["tau"], log["tau_raw"]
-    x_log, x0_log, wrench_log = log["x_ee"], log["x0"], log["wrench_measured"]
-    true_log, depth_log, k_log = log["f_contact_true"], log["penetration"], log["k_estimate"]
-    n_log, mode_log, switched_log = log["n"], log["mode"], log["switched"]
-    saturated_log, other_log, fault_log = log["saturated"], log["f_other"], log["fault"]
-    rotations = np.zeros((steps, 3, 3))
-    other_links: set[str] = set()  # links other than the probe that carried load
-
     failures: list[str] = []  # a failure inside the run (not the user's input): its message
-    start = setup.model.frame_pose(setup.model.home).translation  # the probe's start
-    safety = SafetyStops(spec.safety, setup.model.settings, start, spec.dt)
-    checks = safety if safety.active else None
-    tripped: list[Any] = []  # [time, reason, the reference held] once a safety stop trips
-    ended: list[float] = []  # the time the safe stop ended the run (not a divergence in it)
-    previous: list[float] | None = None
+    last: list[ArmSample] = []  # the last sample's record
 
     def one_sample(k: int, t: float) -> np.ndarray | Stop:
-        nonlocal previous
         q, v = world.read_state()
-        reference = motion(t) if not tripped else tripped[2]
         measurement = world.read_sensor()
         try:
-            sample = controller.sample(t, q, v, reference, measurement)
+            sample = controller.sample(t, q, v, motion(t), measurement)
         except Exception as problem:  # e.g. a law or the model given a state it cannot take
             kind = "" if isinstance(problem, UnifiedICError) else f"{type(problem).__name__}: "
             failures.append(f"at t = {t:.4g} s: {kind}{' '.join(str(problem).split())}")
             return Stop(logged=False)
-        torque, dynamics = sample.torque, sample.dynamics
-        assert dynamics.rotation is not None
-        target = reference.position[:, 3]
-        q_log[k], dq_log[k] = q, v
-        tau_log[k], raw_log[k] = torque, sample.raw_torque
-        x_log[k], x0_log[k], rotations[k] = dynamics.position, target, dynamics.rotation
-        wrench_log[k] = measurement.wrench
-        true_log[k], depth_log[k], others = world.table_contact()
-        if others:
-            other_log[k] = total = sum(others.values())
-            if total >= CONTACT_FORCE_MIN_N:  # the rule of the summary's verdict, on f_other
-                other_links.update(others)
-        n_log[k], mode_log[k] = sample.duty_cycle, sample.mode
-        switched_log[k], saturated_log[k] = sample.switched, sample.saturated
-        fault_log[k] = sample.fault
-        if estimator is not None:
-            k_log[k] = estimator.estimate(t)
+        run_log.record(k, q, v, measurement.wrench, sample, world.table_contact())
+        last[:] = [sample]
         if observer is not None:
-            observer(q, target, measurement.wrench[:3], int(sample.mode))
-        if checks is not None and not tripped:
-            raw = sample.raw_torque.tolist()
-            reason = checks.check(
-                v.tolist(), controller.checked_wrench[:3].tolist(), raw, previous,
-                dynamics.position.tolist(),
-            )  # fmt: skip
-            previous = raw
-            if reason is not None:  # hold here, with the torque rate limited
-                held = pose_array(np.asarray(dynamics.rotation), dynamics.position)
-                tripped[:] = [t, reason, TaskReference(held, np.zeros(6), np.zeros(6))]
-                controller.safe_stop()
-        if tripped and t >= tripped[0] + spec.safety.stop_duration - 1e-9:
-            ended.append(t)
+            observer(q, sample.reference.position[:, 3], measurement.wrench[:3], int(sample.mode))
+        if sample.stop_over:
             return Stop(logged=True)  # the safe stop held: the run ends here
+        torque = sample.torque
         # on lists: a fraction of the cost of numpy on arrays this small
-        error = math.dist(dynamics.position.tolist(), target.tolist())
+        error = math.dist(sample.dynamics.position.tolist(), sample.reference.position[:, 3])
         speeds = zip(v.tolist(), velocity_limit, strict=True)
         if (
             not math.isfinite(sum(torque.tolist()))  # a nan or inf anywhere: not finite
@@ -217,18 +154,18 @@ def _run(
         count, stopped_at = closed_loop(steps, spec.dt, one_sample, world.step, progress=bar.update)
         wall = time.perf_counter() - start
     failure = failures[0] if failures else None
+    final = last[0] if last else None
+    ended = final is not None and final.stop_over
     diverged = stopped_at is not None and failure is None and not ended
-    log["f_contact"] = log["wrench_measured"][:, :3].copy()
-    if estimator is None:
-        log["k_estimate"][:] = np.nan
-    log = {name: array[:count] for name, array in log.items()}
-    # log(R R0^T) as a rotation vector, all samples at once
-    log["orientation_error"] = _orientation_errors(rotations[:count], setup.motion.rotation)
+    log = run_log.finish(count, setup.motion.rotation)
     result = ScenarioResult(spec, log, diverged=diverged, wall_time=wall)
+    trip = None
+    if final is not None and final.trip is not None and final.stopped_at is not None:
+        trip = (final.trip, final.stopped_at)
     result.summary = summarize(
-        spec, log, diverged=diverged, wall_time=wall, other_contacts=sorted(other_links),
-        failure=failure, safety_stop=(tripped[1], tripped[0]) if tripped else None,
-        bad_samples=0 if controller.monitor is None else controller.monitor.bad_samples,
+        spec, log, diverged=diverged, wall_time=wall, other_contacts=sorted(run_log.other_links),
+        failure=failure, safety_stop=trip,
+        bad_samples=controller.bad_samples,
     )  # fmt: skip
     result.summary["kernels_backend"] = KERNELS_BACKEND  # which backend ran (see kernels)
     return result
@@ -237,18 +174,6 @@ def _run(
 def summary_keys(spec: ScenarioSpec) -> list[str]:
     """The keys of a run's summary, in order (those of :func:`run_scenario`'s summary; known
     before any run: the summary of a run stopped before its first sample)."""
-    empty = {name: np.zeros((0, size) if size else 0) for name, size in _log_shapes(0, 0).items()}
+    empty = {name: np.zeros((0, size) if size else 0) for name, size in log_shapes(0, 0).items()}
     empty["t"] = np.zeros(0)
     return [*summarize(spec, empty, diverged=True, wall_time=0.0), "kernels_backend"]
-
-
-def _orientation_errors(rotations: np.ndarray, reference: np.ndarray) -> np.ndarray:
-    r""":math:`\log(R_k R_0^T)` as rotation vectors, one row per sample, by the pose space's
-    own log (:func:`unified_ic.kernels.pose_difference`), the one the controllers use."""
-    pose, anchor = np.zeros((3, 4)), np.zeros((3, 4))
-    anchor[:, :3] = reference
-    errors = np.empty((len(rotations), 3))
-    for k, rotation in enumerate(rotations):
-        pose[:, :3] = rotation
-        errors[k] = pose_difference(pose, anchor)[3:]
-    return errors
