@@ -177,8 +177,6 @@ def _robots(args: argparse.Namespace) -> int:
 
 def _run(args: argparse.Namespace) -> int:
     from unified_ic.cli.viewing import check_html, html_target, start_viewer
-    from unified_ic.data import cache_folder
-    from unified_ic.kernels._compile import COLD_AT_IMPORT
     from unified_ic.scenarios.build import build_scenario
     from unified_ic.scenarios.plots import RUN_FIGURES, plot_run
     from unified_ic.scenarios.runner import run_scenario
@@ -198,11 +196,6 @@ def _run(args: argparse.Namespace) -> int:
             if args.meshcat or html is not None:
                 viewer = start_viewer(args, spec, setup.model, live=args.meshcat)
             observer = viewer.observe if viewer is not None and args.meshcat else None
-            if COLD_AT_IMPORT and not args.quiet and sys.stderr.isatty():  # say why it waits
-                sys.stderr.write(
-                    "compiling the controller's kernels: the first run only, they are cached "
-                    f"in {cache_folder()}\n"
-                )
             result = run_scenario(spec, progress=not args.quiet, setup=setup, observer=observer)
             summary = {
                 **result.summary, "source": spec.source, "overrides": scenario_overrides(args)

@@ -29,7 +29,7 @@ from numba.core import caching
 from unified_ic.data import cache_folder
 from unified_ic.exceptions import InvalidParameterError
 
-__all__ = ["BACKEND", "BACKENDS", "COLD_AT_IMPORT", "cache_is_filled", "compiled"]
+__all__ = ["BACKEND", "BACKENDS", "COLD_AT_IMPORT", "cache_is_filled", "compiled", "inlined"]
 
 #: The kernels' backends (``UNIFIED_IC_KERNELS``).
 BACKENDS = ("numba", "python")
@@ -110,6 +110,17 @@ def compiled(function: Callable[..., Any]) -> Any:
     """``function`` for the chosen backend: with Numba, its ``njit`` cached on disk (without a
     writable cache location, compiled uncached, once per process, with one warning, rather
     than cached anywhere else); with ``python``, the function itself."""
+    return _compiled(function, {})
+
+
+def inlined(function: Callable[..., Any]) -> Any:
+    """:func:`compiled` for a small helper of the kernels: Numba inlines it into each kernel
+    that calls it (``inline="always"``), so it is not compiled and cached on its own for each
+    caller's types (a string or an integer constant argument would make a version each)."""
+    return _compiled(function, {"inline": "always"})
+
+
+def _compiled(function: Callable[..., Any], options: dict[str, Any]) -> Any:
     if BACKEND == "python":
         return function
     source = inspect.getfile(function)
@@ -118,7 +129,7 @@ def compiled(function: Callable[..., Any]) -> Any:
         for locator in (_NumbaCacheDirLocator, _CacheLocator)
     ):
         try:
-            return njit(cache=True, nogil=True)(function)
+            return njit(cache=True, nogil=True, **options)(function)
         except RuntimeError:  # a user's NUMBA_CACHE_LOCATOR_CLASSES found no location
             pass
     if not _uncached:
@@ -128,7 +139,7 @@ def compiled(function: Callable[..., Any]) -> Any:
             cache_folder() / "numba",
         )
     _uncached.append(function.__name__)
-    return njit(nogil=True)(function)
+    return njit(nogil=True, **options)(function)
 
 
 def cache_is_filled() -> bool:

@@ -8,7 +8,15 @@ import math
 import numpy as np
 
 from unified_ic.kernels._compile import compiled as _compile
-from unified_ic.kernels.linalg import _cholesky, _cholesky_inverse, _matvec, _transposed_matvec
+from unified_ic.kernels.linalg import (
+    _cholesky,
+    _cholesky_inverse,
+    _copy_into,
+    _matvec,
+    _minus,
+    _plus,
+    _transposed_matvec,
+)
 from unified_ic.validation import FloatArray
 
 __all__ = [
@@ -32,8 +40,10 @@ def regular_task_inertia(
     size = inverse_inertia.shape[0]
     if inverse_inertia.shape[1] != size or inverse_bound.shape != (size,):
         raise ValueError("regular_task_inertia: expected a (d, d) matrix and d bounds")
-    shifted = inverse_inertia.astype(np.float64)  # a copy, in floats
+    shifted = np.empty((size, size))  # A - B^-1
     for i in range(size):
+        for j in range(size):
+            shifted[i, j] = inverse_inertia[i, j]
         shifted[i, i] -= inverse_bound[i]
     factor = np.zeros((size, size))
     if not _cholesky(shifted, factor) or not _cholesky(inverse_inertia, factor):
@@ -81,7 +91,7 @@ def task_inertia_terms_into(
             inverse_inertia[i, j] = total
             inverse_inertia[j, i] = total
     regular_inertia, regular = regular_task_inertia(inverse_inertia, inverse_bound)
-    inertia[:, :] = regular_inertia
+    _copy_into(inertia, regular_inertia)
     for i in range(rows):
         total = 0.0
         for k in range(cols):
@@ -193,8 +203,8 @@ def arm_torque_into(
     posture_torque = np.empty(size)
     for i in range(size):
         posture_torque[i] = posture[1, i] * (posture[0, i] - q[i]) - posture[2, i] * v[i]
-    accel = jacobian_dot_v + _matvec(jacobian, _matvec(inverse_mass, posture_torque))
-    task = force - _matvec(task_inertia, accel)
+    accel = _plus(jacobian_dot_v, _matvec(jacobian, _matvec(inverse_mass, posture_torque)))
+    task = _minus(force, _matvec(task_inertia, accel))
     mapped = _transposed_matvec(jacobian, task)
     for i in range(size):
         raw[i] = mapped[i] + nonlinear[i] + posture_torque[i]

@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 from unified_ic.kernels._compile import compiled as _compile
-from unified_ic.kernels.linalg import _cholesky, _square, _vectors
+from unified_ic.kernels.linalg import _cholesky, _lu_solve, _square, _vectors
 from unified_ic.kernels.records import FilterGains
 from unified_ic.validation import FloatArray
 
@@ -79,19 +79,24 @@ def trapezoid_step(
         or wrench.shape != (size,)
     ):
         raise ValueError("trapezoid_step: expected (d, d) matrices and (d,) vectors")
-    left = inertia + trapezoid
+    left = np.empty((size, size))
     rhs = np.empty(size)
+    finite = True
     for i in range(size):
         total = 0.0
         elastic = 0.0
         for k in range(size):
+            left[i, k] = inertia[i, k] + trapezoid[i, k]
+            finite = finite and math.isfinite(left[i, k])
             total += (inertia[i, k] - trapezoid[i, k]) * error_rate[k]
             elastic += stiffness[i, k] * error[k]
         rhs[i] = total + dt * (wrench[i] - elastic)
+        finite = finite and math.isfinite(rhs[i])
     factor = np.zeros((size, size))
     rate = np.empty(size)
-    if not np.isfinite(left).all() or not np.isfinite(rhs).all():
-        rate[:] = math.nan  # a diverged input (LAPACK's LU would refuse it)
+    if not finite:
+        for i in range(size):
+            rate[i] = math.nan  # a diverged input
     elif _cholesky(left, factor):  # forward, then backward substitution
         for i in range(size):
             total = rhs[i]
@@ -103,8 +108,8 @@ def trapezoid_step(
             for k in range(i + 1, size):
                 total -= factor[k, i] * rate[k]
             rate[i] = total / factor[i, i]
-    else:
-        rate[:] = np.linalg.solve(left, rhs)
+    else:  # not positive definite: pivoted LU
+        rate = _lu_solve(left, rhs)
     new_error = np.empty(size)
     half = 0.5 * dt
     for i in range(size):
@@ -138,7 +143,7 @@ def filter_step(
         or input_matrix.shape != (2 * size, size)
     ):
         raise ValueError("filter_step: expected (d,) vectors and a (2d, 2d) transition")
-    state = np.empty(2 * size)
+    new_error, new_rate = np.empty(size), np.empty(size)
     for i in range(2 * size):
         total = 0.0
         for k in range(size):
@@ -146,8 +151,11 @@ def filter_step(
         driven = 0.0
         for k in range(size):
             driven += input_matrix[i, k] * wrench[k]
-        state[i] = total + driven
-    return state[:size].copy(), state[size:].copy()
+        if i < size:
+            new_error[i] = total + driven
+        else:
+            new_rate[i - size] = total + driven
+    return new_error, new_rate
 
 
 @_compile

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from unified_ic.kernels._compile import compiled as _compile
+from unified_ic.kernels._compile import inlined as _inline
 from unified_ic.kernels.linalg import _scaled, _square, _vectors
 from unified_ic.kernels.records import ImpedanceGains, LoopGains
 from unified_ic.validation import FloatArray
@@ -28,7 +29,7 @@ __all__ = [
 ]
 
 
-@_compile
+@_inline
 def _inertia_ratio(inertia: FloatArray, gains: ImpedanceGains) -> FloatArray:
     r""":math:`\Lambda M_d^{-1}`."""
     size = inertia.shape[0]
@@ -162,7 +163,7 @@ def error_acceleration(
     return accel
 
 
-@_compile
+@_inline
 def loop_matrices(inertia: FloatArray, gains: LoopGains) -> tuple[FloatArray, FloatArray]:
     r""":math:`(K_v, K_p)` of the position loop at the task inertia :math:`\Lambda`:
     :math:`(2\zeta\omega\Lambda, \omega^2\Lambda)` for inertia-shaped gains, else the fixed
@@ -172,7 +173,7 @@ def loop_matrices(inertia: FloatArray, gains: LoopGains) -> tuple[FloatArray, Fl
     return gains.damping, gains.stiffness
 
 
-@_compile
+@_inline
 def loop_stiffness_inverse(inverse_inertia: FloatArray, gains: LoopGains) -> FloatArray:
     r""":math:`K_p^{-1}`: :math:`\Lambda^{-1}/\omega^2` for inertia-shaped gains (from
     ``inverse_inertia`` :math:`\Lambda^{-1}`), else the fixed gains' own."""

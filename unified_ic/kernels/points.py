@@ -20,6 +20,7 @@ from __future__ import annotations
 from unified_ic.kernels._compile import compiled as _compile
 from unified_ic.kernels.filter import anchor_drift
 from unified_ic.kernels.laws import impedance_force, loop_matrices, position_loop_force
+from unified_ic.kernels.linalg import _copy_into, _minus, _plus
 from unified_ic.kernels.records import filter_gains, impedance_gains, loop_gains
 from unified_ic.kernels.samples import admittance_sample, blend, switch_sample
 from unified_ic.kernels.so3 import pose_difference, pose_retract
@@ -43,7 +44,7 @@ def space_difference(position: FloatArray, reference: FloatArray) -> FloatArray:
         return pose_difference(position, reference)
     if position.shape != reference.shape:
         raise ValueError("space_difference: expected two points of one space")
-    return position - reference
+    return _minus(position, reference)
 
 
 @_compile
@@ -53,7 +54,7 @@ def space_retract(reference: FloatArray, error: FloatArray) -> FloatArray:
         return pose_retract(reference, error)
     if reference.shape != error.shape:
         raise ValueError("space_retract: expected a point and an error of one space")
-    return reference + error
+    return _plus(reference, error)
 
 
 @_compile
@@ -75,10 +76,10 @@ def impedance_point_into(
     :math:`\alpha F_i + (1 - \alpha) h` with the ``held`` admittance force :math:`h`.
     ``impedance`` is the packed :class:`~unified_ic.kernels.records.ImpedanceGains`."""
     law = impedance_force(
-        space_difference(position, reference_position), velocity - reference_velocity,
+        space_difference(position, reference_position), _minus(velocity, reference_velocity),
         wrench_ext, inertia, reference_acceleration, impedance_gains(impedance),
     )  # fmt: skip
-    force[:] = law if weight == 1.0 else blend(law, held, weight)
+    _copy_into(force, law if weight == 1.0 else blend(law, held, weight))
 
 
 @_compile
@@ -106,10 +107,10 @@ def admittance_point_into(
     :math:`(1 - \alpha) F_a + \alpha F_i` with the impedance force (3) of the same sample
     (``impedance``, packed gains; not read at :math:`\alpha = 0`)."""
     error = space_difference(position, reference_position)
-    error_rate = velocity - reference_velocity
+    error_rate = _minus(velocity, reference_velocity)
     law, new_error, new_rate = admittance_sample(
         error, error_rate, space_difference(filter_position, reference_position),
-        filter_velocity - reference_velocity, wrench_ext, inertia, loop_gains(loop),
+        _minus(filter_velocity, reference_velocity), wrench_ext, inertia, loop_gains(loop),
         filter_gains(filter_record), dt,
     )  # fmt: skip
     if weight != 0.0:
@@ -121,12 +122,10 @@ def admittance_point_into(
     drift, next_velocity, moving = anchor_drift(
         reference_velocity, reference_acceleration, new_rate, dt
     )
-    if moving:
-        filter_position[:] = space_retract(space_retract(reference_position, drift), new_error)
-    else:
-        filter_position[:] = space_retract(reference_position, new_error)
-    filter_velocity[:] = next_velocity
-    force[:] = law
+    anchor = space_retract(reference_position, drift) if moving else reference_position
+    _copy_into(filter_position, space_retract(anchor, new_error))
+    _copy_into(filter_velocity, next_velocity)
+    _copy_into(force, law)
 
 
 @_compile
@@ -144,10 +143,11 @@ def admittance_force_into(
     r"""The position loop's force (4) at the filter's present state, which is not advanced
     (the force a handover holds at the switch back), into ``force``."""
     damping, stiffness = loop_matrices(inertia, loop_gains(loop))
-    force[:] = position_loop_force(
-        space_difference(position, reference_position), velocity - reference_velocity,
+    law = position_loop_force(
+        space_difference(position, reference_position), _minus(velocity, reference_velocity),
         space_difference(filter_position, reference_position), damping, stiffness,
     )  # fmt: skip
+    _copy_into(force, law)
 
 
 @_compile
@@ -175,12 +175,12 @@ def switch_point_into(
     sample runs from there (:func:`admittance_point_into`). ``inverse_inertia`` is the
     model's :math:`\Lambda^{-1}`; ``wrench_rate`` is read only with a fixed :math:`M_d`."""
     desired, desired_rate = switch_sample(
-        space_difference(position, reference_position), velocity - reference_velocity,
+        space_difference(position, reference_position), _minus(velocity, reference_velocity),
         wrench_ext, wrench_rate, inertia, inverse_inertia, reference_acceleration,
         impedance_gains(impedance), loop_gains(loop),
     )  # fmt: skip
-    filter_position[:] = space_retract(reference_position, desired)
-    filter_velocity[:] = reference_velocity + desired_rate
+    _copy_into(filter_position, space_retract(reference_position, desired))
+    _copy_into(filter_velocity, _plus(reference_velocity, desired_rate))
     admittance_point_into(
         position, velocity, filter_position, filter_velocity, reference_position,
         reference_velocity, reference_acceleration, wrench_ext, inertia, loop, filter_record,

@@ -153,23 +153,16 @@ def pack_filter(
 
 
 @_compile
-def _matrix(record: FloatArray, start: int, rows: int, cols: int) -> FloatArray:
-    return record[start : start + rows * cols].reshape((rows, cols))
-
-
-@_compile
 def impedance_gains(record: FloatArray) -> ImpedanceGains:
     """The :class:`ImpedanceGains` that ``record`` packs (views of it)."""
     size = int(record[0])
     if record.shape != (_HEADER + 3 * size * size,):
         raise ValueError("impedance_gains: not a packed impedance record")
-    square = size * size
-    return ImpedanceGains(
-        _matrix(record, _HEADER, size, size),
-        _matrix(record, _HEADER + square, size, size),
-        _matrix(record, _HEADER + 2 * square, size, size),
-        record[1] != 0.0,
-    )
+    square, start = size * size, _HEADER
+    damping = record[start : start + square].reshape((size, size))
+    stiffness = record[start + square : start + 2 * square].reshape((size, size))
+    inverse = record[start + 2 * square : start + 3 * square].reshape((size, size))
+    return ImpedanceGains(damping, stiffness, inverse, record[1] != 0.0)
 
 
 @_compile
@@ -178,15 +171,11 @@ def loop_gains(record: FloatArray) -> LoopGains:
     size = int(record[0])
     if record.shape != (_HEADER + 3 * size * size,):
         raise ValueError("loop_gains: not a packed position-loop record")
-    square = size * size
-    return LoopGains(
-        _matrix(record, _HEADER, size, size),
-        _matrix(record, _HEADER + square, size, size),
-        _matrix(record, _HEADER + 2 * square, size, size),
-        record[2],
-        record[3],
-        record[1] != 0.0,
-    )
+    square, start = size * size, _HEADER
+    damping = record[start : start + square].reshape((size, size))
+    stiffness = record[start + square : start + 2 * square].reshape((size, size))
+    inverse = record[start + 2 * square : start + 3 * square].reshape((size, size))
+    return LoopGains(damping, stiffness, inverse, record[2], record[3], record[1] != 0.0)
 
 
 @_compile
@@ -197,14 +186,10 @@ def filter_gains(record: FloatArray) -> FilterGains:
     if record.shape != (_HEADER + 8 * square,):
         raise ValueError("filter_gains: not a packed filter record")
     start = _HEADER
-    transition = _matrix(record, start, 2 * size, 2 * size)
+    transition = record[start : start + 4 * square].reshape((2 * size, 2 * size))
     start += 4 * square
-    input_matrix = _matrix(record, start, 2 * size, size)
+    input_matrix = record[start : start + 2 * square].reshape((2 * size, size))
     start += 2 * square
-    return FilterGains(
-        transition,
-        input_matrix,
-        _matrix(record, start, size, size),
-        _matrix(record, start + square, size, size),
-        record[1] != 0.0,
-    )
+    trapezoid = record[start : start + square].reshape((size, size))
+    stiffness = record[start + square : start + 2 * square].reshape((size, size))
+    return FilterGains(transition, input_matrix, trapezoid, stiffness, record[1] != 0.0)

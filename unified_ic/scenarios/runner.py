@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import math
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from threadpoolctl import threadpool_limits
@@ -13,12 +15,14 @@ from threadpoolctl import threadpool_limits
 from unified_ic.controllers.arm import ArmSample
 from unified_ic.exceptions import UnifiedICError
 from unified_ic.kernels import BACKEND as KERNELS_BACKEND
+from unified_ic.kernels import _compile
 from unified_ic.progress import progress_bar
 from unified_ic.scenarios.build import ScenarioSetup, build_scenario
 from unified_ic.scenarios.log import LOG_FIELDS, RunLog, log_shapes
 from unified_ic.scenarios.metrics import summarize
 from unified_ic.scenarios.spec import ScenarioSpec
 from unified_ic.simulation import Stop, closed_loop
+from unified_ic.task import WrenchMeasurement
 
 __all__ = [
     "DIVERGENCE_ERROR_M",
@@ -58,17 +62,53 @@ class ScenarioResult:
 WARM_UP_SAMPLES = 50
 
 
-def _warm_up(setup: ScenarioSetup, dt: float, steps: int) -> None:
+#: What the first run of an install says while its kernels compile (a minute at most on the
+#: slowest machines measured; docs/performance.md).
+COMPILING = "compiling the controller once (about half a minute; later runs load it)"
+
+
+def _warm_up(setup: ScenarioSetup, dt: float, steps: int, progress: bool = False) -> None:
     """Step the controller, not the world, through a few switching periods at the initial
     state, so that its compiled kernels are compiled (or loaded from their cache) before the
-    run's clock starts: the real-time factor is the run's alone. The run then resets both."""
+    run's clock starts: the real-time factor is the run's alone. The run then resets both.
+    With ``progress`` on an install's first run (an empty kernel cache) a bar of its own
+    says that it compiles."""
     world, controller, motion = setup.world, setup.controller, setup.motion
     world.reset()
     q, v = world.read_state()
     measurement = world.read_sensor()
     period = getattr(controller.controller, "samples_per_period", 1)
-    for k in range(min(steps, max(WARM_UP_SAMPLES, 2 * period + 2))):
-        controller.step(k * dt, q, v, motion(k * dt), measurement)
+    count = min(steps, max(WARM_UP_SAMPLES, 2 * period + 2))
+    cold = progress and _compile.COLD_AT_IMPORT and not _compiled_here
+    with progress_bar(
+        total=count,
+        disable=not cold,
+        desc=COMPILING,
+        unit="sample",
+        leave=False,
+        bar_format="{desc}: {n}/{total} samples, {elapsed}",
+    ) as bar:
+        done = threading.Event()
+        if cold:  # the clock moves while a sample compiles
+            threading.Thread(target=_tick, args=(bar, done), daemon=True).start()
+        try:
+            for k in range(count):  # fresh samples: the sensor monitor lets the law run
+                stamp = None if measurement.stamp is None else measurement.stamp + k
+                fresh = WrenchMeasurement(measurement.wrench, measurement.rate, stamp)
+                controller.step(k * dt, q, v, motion(k * dt), fresh)
+                bar.update()
+        finally:
+            done.set()
+    _compiled_here.append(True)
+
+
+def _tick(bar: Any, done: threading.Event) -> None:
+    """Refresh ``bar`` (its elapsed time) every half second until ``done``."""
+    while not done.wait(0.5):
+        bar.refresh()
+
+
+_compiled_here: list[bool] = []  # a warm-up ran in this process: the kernels are compiled
 
 
 def warm_up(setup: ScenarioSetup) -> None:
@@ -114,7 +154,7 @@ def _run(
         DIVERGENCE_VELOCITY_FACTOR * np.array(setup.model.settings.velocity_limit)
     ).tolist()
     with threadpool_limits(limits=1, user_api="blas"):
-        _warm_up(setup, spec.dt, steps)
+        _warm_up(setup, spec.dt, steps, progress)
     world.reset()
     controller.reset()
     failures: list[str] = []  # a failure inside the run (not the user's input): its message
