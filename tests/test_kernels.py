@@ -611,10 +611,9 @@ def hybrid_samples() -> list[list[float]]:
         space = PoseSpace() if pose else EuclideanSpace(3)
         target = TargetImpedance(None if desired is None else desired * np.eye(size),
                                  spd(rng, size), spd(rng, size))  # fmt: skip
-        hybrid = HybridController(
-            ImpedanceController(target, 1e-3, space), AdmittanceController(target, loop, 1e-3, space),
-            0.01, 0.6, handover_time=handover,
-        )  # fmt: skip
+        impedance = ImpedanceController(target, 1e-3, space)
+        admittance = AdmittanceController(target, loop, 1e-3, space)
+        hybrid = HybridController(impedance, admittance, 0.01, 0.6, handover_time=handover)
         for k in range(40):
             state, reference, measurement = _random_sample(rng, pose)
             force = hybrid.step(k * 1e-3, state, reference, measurement)
