@@ -392,16 +392,16 @@ def test_robots_check_passes_a_sound_robot_and_fails_a_weak_one(tmp_path, capsys
     assert out.rstrip().endswith("NOT OK")
 
 
-def test_robots_check_names_a_home_outside_the_limits_and_a_tool_not_pointing_down(tmp_path):
+def test_robots_check_names_a_tool_not_pointing_down(tmp_path):
+    """(A home outside the joint limits is the robot file's error: see test_robot_files.)"""
     from unified_ic.plants.agreement import check_robot
 
     bent = _write_variant(
         tmp_path,
         "home = [0.0, -0.7853981633974483, 0.0, -2.356194490192345,",
-        "home = [0.0, -0.7853981633974483, 0.0, 0.3,",
+        "home = [0.0, -0.7853981633974483, 0.0, -1.0,",
     )
     problems = check_robot(load_robot(str(bent))).problems
-    assert any(p.startswith("home outside the joint limits: panda_joint4 = 0.3") for p in problems)
     assert any("the tool does not point down" in p for p in problems)
 
 

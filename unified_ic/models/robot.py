@@ -16,6 +16,8 @@ from unified_ic.models.base import (
     TaskSpaceDynamics,
     symmetrize_upper,
 )
+from unified_ic.models.coordinates import JointCoordinates
+from unified_ic.robots.settings import SettingsFileError
 from unified_ic.validation import FloatArray, check_positive
 
 if TYPE_CHECKING:  # the robots package imports this module
@@ -32,67 +34,6 @@ _empty = np.empty  # a module global: one lookup less per sample
 #: a 1 mm error then stays within the joint torque limits on the way into the elbow and
 #: shoulder singularities (at most 86 % of a limit), where 30 or 100 would exceed them.
 HOME_INERTIA_FACTOR = 10.0
-
-
-class JointCoordinates:
-    r"""One angle (or displacement) per joint, as encoders and PyBullet give them, and
-    Pinocchio's configuration vector: the same for revolute and prismatic joints, and
-    :math:`(\cos\theta, \sin\theta)` for a continuous (unbounded revolute) joint, which makes
-    Pinocchio's ``nq`` exceed ``nv``.
-
-    Args:
-        model: The Pinocchio model (fixed base, one-degree-of-freedom joints).
-
-    Raises:
-        InvalidParameterError: A joint that is not revolute, prismatic or continuous.
-    """
-
-    def __init__(self, model: pin.Model) -> None:
-        plain_angle, plain_q, circle_angle, circle_q = [], [], [], []
-        for index in range(1, model.njoints):
-            joint = model.joints[index]
-            if joint.nv != 1 or joint.nq not in (1, 2):
-                raise InvalidParameterError(
-                    f"joint {model.names[index]!r}", joint.shortname(),
-                    "a revolute, prismatic or continuous joint (one degree of freedom)",
-                )  # fmt: skip
-            if joint.nq == 1:
-                plain_angle.append(joint.idx_v)
-                plain_q.append(joint.idx_q)
-            else:
-                circle_angle.append(joint.idx_v)
-                circle_q.append(joint.idx_q)
-        self.size, self.configuration_size = model.nv, model.nq
-        self.identity = model.nq == model.nv  # no continuous joint: nothing to convert
-        self._plain = (np.array(plain_angle, int), np.array(plain_q, int))
-        self._circle = (np.array(circle_angle, int), np.array(circle_q, int))
-        #: which joints are continuous (no position limits)
-        self.continuous = np.zeros(model.nv, bool)
-        self.continuous[self._circle[0]] = True
-
-    def configuration(self, angles: FloatArray) -> FloatArray:
-        """Pinocchio's configuration (``nq``) of the joint ``angles`` (``nv``) [rad or m]."""
-        if self.identity:
-            return angles
-        q = _empty(self.configuration_size)
-        plain_angle, plain_q = self._plain
-        circle_angle, circle_q = self._circle
-        q[plain_q] = angles[plain_angle]
-        q[circle_q] = np.cos(angles[circle_angle])
-        q[circle_q + 1] = np.sin(angles[circle_angle])
-        return q
-
-    def angles(self, configuration: FloatArray) -> FloatArray:
-        """The joint angles (``nv``, continuous ones in (-pi, pi]) of Pinocchio's
-        ``configuration`` (``nq``)."""
-        if self.identity:
-            return np.array(configuration, dtype=float)
-        angles = _empty(self.size)
-        plain_angle, plain_q = self._plain
-        circle_angle, circle_q = self._circle
-        angles[plain_angle] = configuration[plain_q]
-        angles[circle_angle] = np.arctan2(configuration[circle_q + 1], configuration[circle_q])
-        return angles
 
 
 class RobotModel(TaskModel):
@@ -171,6 +112,13 @@ class RobotModel(TaskModel):
                 f"joints.arm[{index}]", given[index] if index < len(given) else None,
                 f"{wanted}: the movable joints the model keeps are {names}",
             )  # fmt: skip
+        where = Path(settings.source).name or settings.name
+        if self.nv < self.dimension:
+            raise SettingsFileError(
+                where, f"the pose task needs {self.dimension} joints, this arm has {self.nv} "
+                f"(joints.arm: {', '.join(given)})",
+            )  # fmt: skip
+        self._check_home(where)
         self.task_frame = settings.task_frame
         self.task_frame_id = self.frame_id(settings.task_frame)
         self._zero = np.zeros(self.nv)
@@ -179,7 +127,7 @@ class RobotModel(TaskModel):
         # only the upper one. Check once here instead of symmetrizing every sample.
         probe = pin.computeMinverse(model, self.data, self._configuration(self.home + 0.1))
         self._minverse_upper_only = not np.array_equal(probe, probe.T)
-        home_inertia = np.linalg.inv(self._unbounded_inverse_inertia(self.home))
+        home_inertia = self._home_task_inertia(where)
         self.home_task_mass = float(np.linalg.eigvalsh(home_inertia[:3, :3])[-1])
         self.home_task_inertia = float(np.linalg.eigvalsh(home_inertia[3:, 3:])[-1])
         mass = (
@@ -197,6 +145,30 @@ class RobotModel(TaskModel):
         self._inverse_bound = self.task_inertia_bound.inverse_diagonal
         self._joint_terms = self.joint_terms
 
+    def _check_home(self, where: str) -> None:
+        """The home posture inside the joint limits (a continuous joint has none)."""
+        low, high = self.lower_limits, self.upper_limits
+        for index, angle in enumerate(self.settings.home):
+            if not low[index] <= angle <= high[index]:
+                raise InvalidParameterError(
+                    f"joints.home[{index}] of {where}", angle,
+                    f"a position within the limits of {self.settings.arm_joints[index]}, "
+                    f"{low[index]:.6g} to {high[index]:.6g}",
+                )  # fmt: skip
+
+    def _home_task_inertia(self, where: str) -> FloatArray:
+        """:math:`\\Lambda` at home, unbounded; a home where the task frame cannot move in
+        every direction (a singular posture) is the robot file's error."""
+        inverse = self._unbounded_inverse_inertia(self.home)
+        values = np.linalg.eigvalsh(inverse) if np.all(np.isfinite(inverse)) else [np.nan]
+        if not values[0] > 1e-12 * max(values[-1], 1e-300):
+            raise InvalidParameterError(
+                f"joints.home of {where}", list(self.settings.home),
+                "a posture where the task frame can move in all 6 directions (its task inertia "
+                "is singular at this one: a singular posture)",
+            )  # fmt: skip
+        return np.linalg.inv(inverse)
+
     @property
     def name(self) -> str:
         return self.settings.name
@@ -207,10 +179,21 @@ class RobotModel(TaskModel):
         return [frame.name for frame in self.model.frames]
 
     def frame_id(self, name: str) -> int:
-        """Index of frame ``name``; an unknown name lists the frames."""
-        if not self.model.existFrame(name):
+        """Index of frame ``name``: the link's (body) frame of that name if there is one (a
+        URDF may give a joint the name of a link: the SO-100's ``gripper``), else the one
+        frame of that name; an unknown name lists the frames."""
+        matches = [i for i, frame in enumerate(self.model.frames) if frame.name == name]
+        bodies = [i for i in matches if self.model.frames[i].type == pin.FrameType.BODY]
+        if len(bodies) == 1:
+            return bodies[0]
+        if len(matches) == 1:
+            return matches[0]
+        if not matches:
             raise UnknownNameError(f"frame of robot {self.name!r}", name, self.frame_names)
-        return int(self.model.getFrameId(name))
+        kinds = ", ".join(str(self.model.frames[i].type).rsplit(".", 1)[-1] for i in matches)
+        raise InvalidParameterError(
+            f"frame of robot {self.name!r}", name, f"a name one frame has (frames {kinds} share it)"
+        )
 
     @property
     def home(self) -> FloatArray:

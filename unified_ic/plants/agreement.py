@@ -155,7 +155,7 @@ class RobotCheck:
 def check_robot(robot: RobotModel) -> RobotCheck:
     """What a new robot file is checked for before it is trusted (``unified-ic robots
     --check``): its home posture (the probe's place, the task mass, the gravity torques
-    against the limits, inside the joint limits, the tool pointing down), PyBullet against
+    against the limits, the tool pointing down), PyBullet against
     Pinocchio (:func:`model_agreement`), and the stiffness the probe feels on a 5e4 N/m table
     (:func:`felt_stiffness`)."""
     from unified_ic.robots.urdf import links_without_inertia
@@ -172,16 +172,7 @@ def check_robot(robot: RobotModel) -> RobotCheck:
         for name, limit in AGREEMENT_TOLERANCE.items()
         if not getattr(agreement, name) <= limit
     ]
-    home = robot.home
-    outside = [
-        f"{name} = {angle:.4g} (limits {low:.4g} to {high:.4g})"
-        for name, angle, low, high in zip(
-            settings.arm_joints, home, robot.lower_limits, robot.upper_limits, strict=True
-        )
-        if not low <= angle <= high
-    ]
-    if outside:
-        problems.append(f"home outside the joint limits: {', '.join(outside)}")
+    home = robot.home  # inside the joint limits (the model checks it)
     hang = robot.frame_pose(home, settings.tool.parent).translation - probe_position
     tilt = math.degrees(math.atan2(math.hypot(hang[0], hang[1]), hang[2]))
     if np.linalg.norm(settings.tool.position) > 0.0 and tilt > TOOL_DOWN_TOLERANCE_DEG:

@@ -6,7 +6,7 @@ import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeGuard
 
 from unified_ic.exceptions import InvalidParameterError, UnifiedICError, UnknownNameError
 
@@ -117,6 +117,11 @@ def _string(path: Path, table: dict[str, Any], key: str, where: str) -> str:
     return value
 
 
+def _is_finite_number(value: object) -> TypeGuard[int | float]:
+    """An int or float (not a bool) that is finite."""
+    return not isinstance(value, bool) and isinstance(value, int | float) and math.isfinite(value)
+
+
 def _numbers(
     path: Path, table: dict[str, Any], key: str, where: str, length: int, *, minimum: float | None
 ) -> tuple[float, ...]:
@@ -125,7 +130,7 @@ def _numbers(
         raise SettingsFileError(path, f"{where}.{key} must be a list of {length} numbers")
     numbers = []
     for item in value:
-        if isinstance(item, bool) or not isinstance(item, int | float) or not math.isfinite(item):
+        if not _is_finite_number(item):
             raise InvalidParameterError(
                 f"{where}.{key} of {path.name}", value, f"{length} finite numbers"
             )
@@ -139,9 +144,40 @@ def _numbers(
 
 def _positive(path: Path, table: dict[str, Any], key: str, where: str) -> float:
     value = table.get(key)
-    if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
-        raise InvalidParameterError(f"{where}.{key} of {path.name}", value, "a number > 0")
+    if not _is_finite_number(value) or not value > 0:
+        raise InvalidParameterError(f"{where}.{key} of {path.name}", value, "a finite number > 0")
     return float(value)
+
+
+def _joint_names(path: Path, joints: dict[str, Any]) -> tuple[str, ...]:
+    arm = joints.get("arm")
+    if not isinstance(arm, list) or not arm or not all(isinstance(j, str) and j for j in arm):
+        raise SettingsFileError(path, "joints.arm must be a non-empty list of joint names")
+    repeated = sorted({name for name in arm if arm.count(name) > 1})
+    if repeated:
+        raise InvalidParameterError(
+            f"joints.arm of {path.name}", arm, f"each joint once ({', '.join(repeated)} repeated)"
+        )
+    return tuple(arm)
+
+
+def _locked_joints(
+    path: Path, joints: dict[str, Any], arm: tuple[str, ...]
+) -> tuple[tuple[str, float], ...]:
+    locked = joints.get("locked", {})
+    if not isinstance(locked, dict):
+        raise SettingsFileError(path, "[joints.locked] must map joint names to positions")
+    for name, value in locked.items():
+        if not _is_finite_number(value):
+            raise InvalidParameterError(
+                f"joints.locked.{name} of {path.name}", value, "a finite position [m or rad]"
+            )
+        if name in arm:
+            raise InvalidParameterError(
+                f"joints.locked.{name} of {path.name}", value,
+                "a joint that is not in joints.arm (a joint is either actuated or locked)",
+            )  # fmt: skip
+    return tuple((str(k), float(v)) for k, v in locked.items())
 
 
 def parse_robot_settings(path: Path) -> RobotSettings:
@@ -165,15 +201,12 @@ def parse_robot_settings(path: Path) -> RobotSettings:
     friction = _section(path, data, "friction")
     tool = _section(path, data, "tool")
     task = _section(path, data, "task")
-    arm = joints.get("arm")
-    if not isinstance(arm, list) or not arm or not all(isinstance(j, str) for j in arm):
-        raise SettingsFileError(path, "joints.arm must be a non-empty list of joint names")
+    arm = _joint_names(path, joints)
     dof = len(arm)
-    locked = joints.get("locked", {})
-    if not isinstance(locked, dict) or not all(
-        isinstance(v, int | float) and not isinstance(v, bool) for v in locked.values()
-    ):
-        raise SettingsFileError(path, "[joints.locked] must map joint names to positions")
+    locked = _locked_joints(path, joints, arm)
+    description = top.get("description", "")
+    if not isinstance(description, str):
+        raise SettingsFileError(path, f"description must be a string, got {description!r}")
     position = _numbers(path, tool, "position", "tool", 3, minimum=None)
     if ("path" in urdf) == ("package" in urdf or "file" in urdf):
         raise SettingsFileError(
@@ -186,11 +219,11 @@ def parse_robot_settings(path: Path) -> RobotSettings:
         urdf_file = _string(path, urdf, "file", "urdf")
     return RobotSettings(
         name=_string(path, top, "name", "robot"),
-        description=str(top.get("description", "")),
+        description=description,
         urdf_package=package,
         urdf_file=urdf_file,
-        arm_joints=tuple(arm),
-        locked_joints=tuple((str(k), float(v)) for k, v in locked.items()),
+        arm_joints=arm,
+        locked_joints=locked,
         home=_numbers(path, joints, "home", "joints", dof, minimum=None),
         torque_limit=_numbers(path, joints, "torque_limit", "joints", dof, minimum=1e-12),
         torque_rate_limit=_numbers(path, joints, "torque_rate_limit", "joints", dof, minimum=1e-12),

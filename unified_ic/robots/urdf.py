@@ -16,6 +16,7 @@ import hashlib
 import importlib.metadata
 import logging
 import os
+import re
 import shutil
 import tempfile
 import xml.etree.ElementTree as ET
@@ -27,10 +28,11 @@ import pinocchio as pin
 from unified_ic.data import cache_folder
 from unified_ic.exceptions import UnknownNameError
 from unified_ic.robots.settings import RobotSettings, SettingsFileError
+from unified_ic.robots.urdf_checks import check_locked_position, check_urdf_values
 
 __all__ = ["derived_urdf", "links_without_inertia", "package_share", "source_urdf"]
 
-_FORMAT_VERSION = "2"
+_FORMAT_VERSION = "3"  # 3: the values are checked when derived
 
 
 def package_share(package: str) -> Path:
@@ -120,6 +122,8 @@ def _derive(settings: RobotSettings, source: Path) -> str:
     except ET.ParseError as error:
         raise SettingsFileError(source, f"is not valid URDF XML ({error})") from None
     root = tree.getroot()
+    locked = [name for name, _ in settings.locked_joints]
+    check_urdf_values(root, source, locked)  # before urdfdom prints its own errors on them
     for link in _moving_links_without_inertial(root):
         inertial = ET.SubElement(link, "inertial")
         ET.SubElement(inertial, "origin", xyz="0 0 0", rpy="0 0 0")
@@ -137,6 +141,7 @@ def _derive(settings: RobotSettings, source: Path) -> str:
         joint = joints.get(name)
         if joint is None:
             raise UnknownNameError("joint to lock", name, [n for n in joints if n])
+        check_locked_position(joint, name, position, Path(settings.source).name or settings.name)
         origin = joint.find("origin")
         if origin is None:
             origin = ET.SubElement(joint, "origin", xyz="0 0 0", rpy="0 0 0")
@@ -194,7 +199,7 @@ def derived_urdf(settings: RobotSettings) -> Path:
     key.update(_FORMAT_VERSION.encode())
     key.update(source.read_bytes())
     key.update(repr(settings).encode())
-    name = f"{settings.name}-{key.hexdigest()[:16]}.urdf"
+    name = f"{_readable(settings.name)}-{key.hexdigest()[:16]}.urdf"
     target = cache_folder() / "urdf" / name
     if target.is_file():
         return target
@@ -212,6 +217,13 @@ def derived_urdf(settings: RobotSettings) -> Path:
             )  # fmt: skip
         fallback = _FALLBACK[0] / name
         return fallback if fallback.is_file() else _write_atomically(fallback, text)
+
+
+def _readable(name: str) -> str:
+    """The readable part of a derived URDF's file name: ``name`` (the robot file's, which
+    must not choose a path) cut to letters, digits, ``_`` and ``-`` (the hash makes the file
+    name unique)."""
+    return re.sub(r"[^A-Za-z0-9_-]+", "_", name)[:40].strip("_") or "robot"
 
 
 _FALLBACK: list[Path] = []  # this process's folder for derived URDFs, if the cache fails
