@@ -44,6 +44,33 @@ def test_the_search_finds_every_crossing_to_its_tolerance():
         stability_borders(radius, 1e3, 1e3)
 
 
+def test_the_search_reports_its_progress_to_the_end():
+    """One call per evaluation of the radius; the expected count is the scan's, then grows by
+    the bisections of the crossings the scan found, and the last call reaches it."""
+
+    def search(rtol: float) -> tuple[list[float], list[tuple[int, int]]]:
+        evaluated: list[float] = []
+        calls: list[tuple[int, int]] = []
+
+        def radius(k: float) -> float:
+            evaluated.append(k)
+            x = math.log10(k)
+            return min(0.5 + abs(x - 3.0), 0.9 + 1.0 * abs(x - 5.0))  # four crossings
+
+        stability_borders(radius, 10.0, 1e7, rtol=rtol, progress=lambda *a: calls.append(a))
+        return evaluated, calls
+
+    scan = 6 * 40 + 1
+    for rtol in (1e-4, 1e-6, 0.5):
+        evaluated, calls = search(rtol)
+        assert [done for done, _ in calls] == list(range(1, len(evaluated) + 1))
+        assert {expected for done, expected in calls if done <= scan} == {scan}
+        assert calls[-1] == (len(evaluated), len(evaluated))
+        assert {expected for done, expected in calls if done > scan} <= {len(evaluated)}
+        bisections = len(evaluated) - scan
+        assert bisections % 4 == 0 and (bisections > 0) == (rtol < 10 ** (1 / 40) - 1)
+
+
 def test_the_continuous_borders_bracket_the_papers_triple():
     n, delta = PAPER_TRIPLE.n, PAPER_TRIPLE.delta
     borders = case_study_borders(

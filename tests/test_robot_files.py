@@ -302,3 +302,35 @@ def test_a_locked_joint_or_a_home_outside_its_limits_is_the_robot_file_s_error(
     with pytest.raises(InvalidParameterError, match=r"joints\.locked\.panda_finger_joint1 of "
                        r"variant\.toml = 0\.5 .*limits 0 to 0\.04"):  # fmt: skip
         load_robot(wide)
+
+
+# -- 6: a robot file named in a scenario file -------------------------------------------------
+
+
+def test_a_robot_path_in_a_scenario_file_is_relative_to_the_scenario_file(
+    tmp_path, monkeypatch, quick_press
+):
+    """The same scenario file means the same robot from any working directory; a path given
+    on the command line (``--set``, ``--robot``) stays relative to the working directory."""
+    from unified_ic.scenarios.library import load_scenario
+
+    folder = tmp_path / "project"
+    (folder / "arms").mkdir(parents=True)
+    robot = Path(_robot_file(folder / "arms"))
+    text = Path(quick_press).read_text()
+    assert '[robot]\nname = "panda"' in text
+    scenario = folder / "press.toml"
+    scenario.write_text(
+        text.replace('[robot]\nname = "panda"', '[robot]\nname = "arms/variant.toml"')
+    )
+    elsewhere = tmp_path / "elsewhere"
+    (elsewhere / "arms").mkdir(parents=True)
+    for cwd in (folder, elsewhere, tmp_path):
+        monkeypatch.chdir(cwd)
+        spec = load_scenario(str(scenario))
+        assert spec.robot == str(robot.resolve())
+        assert load_robot(spec.robot).settings.source == str(robot.resolve())
+    monkeypatch.chdir(elsewhere)
+    given = load_scenario(str(scenario), ['robot.name="arms/other.toml"'])
+    assert given.robot == str(elsewhere.resolve() / "arms" / "other.toml")
+    assert load_scenario(str(scenario), ['robot.name="ur5"']).robot == "ur5"

@@ -12,6 +12,7 @@ from collections.abc import Iterable
 __all__ = [
     "DimensionError",
     "InvalidParameterError",
+    "RunFailedError",
     "UnifiedICError",
     "UnknownNameError",
 ]
@@ -38,6 +39,11 @@ class InvalidParameterError(UnifiedICError, ValueError):
 
     def __reduce__(self) -> tuple[type, tuple[object, ...]]:  # picklable across processes
         return (type(self), (self.name, self.value, self.allowed))
+
+
+class RunFailedError(UnifiedICError, RuntimeError):
+    """A simulation a command needs failed or diverged inside (not the user's input: the
+    command exits with status 1). The message says where and how."""
 
 
 class DimensionError(UnifiedICError, ValueError):

@@ -65,6 +65,7 @@ def stability_borders(
     *,
     rtol: float = 1e-4,
     points_per_decade: int = SCAN_POINTS_PER_DECADE,
+    progress: Callable[[int, int], object] | None = None,
 ) -> StabilityBorders:
     """The borders of ``radius_of(k) < 1`` on ``[ke_min, ke_max]``.
 
@@ -72,25 +73,39 @@ def stability_borders(
     unstable). Each border is bisected until its bracket ``[lo, hi]`` has ``hi / lo - 1 <=
     rtol``; the border reported is the bracket's unstable end for a stable-to-unstable
     crossing (so ``first_unstable_ke`` is unstable) and the stable end for the reverse, so
-    every reported interval is stable at both its ends."""
+    every reported interval is stable at both its ends.
+
+    ``progress(done, expected)`` is called after each evaluation of ``radius_of``: ``done``
+    so far of ``expected`` (the scan's points, and once the scan has found its crossings,
+    their bisections too: the last call has ``done == expected``)."""
     ke_min = check_positive("ke_min", ke_min)
     ke_max = check_positive("ke_max", ke_max)
     if ke_max <= ke_min:
         raise InvalidParameterError("ke_max", ke_max, f"> ke_min = {ke_min:g}")
     rtol = check_positive("rtol", rtol)
 
-    def stable(k: float) -> bool:
-        radius = radius_of(k)
-        return math.isfinite(radius) and radius < 1.0
-
     decades = math.log10(ke_max / ke_min)
     count = max(2, math.ceil(decades * points_per_decade) + 1)
     grid = np.geomspace(ke_min, ke_max, count)
-    states = [stable(float(k)) for k in grid]
+    evaluations = [0, count]  # done, expected
 
-    def crossing(lo: float, hi: float) -> tuple[float, float]:
+    def stable(k: float) -> bool:
+        radius = radius_of(k)
+        evaluations[0] += 1
+        if progress is not None:
+            progress(*evaluations)
+        return math.isfinite(radius) and radius < 1.0
+
+    states = [stable(float(k)) for k in grid]
+    changes = [i for i in range(1, count) if states[i] != states[i - 1]]
+    # each bisection halves log(hi / lo) from one scan step until hi / lo - 1 <= rtol
+    steps, ratio = 0, float(grid[1] / grid[0])
+    while ratio - 1.0 > rtol:
+        ratio, steps = math.sqrt(ratio), steps + 1
+    evaluations[1] += len(changes) * steps
+
+    def crossing(lo: float, hi: float, lo_state: bool) -> tuple[float, float]:
         """Bisect in log k between lo and hi, whose states differ."""
-        lo_state = stable(lo)
         while hi / lo - 1.0 > rtol:
             middle = math.sqrt(lo * hi)
             if stable(middle) == lo_state:
@@ -102,10 +117,8 @@ def stability_borders(
     intervals: list[list[float]] = []
     start = ke_min if states[0] else None
     first_unstable = None if states[0] else ke_min
-    for index in range(1, count):
-        if states[index] == states[index - 1]:
-            continue
-        lo, hi = crossing(float(grid[index - 1]), float(grid[index]))
+    for index in changes:
+        lo, hi = crossing(float(grid[index - 1]), float(grid[index]), states[index - 1])
         if states[index - 1]:  # stable -> unstable: the interval ends at lo
             assert start is not None
             intervals.append([start, lo])
@@ -116,6 +129,8 @@ def stability_borders(
             start = hi
     if start is not None:
         intervals.append([start, ke_max])
+    if progress is not None and evaluations[0] != evaluations[1]:  # a rounding's extra step
+        progress(evaluations[0], evaluations[0])
     return StabilityBorders(
         ke_min, ke_max, first_unstable, intervals, rtol, float(grid[1] / grid[0])
     )

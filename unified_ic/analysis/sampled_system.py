@@ -58,11 +58,18 @@ from unified_ic.kernels import trapezoid_step
 from unified_ic.validation import FloatArray, check_fraction, check_positive, samples_in
 
 __all__ = [
+    "MAX_DELAY_SAMPLES",
     "SampledHybridSystem",
     "period_maps",
     "sampled_stability_map",
     "spectral_radius_of",
 ]
+
+
+#: Delayed samples the sampled analysis accepts: its state keeps the measured force (wrench)
+#: of every delayed sample, so a period's map grows with the square of the delay and its
+#: eigenvalues with the cube (an arm's border: about 3 min at 100 samples, 15 at 200).
+MAX_DELAY_SAMPLES = 200
 
 
 @dataclass(frozen=True, eq=False)
@@ -93,6 +100,10 @@ class SampledHybridSystem:
             value = getattr(self, name)
             if int(value) != value or value < 0:
                 raise InvalidParameterError(name, value, "an integer >= 0")
+        if self.delay_samples > MAX_DELAY_SAMPLES:
+            raise InvalidParameterError(
+                "delay_samples", self.delay_samples, f"at most {MAX_DELAY_SAMPLES}"
+            )
         if self.plant is not None and self.plant.dimension != self.continuous.dimension:
             raise InvalidParameterError(
                 "plant", f"dimension {self.plant.dimension}",

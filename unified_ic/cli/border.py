@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from typing import TYPE_CHECKING
 
 from unified_ic.cli.arguments import (
@@ -22,6 +23,7 @@ from unified_ic.cli.stability import (
     analysis_parameters,
     quiet_floating_point,
 )
+from unified_ic.exceptions import RunFailedError
 from unified_ic.validation import format_number
 
 if TYPE_CHECKING:
@@ -60,14 +62,28 @@ def arm_model(args: argparse.Namespace) -> ArmContactModel:
     _, spec = load_run_spec(args, overrides)
     if not mapping:
         check_switching_options(args, spec.controller.kind, spec.dt)
-    return arm_contact_model(spec)
+    try:
+        return arm_contact_model(spec)
+    except RunFailedError as error:  # not the user's input: the run the analysis needs broke
+        sys.stderr.write(f"{args.prog}: {' '.join(str(error).split())}\n")
+        raise SystemExit(1) from None
 
 
 def _arm_border(args: argparse.Namespace) -> int:
+    from unified_ic.progress import progress_bar
+
     model = arm_model(args)
     spec = model.spec
-    with quiet_floating_point():
-        borders = model.borders(args.ke_min, args.ke_max, rtol=_RTOL)
+    with (
+        quiet_floating_point(),
+        progress_bar(desc="border", unit="k_e", delay=1.0, disable=args.quiet) as bar,
+    ):
+
+        def advance(done: int, expected: int) -> None:
+            bar.total = expected
+            bar.update(done - bar.n)
+
+        borders = model.borders(args.ke_min, args.ke_max, rtol=_RTOL, progress=advance)
     c = spec.controller
     result = {
         "analysis": "sampled",
@@ -202,6 +218,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help=flag_help("ke_max", "largest k_e examined", 1e7),
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--quiet", action="store_true", help="no progress bar (with --scenario)")
     add_arm_options(p, controller=True)
     add_analysis_options(p)
     p.set_defaults(handler=_border)

@@ -44,8 +44,6 @@ _DEFAULT_DELTA = 0.02
 #: friction and the sensor's delay (the linear part of sim1d's model).
 SAMPLED_PARAMETERS = (*ANALYSIS_PARAMETERS, "c_v", "delay", "handover_time")
 _NOT_CONTINUOUS = ("c_v", "delay", "handover_time")
-#: Delayed samples the sampled analysis accepts (its state grows by one error per sample).
-MAX_DELAY_SAMPLES = 200
 
 
 def add_delta_option(parser: argparse.ArgumentParser) -> None:
@@ -93,6 +91,8 @@ def analysis_parameters(args: argparse.Namespace) -> CaseStudyParameters:
                     "friction or handover (use --analysis sampled)",
                 )
         return case_parameters(args, ANALYSIS_PARAMETERS, nominal=True)
+    from unified_ic.analysis.sampled_system import MAX_DELAY_SAMPLES
+
     params = case_parameters(args, SAMPLED_PARAMETERS, nominal=False)
     delayed = round(params.delay / params.dt)
     if delayed > MAX_DELAY_SAMPLES:

@@ -40,11 +40,12 @@ from unified_ic.analysis import (
 )
 from unified_ic.analysis import stability_borders as _stability_borders
 from unified_ic.analysis.sampled_plants import ImplicitContactPlant
-from unified_ic.analysis.sampled_system import sampled_stability_map
+from unified_ic.analysis.sampled_system import MAX_DELAY_SAMPLES, sampled_stability_map
 from unified_ic.controllers.hybrid import handover_samples
 from unified_ic.exceptions import InvalidParameterError
 from unified_ic.gains import InertiaShapedGains, PositionLoopGains, TargetImpedance
 from unified_ic.plants.table import default_damping
+from unified_ic.scenarios.posture import contact_posture
 from unified_ic.scenarios.spec import ScenarioSpec
 from unified_ic.validation import FloatArray
 
@@ -163,34 +164,18 @@ class ArmContactModel:
         )
 
     def borders(
-        self, ke_min: float = 1e2, ke_max: float = 1e7, *, rtol: float = 1e-4
+        self,
+        ke_min: float = 1e2,
+        ke_max: float = 1e7,
+        *,
+        rtol: float = 1e-4,
+        progress: Callable[[int, int], object] | None = None,
     ) -> StabilityBorders:
         """The stability borders in the table's stiffness (see
-        :func:`~unified_ic.analysis.stability_borders`)."""
-        return _stability_borders(self.spectral_radius, ke_min, ke_max, rtol=rtol)
-
-
-def contact_posture(spec: ScenarioSpec) -> FloatArray:
-    """:math:`q^*`: the posture of the scenario run with the impedance controller and
-    without joint friction (the linear model has none; friction can hold a light arm off the
-    table), at the middle of its contact window (impedance holds the contact at every
-    stiffness)."""
-    from unified_ic.scenarios.runner import run_scenario
-
-    start, end = spec.metrics.contact_window
-    middle = 0.5 * (start + end)
-    probe = dataclasses.replace(
-        spec,
-        duration=middle,
-        friction_scale=0.0,
-        controller=dataclasses.replace(spec.controller, kind="impedance"),
-    )
-    log = run_scenario(probe).log
-    if len(log["t"]) < round(middle / spec.dt) + 1 or not log["penetration"][-1] > 0.0:
-        raise InvalidParameterError(
-            "scenario", spec.name, "one whose impedance run touches the table in its contact window"
+        :func:`~unified_ic.analysis.stability_borders`, ``progress`` too)."""
+        return _stability_borders(
+            self.spectral_radius, ke_min, ke_max, rtol=rtol, progress=progress
         )
-    return np.array(log["q"][-1])
 
 
 def arm_contact_model(spec: ScenarioSpec, *, posture: FloatArray | None = None) -> ArmContactModel:
@@ -204,6 +189,14 @@ def arm_contact_model(spec: ScenarioSpec, *, posture: FloatArray | None = None) 
             "controller", spec.controller.kind,
             f"one of {', '.join(ANALYSED_KINDS)} (a linear analysis needs a fixed law)",
         )  # fmt: skip
+    delay = round(spec.sensor_delay / spec.dt)
+    if delay > MAX_DELAY_SAMPLES:
+        raise InvalidParameterError(
+            "sensor.delay", spec.sensor_delay,
+            f"at most {MAX_DELAY_SAMPLES} samples of world.dt = {spec.dt:g} s (<= "
+            f"{MAX_DELAY_SAMPLES * spec.dt:g} s) for the analysis, which keeps the wrench of "
+            "every delayed sample",
+        )  # fmt: skip
     model = (
         load_robot(spec.robot)
         if spec.model_inertia_scale == 1.0
@@ -215,7 +208,6 @@ def arm_contact_model(spec: ScenarioSpec, *, posture: FloatArray | None = None) 
     gains = parts.admittance.position_gains
     if isinstance(gains, InertiaShapedGains):
         gains = PositionLoopGains(*gains.matrices(inertia))
-    delay = round(spec.sensor_delay / spec.dt)
     return ArmContactModel(
         spec, q, inertia, parts.impedance.target, gains, delay, model.settings.tool.radius
     )

@@ -8,6 +8,7 @@ from typing import Any
 
 from unified_ic.data import data_folder
 from unified_ic.exceptions import UnknownNameError
+from unified_ic.robots import robot_reference
 from unified_ic.robots.settings import SettingsFileError
 from unified_ic.scenarios.spec import (
     ScenarioSpec,
@@ -48,9 +49,20 @@ def scenario_path(name_or_path: str) -> Path:
 def load_scenario_table(
     name_or_path: str, overrides: Sequence[str] = ()
 ) -> tuple[dict[str, Any], str]:
-    """The raw table of a scenario with the overrides applied, and its source path."""
+    """The raw table of a scenario with the overrides applied, and its source path.
+
+    A robot file the scenario file names by a relative path (``robot.name``) is the one
+    beside the scenario file, whatever the working directory: the path is made absolute
+    against the scenario file's folder before the overrides (a path in an override, as on
+    the command line, is relative to the working directory)."""
     path = scenario_path(name_or_path)
-    return apply_overrides(read_scenario_table(path), overrides), str(path)
+    table = read_scenario_table(path)
+    robot = table.get("robot")
+    if isinstance(robot, dict) and isinstance(robot.get("name"), str):
+        name = robot["name"]
+        if robot_reference(name) != name and not Path(name).is_absolute():  # a relative path
+            robot["name"] = str((path.resolve().parent / name).resolve())
+    return apply_overrides(table, overrides), str(path)
 
 
 def load_scenario(name_or_path: str, overrides: Sequence[str] = ()) -> ScenarioSpec:
