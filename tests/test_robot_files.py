@@ -251,6 +251,22 @@ def test_a_singular_home_is_one_line_not_a_linalg_error(tmp_path, capfd):
     assert "singular posture" in _one_line_error(capfd)
 
 
+def test_robots_check_near_a_singular_home_names_its_problems_without_a_traceback(tmp_path, capfd):
+    """The UR5 a milliradian from its wrist singularity, the tool pointing sideways: the
+    probe's press never reaches the table below it (every depth 0), whose fit was LAPACK's
+    DLASCL lines and an SVD traceback; now a problem line and status 1."""
+    from unified_ic.cli import main
+
+    home = robot_settings("ur5").home
+    old = f"home = [{', '.join(repr(v) for v in home)}]"
+    new = "home = [0.0, -1.57, 1.57, 0.0, 0.001, 0.0]"
+    assert main(["robots", "--check", _robot_file(tmp_path, ((old, new),), robot="ur5")]) == 1
+    captured = capfd.readouterr()
+    assert captured.err == "" and "DLASCL" not in captured.out
+    assert "problem: the probe's press on a 50000 N/m table gives no stiffness" in captured.out
+    assert captured.out.rstrip().endswith("NOT OK")
+
+
 # -- 4: a link and a joint of the same name ------------------------------------------------
 
 

@@ -67,8 +67,8 @@ __all__ = [
 
 
 #: Delayed samples the sampled analysis accepts: its state keeps the measured force (wrench)
-#: of every delayed sample, so a period's map grows with the square of the delay and its
-#: eigenvalues with the cube (an arm's border: about 3 min at 100 samples, 15 at 200).
+#: of every delayed sample, so the work per stiffness grows with the cube of the delay (the
+#: Panda's: 0.3 s at 100 samples, 1.9 s at 200; its border evaluates a few hundred).
 MAX_DELAY_SAMPLES = 200
 
 

@@ -166,7 +166,8 @@ def check_robot(robot: RobotModel) -> RobotCheck:
     worst = int(np.argmax(gravity))
     agreement = model_agreement(robot)
     stiffness = 5e4
-    felt = felt_stiffness(robot, stiffness, (5.0, 10.0, 20.0)).stiffness
+    press = felt_stiffness(robot, stiffness, (5.0, 10.0, 20.0))
+    felt = press.stiffness
     problems = [
         f"{name.replace('_', ' ')}: relative error {getattr(agreement, name):.1e} > {limit:g}"
         for name, limit in AGREEMENT_TOLERANCE.items()
@@ -182,7 +183,13 @@ def check_robot(robot: RobotModel) -> RobotCheck:
         )
     if gravity[worst] >= 1.0:
         problems.append(f"gravity at home exceeds the torque limit of {settings.arm_joints[worst]}")
-    if not abs(felt / stiffness - 1.0) <= FELT_STIFFNESS_TOLERANCE:
+    if not math.isfinite(felt):
+        depths = ", ".join(f"{1e3 * d:.3g}" for d in press.penetrations)
+        problems.append(
+            f"the probe's press on a {stiffness:g} N/m table gives no stiffness (penetrations "
+            f"{depths} mm under {', '.join(f'{f:.3g}' for f in press.forces)} N)"
+        )
+    elif not abs(felt / stiffness - 1.0) <= FELT_STIFFNESS_TOLERANCE:
         problems.append(f"the probe feels {felt:.4g} N/m on a {stiffness:g} N/m table")
     continuous = zip(settings.arm_joints, robot.coordinates.continuous, strict=True)
     return RobotCheck(

@@ -21,7 +21,9 @@ class StiffnessMeasurement:
     """Result of :func:`measure_probe_stiffness`.
 
     Attributes:
-        stiffness: Slope of the least-squares line force = k * penetration + b [N/m].
+        stiffness: Slope of the least-squares line force = k * penetration + b [N/m] (NaN,
+            as the intercept, if there is no line: a contact force or depth not finite, or
+            every press at the same depth, as when the probe does not reach the table).
         intercept: Its intercept b [N].
         forces: Measured normal contact forces at rest [N].
         penetrations: Probe penetrations at rest [m].
@@ -95,7 +97,10 @@ def measure_probe_stiffness(
         measured.append(float(world.contact_wrench()[2]))
         depth.append(world.penetration())
         sensed.append(float(world.read_sensor().wrench[2]))
-    slope, intercept = np.polyfit(depth, measured, 1)
+    if not np.all(np.isfinite([*depth, *measured])) or np.ptp(depth) == 0.0:
+        slope = intercept = float("nan")  # the press diverged, or never reached the table
+    else:
+        slope, intercept = np.polyfit(depth, measured, 1)
     return StiffnessMeasurement(
         float(slope), float(intercept), np.array(measured), np.array(depth), np.array(sensed)
     )
