@@ -123,6 +123,40 @@ def test_a_bad_inertial_or_joint_value_is_named_with_its_link_and_value(
         load_robot(path)
 
 
+JOINT2 = (
+    '<joint name="panda_joint2" type="revolute">\n'
+    '        <origin rpy="-1.5707963267948966 0 0" xyz="0 0 0"/>\n'
+    '        <parent link="panda_link1"/>'
+)
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        ('<joint name="panda_joint2" ', '<joint name="panda_joint1" ',
+         "joint name 'panda_joint1' is used more than once"),
+        ('<link name="panda_link3">', '<link name="panda_link2">',
+         "link name 'panda_link2' is used more than once"),
+        (JOINT2, JOINT2.replace("panda_link1", "panda_link5"),
+         "the links .*panda_link2, panda_link3, .* hang in a loop, not from the root 'panda_link0"),
+        (JOINT2, JOINT2.replace("panda_link1", "panda_link9"),
+         "joint 'panda_joint2' joins 'panda_link9' to 'panda_link2': expected two links"),
+        ('<child link="panda_link3"/>', '<child link="panda_link4"/>',
+         "link 'panda_link4' is the child of two joints"),
+        ('<child link="panda_link3"/>', '<child link="panda_link2"/>',
+         "link 'panda_link2' is the child of two joints"),
+        ('<joint name="panda_hand_tcp_joint" ', '<joint name="probe_joint" ',
+         "tool name 'probe' is already a link .*probe_joint a joint"),
+    ],
+)  # fmt: skip
+def test_a_urdf_that_is_not_one_tree_is_named_in_one_line(tmp_path, old, new, message):
+    """Repeated names, a loop, a joint to a link the file does not have, a link with two
+    parents (urdfdom builds another arm from them, or prints its own errors)."""
+    path = _robot_file(tmp_path, urdf=((old, new),))
+    with pytest.raises((SettingsFileError, InvalidParameterError), match=message):
+        load_robot(path)
+
+
 def test_the_massless_links_the_shipped_arms_have_are_accepted(tmp_path):
     """Exactly zero mass with a zero tensor (the Panda's panda_link8) is a massless link, not
     an error: the Panda's own URDF, given by path, is the same arm."""

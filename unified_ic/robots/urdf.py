@@ -28,7 +28,11 @@ import pinocchio as pin
 from unified_ic.data import cache_folder
 from unified_ic.exceptions import UnknownNameError
 from unified_ic.robots.settings import RobotSettings, SettingsFileError
-from unified_ic.robots.urdf_checks import check_locked_position, check_urdf_values
+from unified_ic.robots.urdf_checks import (
+    check_locked_position,
+    check_urdf_tree,
+    check_urdf_values,
+)
 
 __all__ = ["derived_urdf", "links_without_inertia", "package_share", "source_urdf"]
 
@@ -122,8 +126,8 @@ def _derive(settings: RobotSettings, source: Path) -> str:
     except ET.ParseError as error:
         raise SettingsFileError(source, f"is not valid URDF XML ({error})") from None
     root = tree.getroot()
-    locked = [name for name, _ in settings.locked_joints]
-    check_urdf_values(root, source, locked)  # before urdfdom prints its own errors on them
+    check_urdf_tree(root, source)  # before urdfdom prints its own errors on them
+    check_urdf_values(root, source, [name for name, _ in settings.locked_joints])
     for link in _moving_links_without_inertial(root):
         inertial = ET.SubElement(link, "inertial")
         ET.SubElement(inertial, "origin", xyz="0 0 0", rpy="0 0 0")
@@ -165,8 +169,11 @@ def _derive(settings: RobotSettings, source: Path) -> str:
     tool = settings.tool
     if tool.parent not in links:
         raise UnknownNameError("tool parent link", tool.parent, [n for n in links if n])
-    if tool.name in links:
-        raise SettingsFileError(settings.source, f"tool name {tool.name!r} is already a link")
+    if tool.name in links or f"{tool.name}_joint" in joints:
+        raise SettingsFileError(
+            settings.source, f"tool name {tool.name!r} is already a link (or {tool.name}_joint a "
+            "joint): the tool adds that link and its mount joint",
+        )  # fmt: skip
     inertia = 0.4 * tool.mass * tool.radius**2
     link = ET.SubElement(root, "link", name=tool.name)
     inertial = ET.SubElement(link, "inertial")

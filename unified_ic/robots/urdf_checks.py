@@ -1,9 +1,11 @@
-"""The physical values of a URDF, checked before a model is built from it.
+"""The structure and the physical values of a URDF, checked before a model is built from it.
 
 urdfdom (which Pinocchio and PyBullet read URDFs with) drops a link whose mass does not
 parse, prints its own errors and builds a different arm; a negative mass or an inertia
 tensor no rigid body has gives a model whose mass matrix is not positive definite. Each
-such value is named here in one line, with its link or joint: every link's ``<inertial>``
+such value is named here in one line, with its link or joint: the links and joints one
+tree (:func:`check_urdf_tree`: urdfdom builds a different arm from a repeated name or a link
+with two parents), every link's ``<inertial>``
 (every number finite; on a link that moves, the mass > 0, or exactly 0 with a zero tensor:
 a massless link, as the shipped arms have, and the tensor positive semi-definite and
 satisfying the triangle inequalities of a physical body), every joint's origin, axis and
@@ -22,8 +24,15 @@ from pathlib import Path
 import numpy as np
 
 from unified_ic.exceptions import InvalidParameterError
+from unified_ic.robots.settings import SettingsFileError
 
-__all__ = ["INERTIA_TOLERANCE", "check_locked_position", "check_urdf_values", "moving_links"]
+__all__ = [
+    "INERTIA_TOLERANCE",
+    "check_locked_position",
+    "check_urdf_tree",
+    "check_urdf_values",
+    "moving_links",
+]
 
 #: Relative tolerance of the inertia checks (of the tensor's trace): URDF values are
 #: rounded, so a body on the border (a rod, a thin plate) may miss it by a rounding error.
@@ -147,6 +156,52 @@ def moving_links(root: ET.Element, locked: Collection[str] = ()) -> set[str]:
                 moving.add(str(link.get("name")))
                 break
     return moving
+
+
+def check_urdf_tree(root: ET.Element, source: Path) -> None:
+    """The links and joints of the URDF ``root`` form one tree: names used once, every joint
+    between two links of the file, every link the child of at most one joint, one root.
+
+    Raises:
+        SettingsFileError: The first link or joint that breaks it, named.
+    """
+    for tag in ("link", "joint"):
+        names = [element.get("name") for element in root.findall(tag)]
+        repeated = sorted({str(name) for name in names if names.count(name) > 1})
+        if repeated:
+            raise SettingsFileError(source, f"{tag} name {repeated[0]!r} is used more than once")
+    links = {link.get("name") for link in root.findall("link")}
+    if not links:
+        raise SettingsFileError(source, "has no <link>: expected a robot's links and joints")
+    parents: dict[str, str] = {}
+    for joint in root.findall("joint"):
+        ends = [joint.find(end) for end in ("parent", "child")]
+        named = [end.get("link") if end is not None else None for end in ends]
+        if not all(name in links for name in named):
+            raise SettingsFileError(
+                source, f"joint {joint.get('name')!r} joins {named[0]!r} to {named[1]!r}: "
+                "expected two links of the file",
+            )  # fmt: skip
+        parent, child = str(named[0]), str(named[1])
+        if child in parents:
+            raise SettingsFileError(source, f"link {child!r} is the child of two joints")
+        parents[child] = parent
+    roots = sorted(str(name) for name in links - set(parents))
+    if len(roots) != 1:  # none: a loop; several: parts not joined
+        raise SettingsFileError(
+            source, f"the links form no single tree: its roots would be {roots or 'none'}"
+        )
+    reached, frontier = set(roots), list(roots)
+    while frontier:
+        parent = frontier.pop()
+        children = [child for child, above in parents.items() if above == parent]
+        reached.update(children)
+        frontier.extend(children)
+    if reached != links:  # a loop apart from the root's tree
+        loop = sorted(str(name) for name in links - reached)
+        raise SettingsFileError(
+            source, f"the links {', '.join(loop)} hang in a loop, not from the root {roots[0]!r}"
+        )
 
 
 def check_urdf_values(root: ET.Element, source: Path, locked: Collection[str] = ()) -> None:
