@@ -6,7 +6,9 @@ resolve package URIs), the locked joints become fixed joints at their locked pos
 link without ``<inertial>`` gets an explicit zero one (Pinocchio gives such a link no
 inertia, PyBullet 1 kg and 1 kg m^2: the two models would differ), and the tool (a spherical
 probe link) is added on its mount. Pinocchio and PyBullet load the
-same derived file, so their models agree by construction.
+same derived file, so their models agree by construction. The original is checked first
+(:mod:`unified_ic.robots.urdf_checks`): a bad value is named in one line before urdfdom
+reads it.
 """
 
 from __future__ import annotations
