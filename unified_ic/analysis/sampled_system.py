@@ -62,11 +62,18 @@ from unified_ic.kernels import (
 from unified_ic.validation import FloatArray, check_fraction, check_positive, samples_in
 
 __all__ = [
+    "MAX_DELAY_SAMPLES",
     "SampledHybridSystem",
     "period_maps",
     "sampled_stability_map",
     "spectral_radius_of",
 ]
+
+
+#: Delayed samples the sampled analysis accepts: its state keeps the measured force (wrench)
+#: of every delayed sample, so the work per stiffness grows with the cube of the delay (the
+#: Panda's: 0.3 s at 100 samples, 1.9 s at 200; its border evaluates a few hundred).
+MAX_DELAY_SAMPLES = 200
 
 
 @dataclass(frozen=True, eq=False)
@@ -97,6 +104,10 @@ class SampledHybridSystem:
             value = getattr(self, name)
             if int(value) != value or value < 0:
                 raise InvalidParameterError(name, value, "an integer >= 0")
+        if self.delay_samples > MAX_DELAY_SAMPLES:
+            raise InvalidParameterError(
+                "delay_samples", self.delay_samples, f"at most {MAX_DELAY_SAMPLES}"
+            )
         if self.plant is not None and self.plant.dimension != self.continuous.dimension:
             raise InvalidParameterError(
                 "plant", f"dimension {self.plant.dimension}",

@@ -6,7 +6,9 @@ resolve package URIs), the locked joints become fixed joints at their locked pos
 link without ``<inertial>`` gets an explicit zero one (Pinocchio gives such a link no
 inertia, PyBullet 1 kg and 1 kg m^2: the two models would differ), and the tool (a spherical
 probe link) is added on its mount. Pinocchio and PyBullet load the
-same derived file, so their models agree by construction.
+same derived file, so their models agree by construction. The original is checked first
+(:mod:`unified_ic.robots.urdf_checks`): a bad value is named in one line before urdfdom
+reads it.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import hashlib
 import importlib.metadata
 import logging
 import os
+import re
 import shutil
 import tempfile
 import xml.etree.ElementTree as ET
@@ -27,10 +30,15 @@ import pinocchio as pin
 from unified_ic.data import cache_folder
 from unified_ic.exceptions import UnknownNameError
 from unified_ic.robots.settings import RobotSettings, SettingsFileError
+from unified_ic.robots.urdf_checks import (
+    check_locked_position,
+    check_urdf_tree,
+    check_urdf_values,
+)
 
 __all__ = ["derived_urdf", "links_without_inertia", "package_share", "source_urdf"]
 
-_FORMAT_VERSION = "2"
+_FORMAT_VERSION = "3"  # 3: the values are checked when derived
 
 
 def package_share(package: str) -> Path:
@@ -120,6 +128,8 @@ def _derive(settings: RobotSettings, source: Path) -> str:
     except ET.ParseError as error:
         raise SettingsFileError(source, f"is not valid URDF XML ({error})") from None
     root = tree.getroot()
+    check_urdf_tree(root, source)  # before urdfdom prints its own errors on them
+    check_urdf_values(root, source, [name for name, _ in settings.locked_joints])
     for link in _moving_links_without_inertial(root):
         inertial = ET.SubElement(link, "inertial")
         ET.SubElement(inertial, "origin", xyz="0 0 0", rpy="0 0 0")
@@ -137,6 +147,7 @@ def _derive(settings: RobotSettings, source: Path) -> str:
         joint = joints.get(name)
         if joint is None:
             raise UnknownNameError("joint to lock", name, [n for n in joints if n])
+        check_locked_position(joint, name, position, Path(settings.source).name or settings.name)
         origin = joint.find("origin")
         if origin is None:
             origin = ET.SubElement(joint, "origin", xyz="0 0 0", rpy="0 0 0")
@@ -160,8 +171,11 @@ def _derive(settings: RobotSettings, source: Path) -> str:
     tool = settings.tool
     if tool.parent not in links:
         raise UnknownNameError("tool parent link", tool.parent, [n for n in links if n])
-    if tool.name in links:
-        raise SettingsFileError(settings.source, f"tool name {tool.name!r} is already a link")
+    if tool.name in links or f"{tool.name}_joint" in joints:
+        raise SettingsFileError(
+            settings.source, f"tool name {tool.name!r} is already a link (or {tool.name}_joint a "
+            "joint): the tool adds that link and its mount joint",
+        )  # fmt: skip
     inertia = 0.4 * tool.mass * tool.radius**2
     link = ET.SubElement(root, "link", name=tool.name)
     inertial = ET.SubElement(link, "inertial")
@@ -194,7 +208,7 @@ def derived_urdf(settings: RobotSettings) -> Path:
     key.update(_FORMAT_VERSION.encode())
     key.update(source.read_bytes())
     key.update(repr(settings).encode())
-    name = f"{settings.name}-{key.hexdigest()[:16]}.urdf"
+    name = f"{_readable(settings.name)}-{key.hexdigest()[:16]}.urdf"
     target = cache_folder() / "urdf" / name
     if target.is_file():
         return target
@@ -212,6 +226,13 @@ def derived_urdf(settings: RobotSettings) -> Path:
             )  # fmt: skip
         fallback = _FALLBACK[0] / name
         return fallback if fallback.is_file() else _write_atomically(fallback, text)
+
+
+def _readable(name: str) -> str:
+    """The readable part of a derived URDF's file name: ``name`` (the robot file's, which
+    must not choose a path) cut to letters, digits, ``_`` and ``-`` (the hash makes the file
+    name unique)."""
+    return re.sub(r"[^A-Za-z0-9_-]+", "_", name)[:40].strip("_") or "robot"
 
 
 _FALLBACK: list[Path] = []  # this process's folder for derived URDFs, if the cache fails
