@@ -40,6 +40,7 @@ import numpy as np
 import pybullet
 from threadpoolctl import threadpool_limits
 
+from unified_ic.plants.arm_body import wrist_wrench
 from unified_ic.scenarios.build import build_scenario
 from unified_ic.scenarios.library import load_scenario
 from unified_ic.scenarios.runner import (
@@ -96,7 +97,7 @@ def step_latencies(kind: str, samples: int = 5000) -> dict[str, float]:
         reaction, orientation = world._query()  # world._read() in two timed parts
         querying.append(time.perf_counter() - start)
         start = time.perf_counter()
-        world._sense(reaction, orientation)
+        world._sense(wrist_wrench(reaction, orientation, world._tool_weight))
         sensing.append(time.perf_counter() - start)
     world.close()
     row = {

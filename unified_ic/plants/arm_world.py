@@ -20,56 +20,39 @@ Set-up (see ../shared/notes/measured-facts.md for why each step is needed):
 
 from __future__ import annotations
 
-import contextlib
-import math
 import os
 
 import numpy as np
 
-from unified_ic.exceptions import DimensionError, InvalidParameterError, UnifiedICError
+from unified_ic.exceptions import UnifiedICError
 from unified_ic.models.robot import RobotModel
 from unified_ic.plants import contacts
 from unified_ic.plants._pybullet import pybullet
 from unified_ic.plants.arm_body import load_arm, wrist_wrench
-from unified_ic.plants.base import Plant
+from unified_ic.plants.base import GRAVITY, ArmWorld, table_placement
 from unified_ic.plants.sensors import WrenchSensor
 from unified_ic.plants.table import Table
-from unified_ic.task import WrenchMeasurement
-from unified_ic.validation import FloatArray, check_nonnegative, check_positive
+from unified_ic.validation import FloatArray, check_positive
 
 __all__ = ["GRAVITY", "ArmTableWorld", "SimulatorError", "table_placement"]
-
-#: Gravitational acceleration [m/s^2] along world z.
-GRAVITY = -9.81
 
 
 class SimulatorError(UnifiedICError, RuntimeError):
     """PyBullet could not be started or used as asked."""
 
 
-def table_placement(table: Table | None) -> tuple[object, ...] | None:
-    """A table's height, centre, size and thickness (what its body in PyBullet is built of)."""
-    return None if table is None else (table.height, table.center, table.size, table.thickness)
-
-
-class ArmTableWorld(Plant):
+class ArmTableWorld(ArmWorld):
     """A torque-controlled arm with a probe, and a table with patches, in PyBullet.
 
     Args:
-        robot: The robot (its derived URDF and settings); the simulation always uses the
-            URDF's true inertias, whatever the ``inertia_scale`` of this model.
-        table: The table, or ``None`` for free space.
-        dt: Sampling period and physics time step [s].
-        sensor: Model of the wrist sensor (6 axes); default ideal.
-        friction: Simulate the robot's joint friction (from its settings).
-        friction_scale: Factor on those friction torques, >= 0.
-        payload_mass: Extra mass [kg] at the probe centre, unknown to the sensor tare and to
-            the controller's model (model uncertainty).
-        initial_posture: Posture [rad] of :meth:`reset` (default: the robot's home).
+        robot, table, dt, sensor, friction, friction_scale, payload_mass, initial_posture:
+            As :class:`~unified_ic.plants.base.ArmWorld`.
         gui: Open PyBullet's own window (needs a display).
         solver_residual: PyBullet's ``solverResidualThreshold`` (1e-9 removes the contact
             solver's limit cycle).
     """
+
+    engine = "pybullet"
 
     def __init__(
         self,
@@ -85,23 +68,10 @@ class ArmTableWorld(Plant):
         gui: bool = False,
         solver_residual: float = 1e-9,
     ) -> None:
-        self.robot = robot
-        self.settings = robot.settings
-        self.table = table
-        self.dt = check_positive("dt", dt)
-        self.sensor = self._fitting(sensor if sensor is not None else WrenchSensor(self.dt, 6))
-        self.friction_scale = (
-            check_nonnegative("friction_scale", friction_scale) if friction else 0.0
-        )
-        self.payload_mass = check_nonnegative("payload_mass", payload_mass)
-        dof = self.settings.dof
-        self.initial_posture = np.array(
-            self.settings.home if initial_posture is None else initial_posture, dtype=float
-        )
-        if self.initial_posture.shape != (dof,):
-            raise DimensionError("initial_posture", self.initial_posture.shape, f"({dof},)")
-        self.coulomb = self.friction_scale * np.array(self.settings.coulomb_friction)
-        self.viscous = self.friction_scale * np.array(self.settings.viscous_friction)
+        super().__init__(
+            robot, table, dt=dt, sensor=sensor, friction=friction, friction_scale=friction_scale,
+            payload_mass=payload_mass, initial_posture=initial_posture,
+        )  # fmt: skip
         self._client = self._connect(gui)
         self._setup(check_positive("solver_residual", solver_residual), gui)
         self.reset()
@@ -131,9 +101,6 @@ class ArmTableWorld(Plant):
         )  # fmt: skip
         self._queried_joints = [*self.arm_indices, self.tool_link]
         self.table_body = -1 if self.table is None else contacts.table_body(client, self.table)
-        self._surface: tuple[float, float, float] | None = None
-        self._tool_center: tuple[float, float, float] = (0.0, 0.0, 0.0)
-        self._tool_weight = self.settings.tool.mass * GRAVITY  # its z component [N], a float
         self._built_state = pybullet.saveState(physicsClientId=client)
 
     @property
@@ -141,66 +108,24 @@ class ArmTableWorld(Plant):
         """PyBullet's physics client of this world (for queries beyond this interface)."""
         return self._client
 
-    def _fitting(self, sensor: WrenchSensor) -> WrenchSensor:
-        if sensor.dimension != 6 or abs(sensor.dt - self.dt) > 1e-12:
-            raise InvalidParameterError(
-                "sensor", f"{sensor.dimension} axes at dt {sensor.dt}",
-                f"6 axes at the world's dt = {self.dt}",
-            )  # fmt: skip
-        return sensor
-
-    def rebuild(self, table: Table | None, sensor: WrenchSensor) -> None:
-        """Make this world the one a new build with ``table`` and ``sensor`` (and the same
-        robot, friction, payload and time step) would make, at a fraction of its cost: the
-        simulator goes back to the state saved when it was built (contact caches included),
-        the table takes the new contact properties and patches, the sensor is replaced, and
-        the arm is reset.
-
-        Raises:
-            InvalidParameterError: ``table`` is placed or sized differently, or the sensor
-                does not fit the world.
-        """
-        built = table_placement(self.table)
-        if table_placement(table) != built:
-            raise InvalidParameterError(
-                "table", table_placement(table), f"this world's placement and size {built}"
-            )
-        sensor = self._fitting(sensor)
+    def _restore(self) -> None:
+        """Back to the state saved when the world was built (contact caches included)."""
         pybullet.restoreState(stateId=self._built_state, physicsClientId=self._client)
-        self.table, self.sensor = table, sensor
-        self.reset()
 
     # -- Plant interface ---------------------------------------------------------------
-    @property
-    def time(self) -> float:
-        return self._samples * self.dt
-
     def reset(self, posture: FloatArray | None = None, velocity: FloatArray | None = None) -> None:
         """Put the arm at ``posture`` (default: ``initial_posture``) with joint ``velocity``
         (default: at rest) at time 0."""
-        q0 = self.initial_posture if posture is None else np.asarray(posture, dtype=float)
-        if q0.shape != self.initial_posture.shape:
-            raise DimensionError("posture", q0.shape, f"{self.initial_posture.shape}")
-        v0 = np.zeros_like(q0) if velocity is None else np.asarray(velocity, dtype=float)
-        if v0.shape != q0.shape:
-            raise DimensionError("velocity", v0.shape, f"{q0.shape}")
+        q0, v0 = self._reset_state(posture, velocity)
         for index, angle, rate in zip(self.arm_indices, q0, v0, strict=True):
             pybullet.resetJointState(
                 self.body, index, float(angle), float(rate), physicsClientId=self._client
             )
-        self._samples = 0
-        self._surface = None
-        self.sensor.reset()
         self._read(stepped=False)
 
     def step(self, command: FloatArray) -> None:
         """Apply joint torques ``command`` [N m] (held over one step) and advance ``dt``."""
-        torque = np.asarray(command, dtype=float)
-        if torque.shape != self._velocity.shape:
-            raise DimensionError("command", torque.shape, f"{self._velocity.shape}")
-        applied = (torque - self.viscous * self._velocity).tolist()
-        if not math.isfinite(sum(applied)):  # a nan or inf anywhere makes the sum non-finite
-            raise InvalidParameterError("command", torque.tolist(), "finite joint torques")
+        applied = self._applied(command)
         if self.table is not None:
             self._update_surface()
         pybullet.setJointMotorControlArray(
@@ -211,23 +136,11 @@ class ArmTableWorld(Plant):
         self._samples += 1
         self._read()
 
-    def read_state(self) -> tuple[FloatArray, FloatArray]:
-        """Joint positions [rad] and velocities [rad/s] (copies)."""
-        return self._position.copy(), self._velocity.copy()
-
-    def read_sensor(self) -> WrenchMeasurement:
-        """The wrist sensor's wrench on the probe, world frame, at the probe centre."""
-        return self._measurement
-
     def close(self) -> None:
         """Disconnect from the physics server."""
         if self._client >= 0 and pybullet.isConnected(physicsClientId=self._client):
             pybullet.disconnect(physicsClientId=self._client)
         self._client = -1
-
-    def __del__(self) -> None:
-        with contextlib.suppress(Exception):  # interpreter shutdown
-            self.close()
 
     # -- ground truth ------------------------------------------------------------------
     def tool_pose(self) -> tuple[FloatArray, FloatArray]:
@@ -268,40 +181,28 @@ class ArmTableWorld(Plant):
             {names[link]: value for link, value in others.items()} if others else {},
         )  # fmt: skip
 
-    def probe_contact(self) -> tuple[FloatArray, float]:
-        """The first two of :meth:`table_contact`: the probe's contact force and depth."""
-        force, depth, _ = self.table_contact()
-        return force, depth
-
-    def other_contacts(self) -> dict[str, float]:
-        """The last of :meth:`table_contact`: the normal force on each other link."""
-        return self.table_contact()[2]
-
-    def penetration(self) -> float:
-        """Depth [m] of the probe in the surface (0 when not touching)."""
-        return 0.0 if self.table is None else self._depth(float(self.tool_pose()[0][2]))
-
-    def _depth(self, center_height: float) -> float:
-        assert self.table is not None
-        return max(0.0, self.table.height + self.settings.tool.radius - center_height)
+    def joint_terms(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """PyBullet's mass matrix and gravity torques at posture ``q`` [rad]."""
+        angles = np.asarray(q, dtype=float).tolist()
+        client, zeros = self._client, [0.0] * len(angles)
+        mass = pybullet.calculateMassMatrix(self.body, angles, physicsClientId=client)
+        gravity = pybullet.calculateInverseDynamics(
+            self.body, angles, zeros, zeros, physicsClientId=client
+        )
+        return np.array(mass), np.array(gravity)
 
     # -- internals ---------------------------------------------------------------------
-    def _update_surface(self) -> None:
-        assert self.table is not None  # only called with a table
-        if self._surface is not None and not self.table.patches:
-            return  # a uniform table (frozen): its properties are set already
-        surface = self.table.properties_at(self._tool_center[0], self._tool_center[1])
-        if surface != self._surface:
-            stiffness, damping, friction = surface
-            pybullet.changeDynamics(
-                self.table_body, -1, contactStiffness=stiffness, contactDamping=damping,
-                lateralFriction=friction, physicsClientId=self._client,
-            )  # fmt: skip
-            self._surface = surface
+    def _set_surface(self, stiffness: float, damping: float, friction: float) -> None:
+        pybullet.changeDynamics(
+            self.table_body, -1, contactStiffness=stiffness, contactDamping=damping,
+            lateralFriction=friction, physicsClientId=self._client,
+        )  # fmt: skip
 
     def _read(self, *, stepped: bool = True) -> None:
         reaction, orientation = self._query(stepped=stepped)
-        self._sense(reaction, orientation, stepped=stepped)
+        # PyBullet reports reactions only after a step: the sensor reads 0 before
+        wrench = wrist_wrench(reaction, orientation, self._tool_weight) if stepped else np.zeros(6)
+        self._sense(wrench)
 
     def _query(self, *, stepped: bool = True) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """Read the simulator after a step: the joint state, the probe mount's reaction and
@@ -318,16 +219,6 @@ class ArmTableWorld(Plant):
         )
         self._tool_center = state[4]
         return reactions[-1], state[5]
-
-    def _sense(
-        self, reaction: tuple[float, ...], orientation: tuple[float, ...], *, stepped: bool = True
-    ) -> None:
-        """The wrist sensor's sample from the mount's ``reaction`` (probe frame) and the probe's
-        ``orientation`` (quaternion): tared, in the world frame, through the sensor model."""
-        # PyBullet reports reactions only after a step: the sensor reads 0 before
-        wrench = wrist_wrench(reaction, orientation, self._tool_weight) if stepped else np.zeros(6)
-        self._tared_wrench = wrench
-        self._measurement = self.sensor.measure(wrench)
 
     def __repr__(self) -> str:
         table = "no table" if self.table is None else f"table k = {self.table.stiffness:g} N/m"
