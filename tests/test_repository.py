@@ -85,7 +85,7 @@ def test_the_public_api_resolves_and_loads_the_arm_stack_lazily():
 
     code = (
         "import sys, unified_ic, unified_ic.scenarios as s\n"
-        "heavy = [m for m in ('pybullet', 'meshcat') if m in sys.modules]\n"
+        "heavy = [m for m in ('pybullet', 'meshcat', 'mujoco') if m in sys.modules]\n"
         "assert not heavy, heavy\n"
         "for module in (unified_ic, s):\n"
         "    missing = [n for n in module.__all__ if not hasattr(module, n)]\n"
@@ -109,7 +109,8 @@ def test_help_and_list_import_none_of_the_heavy_dependencies():
         "    with contextlib.redirect_stdout(io.StringIO()) as out:\n"
         "        main(argv)\n"
         "    assert out.getvalue(), argv\n"
-        "heavy = ('scipy', 'numba', 'pinocchio', 'pybullet', 'meshcat', 'matplotlib')\n"
+        "heavy = ('scipy', 'numba', 'pinocchio', 'pybullet', 'meshcat', 'matplotlib', 'mujoco',\n"
+        "         'trimesh')\n"
         "loaded = [m for m in heavy if m in sys.modules]\n"
         "assert not loaded, loaded\n"
     )

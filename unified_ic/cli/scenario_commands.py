@@ -18,6 +18,7 @@ from unified_ic.outputs import json_text
 from unified_ic.validation import format_number
 
 __all__ = [
+    "add_engine_option",
     "add_robot_option",
     "add_scenario_options",
     "check_switching_options",
@@ -29,8 +30,9 @@ __all__ = [
 
 
 def scenario_overrides(args: argparse.Namespace) -> list[str]:
-    """``--set`` items plus the ``--robot``, ``--controller``, ``--n`` and ``--delta``
-    shortcuts (those the command has; a list of n or delta is a grid's, not an override)."""
+    """``--set`` items plus the ``--robot``, ``--engine``, ``--controller``, ``--n`` and
+    ``--delta`` shortcuts (those the command has; a list of n or delta is a grid's, not an
+    override)."""
     overrides = list(args.set or [])
     robot = getattr(args, "robot", None)
     if robot is not None:
@@ -40,6 +42,8 @@ def scenario_overrides(args: argparse.Namespace) -> list[str]:
             fail(args.prog, "argument --robot: '' is not allowed: expected a robot name "
                  "(see 'unified-ic robots') or a robot file")  # fmt: skip
         overrides.append(f"robot.name={json.dumps(robot_reference(robot))}")
+    if getattr(args, "engine", None):
+        overrides.append(f"world.engine={args.engine}")
     if getattr(args, "controller", None):
         overrides.append(f"controller.kind={args.controller}")
     for name in ("n", "delta"):
@@ -131,13 +135,19 @@ def _list(args: argparse.Namespace) -> int:
 
 def _check_robot(args: argparse.Namespace) -> int:
     from unified_ic.plants.agreement import check_robot
+    from unified_ic.plants.engines import DEFAULT_ENGINE
     from unified_ic.robots import load_robot
 
-    report = check_robot(load_robot(args.check))
+    report = check_robot(load_robot(args.check), engine=args.engine or DEFAULT_ENGINE)
     if args.json:
         print_json(dataclasses.asdict(report))
     else:
         x, y, z = report.home_probe_position_m
+        digits = 4 if report.felt_stiffness_tolerance >= 1e-3 else 7  # what the check resolves
+        felt = "\n".join(
+            f"  the probe feels {value:.{digits}g} N/m on a {table:.4g} N/m table"
+            for table, value in report.felt_stiffness_checks
+        )
         print(
             f"{report.robot}: {report.joints} joints (Pinocchio nq {report.pinocchio_nq},"
             f" continuous: {', '.join(report.continuous_joints) or 'none'}; links without"
@@ -145,11 +155,10 @@ def _check_robot(args: argparse.Namespace) -> int:
             f"  home: probe at ({x:.3f}, {y:.3f}, {z:.3f}) m, task mass"
             f" {report.home_task_mass_kg:.3g} kg, gravity {report.home_gravity_over_limit:.0%}"
             f" of {report.home_gravity_joint}'s torque limit\n"
-            f"  PyBullet vs Pinocchio near home: mass matrix {report.mass_matrix_error:.1e},"
+            f"  {report.engine_title} vs Pinocchio near home: mass matrix"
+            f" {report.mass_matrix_error:.1e},"
             f" gravity {report.gravity_error:.1e}, one step {report.one_step_error:.1e}"
-            " (relative)\n"
-            f"  the probe feels {report.felt_stiffness_n_per_m:.4g} N/m on a"
-            f" {report.felt_stiffness_set_n_per_m:.4g} N/m table"
+            f" (relative)\n{felt}"
         )
         for problem in report.problems:
             print(f"  problem: {problem}")
@@ -165,6 +174,9 @@ def _robots(args: argparse.Namespace) -> int:
         return _check_robot(args)
     if args.json:
         fail(args.prog, "argument --json: not allowed without --check (the list is text)")
+    if args.engine:
+        fail(args.prog, "argument --engine: not allowed without --check (the list is the "
+             "robot files')")  # fmt: skip
     names = available_robots()
     if not names:
         fail(args.prog, f"no robot files in {data_folder('robots')} (a broken install?)")
@@ -265,6 +277,16 @@ def add_robot_option(p: argparse.ArgumentParser | argparse._ArgumentGroup) -> No
     )  # fmt: skip
 
 
+def add_engine_option(
+    p: argparse.ArgumentParser | argparse._ArgumentGroup,
+    text: str = "the physics engine (default: the scenario's world.engine, else pybullet)",
+) -> None:
+    """``--engine NAME``: one of :func:`~unified_ic.plants.engines.engine_names`."""
+    from unified_ic.plants.engines import engine_names
+
+    p.add_argument("--engine", choices=engine_names(), default=None, help=text)
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``list`` and ``run``."""
     from unified_ic.scenarios.kinds import controller_kinds
@@ -286,6 +308,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--check", default=None, metavar="NAME|PATH",
                    help="check this robot (a name or a robot file)")  # fmt: skip
     p.add_argument("--json", action="store_true", help="with --check: print the report as JSON")
+    add_engine_option(p, "with --check: the engine checked (default pybullet)")
     p.set_defaults(handler=_robots)
     p = subparsers.add_parser(
         "run",
@@ -295,6 +318,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "diverges is stopped and reported as unstable; its log up to then is kept.",
     )
     add_scenario_options(p)
+    add_engine_option(p)
     p.add_argument("--controller", choices=controller_kinds(), default=None,
                    help="the controller (default: the scenario's)")  # fmt: skip
     p.add_argument("--n", type=bounded("n"), default=None,

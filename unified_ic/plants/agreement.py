@@ -1,24 +1,24 @@
 """How far the simulated arm is from the controller's model of it, and what the probe feels.
 
-PyBullet and Pinocchio load the same derived URDF (:mod:`unified_ic.robots.urdf`), so their
-mass matrices, gravity torques and accelerations agree to rounding; these checks measure it
-for any robot (a new robot file is checked before it is trusted), and measure the contact
-stiffness the probe feels on a table.
+Every engine (:mod:`unified_ic.plants.engines`) and Pinocchio load the same derived URDF
+(:mod:`unified_ic.robots.urdf`), so their mass matrices, gravity torques and accelerations
+agree to rounding; these checks measure it for any robot and engine (a new robot file is
+checked before it is trusted), and measure the contact stiffness the probe feels on a table.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
 
 from unified_ic.models.robot import RobotModel
-from unified_ic.plants._pybullet import pybullet
-from unified_ic.plants.arm_world import ArmTableWorld
 from unified_ic.plants.calibration import StiffnessMeasurement, measure_probe_stiffness
+from unified_ic.plants.engines import DEFAULT_ENGINE, arm_world
+from unified_ic.plants.engines import engine as engine_named
 from unified_ic.plants.table import Table
 from unified_ic.validation import check_positive
 
@@ -27,15 +27,15 @@ __all__ = ["ModelAgreement", "RobotCheck", "check_robot", "felt_stiffness", "mod
 
 @dataclass(frozen=True)
 class ModelAgreement:
-    """Largest relative errors of PyBullet against Pinocchio over the sampled postures.
+    """Largest relative errors of an engine against Pinocchio over the sampled postures.
 
     Attributes:
         postures: How many postures were compared.
-        mass_matrix: max |M_bullet - M| / max |M|.
-        gravity: max |g_bullet - g| / max |g|.
+        mass_matrix: max |M_engine - M| / max |M|.
+        gravity: max |g_engine - g| / max |g|.
         one_step: max |(v1 - v0) / dt - aba(q, v, tau)| / max |aba|: one step without
             friction from a random velocity with random torques, against Pinocchio's forward
-            dynamics (PyBullet's step is semi-implicit Euler: its velocity change is exact).
+            dynamics (both engines step by semi-implicit Euler: the velocity change is exact).
     """
 
     postures: int
@@ -49,14 +49,20 @@ def _relative(measured: np.ndarray, expected: np.ndarray) -> float:
 
 
 def model_agreement(
-    robot: RobotModel, *, postures: int = 20, spread: float = 0.5, seed: int = 0
+    robot: RobotModel,
+    *,
+    postures: int = 20,
+    spread: float = 0.5,
+    seed: int = 0,
+    engine: str = DEFAULT_ENGINE,
 ) -> ModelAgreement:
-    """Compare PyBullet's mass matrix, gravity and one step with Pinocchio's at ``postures``
-    random postures within ``spread`` [rad] of the home posture (inside the joint limits)."""
+    """Compare ``engine``'s mass matrix, gravity and one step with Pinocchio's at
+    ``postures`` random postures within ``spread`` [rad] of the home posture (inside the
+    joint limits)."""
     rng = np.random.default_rng(seed)
-    world = ArmTableWorld(robot, None, friction=False)
+    world = arm_world(engine, robot, None, friction=False)
     data = robot.model.createData()
-    client, nv = world.client, robot.nv
+    nv = robot.nv
     low = np.maximum(robot.lower_limits, robot.home - spread)
     high = np.minimum(robot.upper_limits, robot.home + spread)
     mass_error = gravity_error = step_error = 0.0
@@ -64,16 +70,9 @@ def model_agreement(
         for _ in range(postures):
             q = low + (high - low) * rng.uniform(size=nv)
             mass, gravity = robot.joint_terms(q)
-            bullet_mass = np.array(
-                pybullet.calculateMassMatrix(world.body, q.tolist(), physicsClientId=client)
-            )
-            bullet_gravity = np.array(
-                pybullet.calculateInverseDynamics(
-                    world.body, q.tolist(), [0.0] * nv, [0.0] * nv, physicsClientId=client
-                )
-            )
-            mass_error = max(mass_error, _relative(bullet_mass, mass))
-            gravity_error = max(gravity_error, _relative(bullet_gravity, gravity))
+            engine_mass, engine_gravity = world.joint_terms(q)
+            mass_error = max(mass_error, _relative(engine_mass, mass))
+            gravity_error = max(gravity_error, _relative(engine_gravity, gravity))
             v = rng.normal(size=nv)
             torque = gravity + 0.05 * np.asarray(robot.settings.torque_limit) * rng.normal(size=nv)
             world.reset(q, v)
@@ -88,29 +87,30 @@ def model_agreement(
 
 
 def felt_stiffness(
-    robot: RobotModel, stiffness: float, forces: Sequence[float]
+    robot: RobotModel, stiffness: float, forces: Sequence[float], engine: str = DEFAULT_ENGINE
 ) -> StiffnessMeasurement:
-    """The stiffness the probe feels when it presses with ``forces`` [N] on a table of contact
-    stiffness ``stiffness`` [N/m] whose top touches the probe at the home posture (friction
-    off; :func:`~unified_ic.plants.calibration.measure_probe_stiffness`)."""
+    """The stiffness the probe feels in ``engine`` when it presses with ``forces`` [N] on a
+    table of contact stiffness ``stiffness`` [N/m] whose top touches the probe at the home
+    posture (friction off; :func:`~unified_ic.plants.calibration.measure_probe_stiffness`)."""
     check_positive("stiffness", stiffness)
     center = robot.frame_pose(robot.home).translation
     table = Table(
         height=float(center[2]) - robot.settings.tool.radius,
         center=(float(center[0]), float(center[1])), size=(0.3, 0.3), stiffness=stiffness,
     )  # fmt: skip
-    world = ArmTableWorld(robot, table, friction=False)
+    world = arm_world(engine, robot, table, friction=False)
     try:
         return measure_probe_stiffness(world, forces)
     finally:
         world.close()
 
 
-#: The largest relative errors :func:`check_robot` accepts: the two simulators load the same
-#: file, so anything above rounding means they read it differently.
+#: The largest relative errors :func:`check_robot` accepts: the engine and Pinocchio load the
+#: same file, so anything above rounding means they read it differently.
 AGREEMENT_TOLERANCE = {"mass_matrix": 1e-6, "gravity": 1e-6, "one_step": 1e-5}
-#: ... and the largest relative error of the stiffness the probe feels.
-FELT_STIFFNESS_TOLERANCE = 0.02
+#: ... and the largest relative error of the stiffness the probe feels (PyBullet's; each
+#: engine gives its own: :attr:`~unified_ic.plants.engines.Engine.felt_stiffness_tolerance`).
+FELT_STIFFNESS_TOLERANCE = engine_named(DEFAULT_ENGINE).felt_stiffness_tolerance
 #: ... and the largest angle [deg] of the probe off the vertical below its mount at home.
 TOOL_DOWN_TOLERANCE_DEG = 5.0
 
@@ -130,8 +130,11 @@ class RobotCheck:
             ``home_gravity_joint`` that joint.
         mass_matrix_error, gravity_error, one_step_error: :class:`ModelAgreement`'s.
         felt_stiffness_n_per_m: What the probe feels on a table of
-            ``felt_stiffness_set_n_per_m``.
+            ``felt_stiffness_set_n_per_m`` (the stiffest table checked).
         problems: What failed, one line each (empty: fit to run the scenarios).
+        engine: The engine checked.
+        felt_stiffness_checks: Each table's stiffness [N/m] and what the probe feels on it.
+        felt_stiffness_tolerance: The largest relative error accepted there.
     """
 
     robot: str
@@ -150,23 +153,36 @@ class RobotCheck:
     felt_stiffness_n_per_m: float
     felt_stiffness_set_n_per_m: float
     problems: list[str]
+    engine: str = DEFAULT_ENGINE
+    felt_stiffness_checks: list[list[float]] = field(default_factory=list)
+    felt_stiffness_tolerance: float = FELT_STIFFNESS_TOLERANCE
+
+    @property
+    def engine_title(self) -> str:
+        """The engine's name in reports."""
+        return engine_named(self.engine).title
 
 
-def check_robot(robot: RobotModel) -> RobotCheck:
+def check_robot(robot: RobotModel, engine: str = DEFAULT_ENGINE) -> RobotCheck:
     """What a new robot file is checked for before it is trusted (``unified-ic robots
     --check``): its home posture (the probe's place, the task mass, the gravity torques
-    against the limits, inside the joint limits, the tool pointing down), PyBullet against
-    Pinocchio (:func:`model_agreement`), and the stiffness the probe feels on a 5e4 N/m table
-    (:func:`felt_stiffness`)."""
+    against the limits, inside the joint limits, the tool pointing down), ``engine`` against
+    Pinocchio (:func:`model_agreement`), and the stiffness the probe feels on the engine's
+    tables (:attr:`~unified_ic.plants.engines.Engine.felt_stiffness`: 5e4 N/m on PyBullet,
+    3e3 and 5e4 N/m on MuJoCo; :func:`felt_stiffness`)."""
     from unified_ic.robots.urdf import links_without_inertia
 
     settings = robot.settings
     probe_position = robot.frame_pose(robot.home).translation
     gravity = np.abs(robot.joint_terms(robot.home)[1]) / np.array(settings.torque_limit)
     worst = int(np.argmax(gravity))
-    agreement = model_agreement(robot)
-    stiffness = 5e4
-    felt = felt_stiffness(robot, stiffness, (5.0, 10.0, 20.0)).stiffness
+    agreement = model_agreement(robot, engine=engine)
+    checked = engine_named(engine)
+    felt_checks = [
+        [table, felt_stiffness(robot, table, (5.0, 10.0, 20.0), engine).stiffness]
+        for table in checked.felt_stiffness
+    ]
+    stiffness, felt = felt_checks[-1]
     problems = [
         f"{name.replace('_', ' ')}: relative error {getattr(agreement, name):.1e} > {limit:g}"
         for name, limit in AGREEMENT_TOLERANCE.items()
@@ -191,8 +207,12 @@ def check_robot(robot: RobotModel) -> RobotCheck:
         )
     if gravity[worst] >= 1.0:
         problems.append(f"gravity at home exceeds the torque limit of {settings.arm_joints[worst]}")
-    if not abs(felt / stiffness - 1.0) <= FELT_STIFFNESS_TOLERANCE:
-        problems.append(f"the probe feels {felt:.4g} N/m on a {stiffness:g} N/m table")
+    problems += [
+        f"the probe feels {value:.7g} N/m on a {table:g} N/m table (relative error "
+        f"{value / table - 1.0:.1e}, at most {checked.felt_stiffness_tolerance:g})"
+        for table, value in felt_checks
+        if not abs(value / table - 1.0) <= checked.felt_stiffness_tolerance
+    ]
     continuous = zip(settings.arm_joints, robot.coordinates.continuous, strict=True)
     return RobotCheck(
         robot=settings.name,
@@ -211,4 +231,7 @@ def check_robot(robot: RobotModel) -> RobotCheck:
         felt_stiffness_n_per_m=felt,
         felt_stiffness_set_n_per_m=stiffness,
         problems=problems,
+        engine=engine,
+        felt_stiffness_checks=felt_checks,
+        felt_stiffness_tolerance=checked.felt_stiffness_tolerance,
     )

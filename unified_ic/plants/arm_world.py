@@ -30,6 +30,7 @@ from unified_ic.plants import contacts
 from unified_ic.plants._pybullet import pybullet
 from unified_ic.plants.arm_body import load_arm, wrist_wrench
 from unified_ic.plants.base import GRAVITY, ArmWorld, table_placement
+from unified_ic.plants.engines import DEFAULT_SOLVER_RESIDUAL
 from unified_ic.plants.sensors import WrenchSensor
 from unified_ic.plants.table import Table
 from unified_ic.validation import FloatArray, check_positive
@@ -66,7 +67,7 @@ class ArmTableWorld(ArmWorld):
         payload_mass: float = 0.0,
         initial_posture: FloatArray | None = None,
         gui: bool = False,
-        solver_residual: float = 1e-9,
+        solver_residual: float = DEFAULT_SOLVER_RESIDUAL,
     ) -> None:
         super().__init__(
             robot, table, dt=dt, sensor=sensor, friction=friction, friction_scale=friction_scale,

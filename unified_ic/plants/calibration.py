@@ -10,7 +10,7 @@ import pinocchio as pin
 
 from unified_ic.exceptions import InvalidParameterError
 from unified_ic.gains import damping_for_ratio
-from unified_ic.plants.arm_world import ArmTableWorld
+from unified_ic.plants.base import ArmWorld
 from unified_ic.validation import FloatArray, check_positive
 
 __all__ = ["StiffnessMeasurement", "measure_probe_stiffness"]
@@ -36,7 +36,7 @@ class StiffnessMeasurement:
 
 
 def measure_probe_stiffness(
-    world: ArmTableWorld,
+    world: ArmWorld,
     forces: Sequence[float],
     *,
     settle_time: float = 2.0,

@@ -18,7 +18,8 @@ from unified_ic.exceptions import InvalidParameterError
 from unified_ic.gains import InertiaShapedGains, TargetImpedance, damping_for_ratio
 from unified_ic.models.robot import RobotModel
 from unified_ic.plants import SurfacePatch, Table, WrenchSensor
-from unified_ic.plants.arm_world import ArmTableWorld, table_placement
+from unified_ic.plants.base import ArmWorld, table_placement
+from unified_ic.plants.engines import arm_world
 from unified_ic.plants.sensors import SensorFault
 from unified_ic.robots import load_robot, robot_settings
 from unified_ic.scenarios.kinds import LawParts, controller_kind
@@ -45,7 +46,7 @@ class ScenarioSetup:
 
     Attributes:
         spec: The scenario.
-        world: The simulated arm and table (true inertias).
+        world: The simulated arm and table (true inertias), on the scenario's engine.
         model: The controller's model of the arm (with the scenario's uncertainty).
         controller: The arm controller (interaction controller, posture, limits).
         motion: The virtual equilibrium.
@@ -53,7 +54,7 @@ class ScenarioSetup:
     """
 
     spec: ScenarioSpec
-    world: ArmTableWorld
+    world: ArmWorld
     model: RobotModel
     controller: ArmController
     motion: WaypointMotion
@@ -113,8 +114,9 @@ class WorldCache:
     """The robot models and simulated worlds of earlier builds, kept for the next ones (one
     per process or thread: a sweep's worker builds its world once).
 
-    A world is reused when the new scenario has the same robot, joint friction, payload, time
-    step and table placement (:func:`~unified_ic.plants.arm_world.table_placement`): it goes
+    A world is reused when the new scenario has the same engine (and engine settings), robot,
+    joint friction, payload, time step and table placement
+    (:func:`~unified_ic.plants.base.table_placement`): it goes
     back to the state saved when it was built and takes the new table properties and sensor,
     so a run in a reused world is the run in a new one, to the bit (the tests compare them).
 
@@ -125,7 +127,7 @@ class WorldCache:
     def __init__(self, size: int = 2) -> None:
         self.size = size
         self._robots: dict[tuple[object, ...], RobotModel] = {}
-        self._worlds: dict[tuple[object, ...], ArmTableWorld] = {}
+        self._worlds: dict[tuple[object, ...], ArmWorld] = {}
 
     def robot(self, name: str, inertia_scale: float = 1.0) -> RobotModel:
         """The robot model ``name`` with its inertias scaled by ``inertia_scale`` (kept by the
@@ -138,10 +140,11 @@ class WorldCache:
             )  # fmt: skip
         return self._robots[key]
 
-    def world(self, spec: ScenarioSpec, table: Table, sensor: WrenchSensor) -> ArmTableWorld:
+    def world(self, spec: ScenarioSpec, table: Table, sensor: WrenchSensor) -> ArmWorld:
         """The world of ``spec`` with ``table`` and ``sensor``: a kept one made so, or a new
         one (kept)."""
-        key = (robot_settings(spec.robot), spec.friction_scale, spec.payload_mass, spec.dt,
+        key = (spec.engine, tuple(sorted(spec.engine_settings.items())),
+               robot_settings(spec.robot), spec.friction_scale, spec.payload_mass, spec.dt,
                table_placement(table))  # fmt: skip
         world = self._worlds.pop(key, None)
         if world is None:
@@ -162,10 +165,11 @@ class WorldCache:
 
 def _new_world(
     spec: ScenarioSpec, robot: RobotModel, table: Table, sensor: WrenchSensor, gui: bool = False
-) -> ArmTableWorld:
-    return ArmTableWorld(
-        robot, table, dt=spec.dt, sensor=sensor, friction=spec.friction_scale > 0.0,
+) -> ArmWorld:
+    return arm_world(
+        spec.engine, robot, table, dt=spec.dt, sensor=sensor, friction=spec.friction_scale > 0.0,
         friction_scale=spec.friction_scale, payload_mass=spec.payload_mass, gui=gui,
+        **spec.engine_settings,
     )  # fmt: skip
 
 

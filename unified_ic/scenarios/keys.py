@@ -8,6 +8,7 @@ from collections.abc import Iterable, Mapping
 from typing import Any
 
 from unified_ic.exceptions import InvalidParameterError, UnknownNameError
+from unified_ic.plants.engines import DEFAULT_ENGINE, engine, engine_names
 from unified_ic.scenarios.schema import (
     DAMPING_N_S_PER_M,
     FRICTION_COEFFICIENT,
@@ -33,6 +34,9 @@ _BASE_SCHEMA: dict[str, Any] = {
     },
     "world": {
         "dt": ("positive", 1e-3),  # DT_RANGE of unified_ic.scenarios.spec
+        # the physics engine: one of unified_ic.plants.engines (pybullet, mujoco); each
+        # engine's own settings are its table [world.<engine>], refused on another engine
+        "engine": ("str", DEFAULT_ENGINE),
         "table": {
             # frame "start": height, center and the patches' centres are offsets from the
             # probe centre at the start posture (the robot's home, so the table fits every
@@ -141,6 +145,11 @@ def scenario_schema() -> dict[str, Any]:
                 )
             controller[name] = dict(kind.settings)
     schema["controller"] = controller
+    world = dict(schema["world"])
+    for name in engine_names():  # each engine's own table [world.<engine>]
+        if engine(name).settings:
+            world[name] = dict(engine(name).settings)
+    schema["world"] = world
     return schema
 
 

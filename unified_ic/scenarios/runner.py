@@ -231,6 +231,7 @@ def _run(
         bad_samples=0 if controller.monitor is None else controller.monitor.bad_samples,
     )  # fmt: skip
     result.summary["kernels_backend"] = KERNELS_BACKEND  # which backend ran (see kernels)
+    result.summary["engine"] = spec.engine  # which physics engine ran (the log is the same)
     return result
 
 
@@ -239,7 +240,7 @@ def summary_keys(spec: ScenarioSpec) -> list[str]:
     before any run: the summary of a run stopped before its first sample)."""
     empty = {name: np.zeros((0, size) if size else 0) for name, size in _log_shapes(0, 0).items()}
     empty["t"] = np.zeros(0)
-    return [*summarize(spec, empty, diverged=True, wall_time=0.0), "kernels_backend"]
+    return [*summarize(spec, empty, diverged=True, wall_time=0.0), "kernels_backend", "engine"]
 
 
 def _orientation_errors(rotations: np.ndarray, reference: np.ndarray) -> np.ndarray:

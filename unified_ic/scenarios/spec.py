@@ -11,11 +11,12 @@ from __future__ import annotations
 
 import tomllib
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from unified_ic.exceptions import InvalidParameterError, UnknownNameError
+from unified_ic.plants.engines import DEFAULT_ENGINE, engine_names
 from unified_ic.robots import robot_reference
 from unified_ic.robots.settings import SettingsFileError
 from unified_ic.scenarios.keys import apply_overrides, scenario_schema
@@ -129,6 +130,9 @@ class ScenarioSpec:
     metrics: MetricsSpec
     source: str
     safety: SafetySpec = SafetySpec(None, None, None, None, 0.5)
+    #: the physics engine (unified_ic.plants.engines) and its own settings [world.<engine>]
+    engine: str = DEFAULT_ENGINE
+    engine_settings: Mapping[str, Any] = field(default_factory=dict)
 
 
 def read_scenario_table(path: Path) -> dict[str, Any]:
@@ -179,6 +183,26 @@ def _check_timing(
             )
 
 
+def _engine(world: dict[str, Any], raw: Any) -> tuple[str, dict[str, Any]]:
+    """``world.engine`` and its own settings; a setting of another engine given in the file
+    (``raw``: its ``[world]`` table) is refused by name."""
+    name = world["engine"]
+    names = engine_names()
+    if name not in names:
+        raise UnknownNameError("world.engine", name, names)
+    given = raw if isinstance(raw, dict) else {}
+    for other in names:
+        settings = given.get(other)
+        if other != name and isinstance(settings, dict) and settings:
+            key = next(iter(settings))
+            raise InvalidParameterError(
+                f"world.{other}.{key}", settings[key],
+                f'world.engine = "{other}" (a setting of that engine; this scenario runs on '
+                f"{name})",
+            )  # fmt: skip
+    return name, dict(world.get(name, {}))
+
+
 def parse_scenario(table: Mapping[str, Any], source: str = "") -> ScenarioSpec:
     """Validate a raw scenario table (after overrides) into a :class:`ScenarioSpec`."""
     v = section(dict(table), scenario_schema(), "")
@@ -196,6 +220,7 @@ def parse_scenario(table: Mapping[str, Any], source: str = "") -> ScenarioSpec:
     for kind in kinds:
         if kind.check is not None and kind.name in settings:
             kind.check(settings[kind.name])
+    engine, engine_settings = _engine(world, table.get("world"))
     duration, dt = v["duration"], world["dt"]
     _check_timing(duration, dt, sensor["delay"], controller, sensor["faults"])
     for key in ("free_window", "contact_window"):
@@ -272,4 +297,6 @@ def parse_scenario(table: Mapping[str, Any], source: str = "") -> ScenarioSpec:
         metrics=MetricsSpec(metrics["free_window"], metrics["contact_window"]),
         safety=SafetySpec(**v["safety"]),
         source=source,
+        engine=engine,
+        engine_settings=engine_settings,
     )
