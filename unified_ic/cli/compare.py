@@ -8,6 +8,7 @@ from typing import Any
 from unified_ic.cli.arguments import MAX_JOBS, bounded, fail, jobs
 from unified_ic.cli.output import output_target, print_json
 from unified_ic.cli.scenario_commands import (
+    add_engine_option,
     add_scenario_options,
     check_switching_options,
     load_run_spec,
@@ -133,6 +134,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "comparison.md and comparison.png.",
     )
     add_scenario_options(p, json_help="print the comparison as JSON")
+    add_engine_option(p)
     kinds = controller_kinds()
     p.add_argument("--controllers", nargs="+", choices=kinds, default=list(kinds),
                    help="controllers to run (default all)")  # fmt: skip

@@ -191,6 +191,7 @@ def _run(args: argparse.Namespace) -> int:
     from unified_ic.cli.viewing import check_html, html_target, start_viewer
     from unified_ic.data import cache_folder
     from unified_ic.kernels._compile import COLD_AT_IMPORT
+    from unified_ic.plants.engines import DEFAULT_ENGINE, engine
     from unified_ic.scenarios.build import build_scenario
     from unified_ic.scenarios.plots import RUN_FIGURES, plot_run
     from unified_ic.scenarios.runner import run_scenario
@@ -231,7 +232,8 @@ def _run(args: argparse.Namespace) -> int:
         if args.json:
             print_json(summary)
         else:
-            print(f"{spec.name} with {spec.controller.kind}: {summary_line(summary)}")
+            on = "" if spec.engine == DEFAULT_ENGINE else f" (on {engine(spec.engine).title})"
+            print(f"{spec.name} with {spec.controller.kind}{on}: {summary_line(summary)}")
             print(f"wrote {out}/log.npz, summary.json, scenario.json, {', '.join(RUN_FIGURES)}")
             if args.html is not None and viewer is not None:
                 print(f"wrote {args.html}")

@@ -15,7 +15,11 @@ from typing import Any
 
 from unified_ic.cli.arguments import MAX_JOBS, fail, jobs
 from unified_ic.cli.output import print_json
-from unified_ic.cli.scenario_commands import add_robot_option, scenario_overrides
+from unified_ic.cli.scenario_commands import (
+    add_engine_option,
+    add_robot_option,
+    scenario_overrides,
+)
 
 __all__ = ["register"]
 
@@ -198,6 +202,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--controller", choices=controller_kinds(), default=None,
                    help="the controller (default: the scenario's)")  # fmt: skip
     add_robot_option(p)
+    add_engine_option(p, "the physics engine at every point (default: the scenario's "
+                      "world.engine, else pybullet)")  # fmt: skip
     engine = p.add_mutually_exclusive_group()
     engine.add_argument(
         "--jobs", type=jobs, default=-1,
