@@ -95,15 +95,28 @@ class MujocoArmWorld(ArmWorld):
         self._data = mujoco.MjData(self._model)
         self._scratch = mujoco.MjData(self._model)  # for queries that leave the state alone
         self._probe = scene.probe_body
-        self._root = int(self._model.body_rootid[self._probe])
+        self._is_table_geom = np.zeros(self._model.ngeom + 1, dtype=bool)
+        self._is_table_geom[scene.table_geom] = scene.table_geom >= 0
+        self._views()
+        self.reset()
+
+    def _views(self) -> None:
+        """Views of the data's arrays the step reads and writes (MuJoCo allocates them once:
+        a view costs nothing to read, an attribute of the data a new array each time)."""
+        data, scene, probe = self._data, self.scene, self._probe
         count = len(scene.qpos)
         contiguous = np.array_equal(scene.qpos, np.arange(count)) and np.array_equal(
             scene.dofs, np.arange(count)
         )
-        self._arm = slice(0, count) if contiguous else None
-        self._is_table_geom = np.zeros(self._model.ngeom + 1, dtype=bool)
-        self._is_table_geom[scene.table_geom] = scene.table_geom >= 0
-        self.reset()
+        arm = slice(0, count) if contiguous else None
+        self._arm = arm
+        self._qpos = data.qpos[arm] if arm is not None else data.qpos
+        self._qvel = data.qvel[arm] if arm is not None else data.qvel
+        self._torque = data.qfrc_applied[arm] if arm is not None else data.qfrc_applied
+        self._center = data.xpos[probe]
+        self._mount = data.cfrc_int[probe]  # torque, force about the subtree's com
+        self._external = data.cfrc_ext[probe]  # the contacts' wrench on the probe, likewise
+        self._com = data.subtree_com[int(self._model.body_rootid[probe])]
 
     @property
     def model(self) -> mujoco.MjModel:
@@ -145,12 +158,11 @@ class MujocoArmWorld(ArmWorld):
         applied = self._applied(command)
         if self.table is not None:
             self._update_surface()
-        data = self._data
         if self._arm is not None:
-            data.qfrc_applied[self._arm] = applied
+            self._torque[:] = applied
         else:
-            data.qfrc_applied[self.scene.dofs] = applied
-        mujoco.mj_step(self._model, data)
+            self._torque[self.scene.dofs] = applied
+        mujoco.mj_step(self._model, self._data)
         self._samples += 1
         self._read()
 
@@ -192,16 +204,11 @@ class MujocoArmWorld(ArmWorld):
 
     def contact_wrench(self) -> FloatArray:
         """True wrench of the table on the probe (world frame, at the probe centre) [N, N m]
-        of the last step (none before the first step after a reset)."""
-        wrench = np.zeros(6)
+        of the last step (none before the first step after a reset): MuJoCo's sum of the
+        contact forces on the probe body (``cfrc_ext``)."""
         if self.table is None or self._samples == 0:
-            return wrench
-        center = np.asarray(self._tool_center)
-        for body, force, point, _ in self._contacts():
-            if body == self._probe:
-                wrench[:3] += force
-                wrench[3:] += np.cross(point - center, force)
-        return wrench
+            return np.zeros(6)
+        return _at_center(self._external.tolist(), self._com.tolist(), self._tool_center)
 
     def table_contact(self) -> tuple[FloatArray, float, dict[str, float]]:
         """From the last step: the true contact force of the table on the probe (world frame)
@@ -211,9 +218,13 @@ class MujocoArmWorld(ArmWorld):
         if self.table is None:
             return np.zeros(3), 0.0, {}
         depth = self._depth(self._tool_center[2])
-        force = np.zeros(3)
-        if self._samples == 0 or self._data.ncon == 0:
+        count = self._data.ncon
+        if self._samples == 0 or count == 0:
+            return np.zeros(3), depth, {}
+        force = self._external[3:].copy()  # all contacts on the probe, summed (cfrc_ext)
+        if count == 1 and force.any():  # the probe's single contact (a sphere on a box)
             return force, depth, {}
+        force[:] = 0.0
         others: dict[str, float] = {}
         names = self.scene.body_names
         for body, on_body, _, normal in self._contacts():
@@ -249,38 +260,37 @@ class MujocoArmWorld(ArmWorld):
     def _read(self, *, stepped: bool = True) -> None:
         """The joint state after a step (or a reset), the probe centre of the step's start
         and the wrist sensor's sample."""
-        data = self._data
         if self._arm is not None:
-            self._position = data.qpos[self._arm].copy()
-            self._velocity = data.qvel[self._arm].copy()
+            self._position = self._qpos.copy()
+            self._velocity = self._qvel.copy()
         else:
-            self._position = data.qpos[self.scene.qpos]
-            self._velocity = data.qvel[self.scene.dofs]
-        center = data.xpos[self._probe]
-        self._tool_center = (float(center[0]), float(center[1]), float(center[2]))
+            self._position = self._qpos[self.scene.qpos]
+            self._velocity = self._qvel[self.scene.dofs]
+        x, y, z = self._center.tolist()
+        self._tool_center = (x, y, z)
         self._sense(self._mount_wrench() if stepped else np.zeros(6))
 
     def _mount_wrench(self) -> FloatArray:
         """The environment's wrench on the probe sensed at its mount: minus the mount's
-        constraint force on the probe (``cfrc_int``: torque and force about the subtree's
-        centre of mass, world axes), moved to the probe centre, minus the probe's weight."""
-        model, data = self._model, self._data
-        mujoco.mj_rnePostConstraint(model, data)
-        mx, my, mz, fx, fy, fz = data.cfrc_int[self._probe].tolist()
-        px, py, pz = data.subtree_com[self._root].tolist()
-        cx, cy, cz = self._tool_center
-        rx, ry, rz = px - cx, py - cy, pz - cz  # from the probe centre to the force's point
-        return np.array(
-            [
-                -fx,
-                -fy,
-                -fz - self._tool_weight,
-                -(mx + ry * fz - rz * fy),
-                -(my + rz * fx - rx * fz),
-                -(mz + rx * fy - ry * fx),
-            ]
-        )
+        constraint force on the probe (``cfrc_int``, computed with ``cfrc_ext`` by
+        ``mj_rnePostConstraint``), moved to the probe centre, minus the probe's weight."""
+        mujoco.mj_rnePostConstraint(self._model, self._data)
+        wrench = -_at_center(self._mount.tolist(), self._com.tolist(), self._tool_center)
+        wrench[2] -= self._tool_weight
+        return wrench
 
     def __repr__(self) -> str:
         table = "no table" if self.table is None else f"table k = {self.table.stiffness:g} N/m"
         return f"MujocoArmWorld({self.settings.name}, {table}, dt = {self.dt:g} s)"
+
+
+def _at_center(
+    spatial: list[float], point: list[float], center: tuple[float, float, float]
+) -> FloatArray:
+    """A spatial force of MuJoCo (torque, force about ``point``, world axes) as a wrench
+    (force, moment about ``center``) [N, N m], in plain floats (cheaper than numpy here)."""
+    mx, my, mz, fx, fy, fz = spatial
+    rx, ry, rz = point[0] - center[0], point[1] - center[1], point[2] - center[2]
+    return np.array(
+        [fx, fy, fz, mx + ry * fz - rz * fy, my + rz * fx - rx * fz, mz + rx * fy - ry * fx]
+    )
