@@ -128,9 +128,11 @@ def whole_runs(runs: int) -> dict[str, object]:
                 subprocess.run(command, check=True, capture_output=True)
                 walls[engine].append(time.perf_counter() - start)
     medians = {engine: float(np.median(values)) for engine, values in walls.items()}
+    pairs = np.array(walls["mujoco"]) / np.array(walls["pybullet"])  # each run's pair
     return {
         "pybullet_s": medians["pybullet"], "mujoco_s": medians["mujoco"],
         "ratio": medians["mujoco"] / medians["pybullet"], "runs": runs,
+        "ratio_range": [float(pairs.min()), float(pairs.max())], "walls_s": walls,
     }  # fmt: skip
 
 
@@ -159,7 +161,8 @@ def main() -> None:
     if run is not None:
         print(
             f"unified-ic run table_press: --engine mujoco {run['mujoco_s']:.2f} s, pybullet "
-            f"{run['pybullet_s']:.2f} s (median of {run['runs']}): ratio {run['ratio']:.2f}"
+            f"{run['pybullet_s']:.2f} s (median of {run['runs']}): ratio {run['ratio']:.2f} "
+            f"(pairs {run['ratio_range'][0]:.2f}-{run['ratio_range'][1]:.2f})"
         )
 
 
