@@ -198,6 +198,9 @@ def test_the_sensor_reads_zero_in_free_space_and_the_table_s_force_at_rest(panda
     truth = world.contact_wrench()
     assert truth[2] == pytest.approx(10.0, abs=0.01) and truth[0] == pytest.approx(-1.0, abs=0.01)
     np.testing.assert_allclose(world.read_sensor().wrench, truth, atol=1e-4)
+    probe = world.scene.probe_body  # MuJoCo's sum on the probe body is its contact list's
+    listed = sum(force for body, force, _, _ in world._contacts() if body == probe)
+    np.testing.assert_allclose(world.table_contact()[0], listed, rtol=1e-12, atol=1e-12)
     delayed = MujocoArmWorld(panda, None, sensor=WrenchSensor(1e-3, 6, delay=2e-3))
     tared = []
     for _ in range(5):

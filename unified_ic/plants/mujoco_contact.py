@@ -35,7 +35,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from unified_ic.exceptions import InvalidParameterError
-from unified_ic.validation import check_nonnegative, check_positive
+from unified_ic.validation import FloatArray, check_nonnegative, check_positive
 
 __all__ = [
     "DEFAULT_CONTACT_IMPEDANCE",
@@ -43,6 +43,9 @@ __all__ = [
     "IMPEDANCE_RANGE",
     "ContactRealisation",
     "check_contact_impedance",
+    "direct_solref",
+    "friction_solref",
+    "solimp",
 ]
 
 #: The contact impedance :math:`d` of the table (small: a negligible added mass).
@@ -62,6 +65,27 @@ def check_contact_impedance(value: float) -> float:
             "contact_impedance", value, f"{low:g} <= contact_impedance <= {high:g}"
         )
     return number
+
+
+def direct_solref(
+    stiffness: float, damping: float, inverse_weight: FloatArray | float, impedance: float
+) -> tuple[FloatArray | float, FloatArray | float]:
+    r"""The direct ``solref`` :math:`(-S, -D) = -(k, c)\,(1 - d) A` that realises the
+    stiffness :math:`k` [N/m] and damping :math:`c` [N s/m] on bodies of inverse weight
+    :math:`A` [1/kg] (a number or an array: one per contact pair) at impedance :math:`d`."""
+    scale = (1.0 - impedance) * inverse_weight
+    return -stiffness * scale, -damping * scale
+
+
+def solimp(impedance: float) -> tuple[float, float, float, float, float]:
+    """``solimp`` of the constant impedance :math:`d`."""
+    return (impedance, impedance, 0.001, 0.5, 2.0)
+
+
+def friction_solref(impedance: float, dt: float) -> tuple[float, float]:
+    r"""The friction rows' direct ``solref`` :math:`(0, -D_f)` with :math:`B_f = D_f / d =
+    1/\Delta t` (``solreffriction``)."""
+    return (0.0, -impedance / dt)
 
 
 @dataclass(frozen=True)
@@ -101,18 +125,21 @@ class ContactRealisation:
 
     @property
     def solref(self) -> tuple[float, float]:
-        """The direct ``solref`` :math:`(-S, -D)`."""
-        return (-self.stiffness * self._scale, -self.damping * self._scale)
+        """The direct ``solref`` :math:`(-S, -D)` (:func:`direct_solref`)."""
+        spring, damper = direct_solref(
+            self.stiffness, self.damping, self.inverse_weight, self.impedance
+        )
+        return float(spring), float(damper)
 
     @property
     def solimp(self) -> tuple[float, float, float, float, float]:
         """``solimp``: the constant impedance :math:`d`."""
-        return (self.impedance, self.impedance, 0.001, 0.5, 2.0)
+        return solimp(self.impedance)
 
     @property
     def solreffriction(self) -> tuple[float, float]:
-        """The friction rows' direct ``solref`` :math:`(0, -D_f)`, :math:`B_f = 1/\\Delta t`."""
-        return (0.0, -self.impedance / self.dt)
+        """The friction rows' ``solref`` (:func:`friction_solref`)."""
+        return friction_solref(self.impedance, self.dt)
 
     @property
     def added_mass(self) -> float:

@@ -34,10 +34,14 @@ from unified_ic.plants.mujoco_contact import (
     DEFAULT_IMPRATIO,
     ContactRealisation,
     check_contact_impedance,
+    direct_solref,
+    friction_solref,
+    solimp,
 )
 from unified_ic.plants.mujoco_model import build_scene, prepared_urdf
 from unified_ic.plants.sensors import WrenchSensor
 from unified_ic.plants.table import Table
+from unified_ic.robots.urdf import source_urdf
 from unified_ic.validation import FloatArray, check_positive
 
 __all__ = ["MujocoArmWorld"]
@@ -81,8 +85,6 @@ class MujocoArmWorld(ArmWorld):
         )  # fmt: skip
         self.contact_impedance = check_contact_impedance(contact_impedance)
         self.impratio = check_positive("impratio", impratio)
-        from unified_ic.robots.urdf import source_urdf
-
         source = source_urdf(self.settings)
         scene = build_scene(
             prepared_urdf(robot.urdf_path, source), source,
@@ -249,11 +251,13 @@ class MujocoArmWorld(ArmWorld):
     def _set_surface(self, stiffness: float, damping: float, friction: float) -> None:
         """Every pair takes the surface, realised on its own body (per contact point, as
         PyBullet's soft contact)."""
-        model, scale = self._model, (1.0 - self.contact_impedance) * self.scene.pair_inverse_weights
-        model.pair_solref[:, 0] = -stiffness * scale
-        model.pair_solref[:, 1] = -damping * scale
-        model.pair_solimp[:] = self.realisation(stiffness, damping, friction).solimp
-        model.pair_solreffriction[:] = (0.0, -self.contact_impedance / self.dt)
+        model, impedance = self._model, self.contact_impedance
+        spring, damper = direct_solref(
+            stiffness, damping, self.scene.pair_inverse_weights, impedance
+        )
+        model.pair_solref[:, 0], model.pair_solref[:, 1] = spring, damper
+        model.pair_solimp[:] = solimp(impedance)
+        model.pair_solreffriction[:] = friction_solref(impedance, self.dt)
         model.pair_friction[:, :2] = friction
         model.pair_friction[:, 2:] = 0.0
 
