@@ -252,11 +252,15 @@ def test_bad_mujoco_settings_and_a_urdf_mujoco_cannot_load(panda, tmp_path):
     robot = _robot_with_a_broken_mesh(tmp_path)
     with pytest.raises(MujocoLoadError, match=r"arm\.urdf: MuJoCo cannot read mesh .*broken\.dae"):
         MujocoArmWorld(robot, None)
+    robot = _robot_with_a_broken_mesh(tmp_path, ".stl")
+    with pytest.raises(MujocoLoadError, match=r"arm\.urdf: MuJoCo cannot load this URDF \(.*STL"):
+        MujocoArmWorld(robot, None)
 
 
-def _robot_with_a_broken_mesh(folder):
-    """The Panda with a URDF of its own whose hand collides through a COLLADA file that is
-    not one (Pinocchio loads it; MuJoCo cannot read it, nor trimesh convert it)."""
+def _robot_with_a_broken_mesh(folder, suffix=".dae"):
+    """The Panda with a URDF of its own whose hand collides through a mesh file that is not
+    one (Pinocchio loads the URDF; a COLLADA file MuJoCo cannot read and trimesh cannot
+    convert, or an STL file MuJoCo cannot read)."""
     import xml.etree.ElementTree as ET
 
     from unified_ic.data import data_folder
@@ -264,10 +268,11 @@ def _robot_with_a_broken_mesh(folder):
 
     panda = load_robot("panda")
     root = ET.parse(source_urdf(panda.settings)).getroot()
-    (folder / "broken.dae").write_text("<COLLADA>not a mesh</COLLADA>")
+    broken = folder / f"broken{suffix}"
+    broken.write_text("<COLLADA>not a mesh</COLLADA>" if suffix == ".dae" else "solid nothing\n")
     for link in root.iter("link"):
         if link.get("name") == "panda_hand":
-            link.find("collision/geometry/mesh").set("filename", str(folder / "broken.dae"))
+            link.find("collision/geometry/mesh").set("filename", str(broken))
     for mesh in root.iter("mesh"):
         name = mesh.get("filename", "")
         if name.startswith("package://"):
