@@ -16,9 +16,10 @@ the same derived URDF and robot file (:mod:`unified_ic.plants.mujoco_model`):
   ``cfrc_int`` of the probe body), tared for the probe's own weight, in the world frame at
   the probe centre, through the sensor model of :class:`WrenchSensor`.
 
-As on PyBullet, the contact forces and the sensor of a step are those of the state at its
-start (MuJoCo computes the forces, then integrates), and the probe centre of
-:meth:`table_contact`'s depth is that state's.
+The contact forces and the sensor of a step are MuJoCo's of the state at the step's start
+(MuJoCo computes the forces, then integrates; PyBullet's soft contact acts as an implicit
+spring-damper on the state at the step's end: each engine's analysis models its own), and
+the probe centre of :meth:`table_contact`'s depth is the step's start, as on PyBullet.
 """
 
 from __future__ import annotations
