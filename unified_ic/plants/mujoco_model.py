@@ -36,7 +36,7 @@ from unified_ic.plants.table import Table
 from unified_ic.robots.settings import SettingsFileError
 from unified_ic.validation import FloatArray
 
-__all__ = ["MujocoLoadError", "MujocoScene", "build_scene", "prepared_urdf"]
+__all__ = ["MujocoLoadError", "MujocoScene", "build_scene", "prepared_urdf", "wrench_at"]
 
 #: Mesh files MuJoCo reads itself; other collision meshes are converted to STL.
 READABLE_MESHES = (".stl", ".obj", ".msh")
@@ -220,6 +220,18 @@ def _scene(
         pair_inverse_weights=np.array([model.body_invweight0[b, 0] for b in pair_bodies]),
         probe_pairs=np.flatnonzero(pair_bodies == probe_body),
         table_geom=table_geom,
+    )
+
+
+def wrench_at(
+    spatial: list[float], point: list[float], center: tuple[float, float, float]
+) -> FloatArray:
+    """A spatial force of MuJoCo (torque, force about ``point``, world axes) as a wrench
+    (force, moment about ``center``) [N, N m], in plain floats (cheaper than numpy here)."""
+    mx, my, mz, fx, fy, fz = spatial
+    rx, ry, rz = point[0] - center[0], point[1] - center[1], point[2] - center[2]
+    return np.array(
+        [fx, fy, fz, mx + ry * fz - rz * fy, my + rz * fx - rx * fz, mz + rx * fy - ry * fx]
     )
 
 

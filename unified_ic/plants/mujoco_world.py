@@ -39,7 +39,7 @@ from unified_ic.plants.mujoco_contact import (
     friction_solref,
     solimp,
 )
-from unified_ic.plants.mujoco_model import build_scene, prepared_urdf
+from unified_ic.plants.mujoco_model import build_scene, prepared_urdf, wrench_at
 from unified_ic.plants.sensors import WrenchSensor
 from unified_ic.plants.table import Table
 from unified_ic.robots.urdf import source_urdf
@@ -211,7 +211,7 @@ class MujocoArmWorld(ArmWorld):
         contact forces on the probe body (``cfrc_ext``)."""
         if self.table is None or self._samples == 0:
             return np.zeros(6)
-        return _at_center(self._external.tolist(), self._com.tolist(), self._tool_center)
+        return wrench_at(self._external.tolist(), self._com.tolist(), self._tool_center)
 
     def table_contact(self) -> tuple[FloatArray, float, dict[str, float]]:
         """From the last step: the true contact force of the table on the probe (world frame)
@@ -280,22 +280,10 @@ class MujocoArmWorld(ArmWorld):
         constraint force on the probe (``cfrc_int``, computed with ``cfrc_ext`` by
         ``mj_rnePostConstraint``), moved to the probe centre, minus the probe's weight."""
         mujoco.mj_rnePostConstraint(self._model, self._data)
-        wrench = -_at_center(self._mount.tolist(), self._com.tolist(), self._tool_center)
+        wrench = -wrench_at(self._mount.tolist(), self._com.tolist(), self._tool_center)
         wrench[2] -= self._tool_weight
         return wrench
 
     def __repr__(self) -> str:
         table = "no table" if self.table is None else f"table k = {self.table.stiffness:g} N/m"
         return f"MujocoArmWorld({self.settings.name}, {table}, dt = {self.dt:g} s)"
-
-
-def _at_center(
-    spatial: list[float], point: list[float], center: tuple[float, float, float]
-) -> FloatArray:
-    """A spatial force of MuJoCo (torque, force about ``point``, world axes) as a wrench
-    (force, moment about ``center``) [N, N m], in plain floats (cheaper than numpy here)."""
-    mx, my, mz, fx, fy, fz = spatial
-    rx, ry, rz = point[0] - center[0], point[1] - center[1], point[2] - center[2]
-    return np.array(
-        [fx, fy, fz, mx + ry * fz - rz * fy, my + rz * fx - rx * fz, mz + rx * fy - ry * fx]
-    )
