@@ -400,6 +400,7 @@ def test_the_engine_option_is_the_world_engine_override_of_run_compare_and_sweep
     assert not any("engine" in item for item in scenario_overrides(parser.parse_args(["run"])))
 
 
+@pytest.mark.slow
 def test_run_on_mujoco_records_the_engine_and_writes_the_same_log(tmp_path, capsys, quick_press):
     from unified_ic.cli import main
 
