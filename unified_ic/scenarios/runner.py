@@ -208,6 +208,7 @@ def _run(
         bad_samples=controller.bad_samples,
     )  # fmt: skip
     result.summary["kernels_backend"] = KERNELS_BACKEND  # which backend ran (see kernels)
+    result.summary["engine"] = spec.engine  # which physics engine ran (the log is the same)
     return result
 
 
@@ -216,4 +217,4 @@ def summary_keys(spec: ScenarioSpec) -> list[str]:
     before any run: the summary of a run stopped before its first sample)."""
     empty = {name: np.zeros((0, size) if size else 0) for name, size in log_shapes(0, 0).items()}
     empty["t"] = np.zeros(0)
-    return [*summarize(spec, empty, diverged=True, wall_time=0.0), "kernels_backend"]
+    return [*summarize(spec, empty, diverged=True, wall_time=0.0), "kernels_backend", "engine"]
