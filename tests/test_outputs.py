@@ -2,9 +2,15 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
+import shutil
+import subprocess
+import sys
+import threading
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -13,8 +19,10 @@ import pytest
 from unified_ic import outputs
 from unified_ic.exceptions import InvalidParameterError
 from unified_ic.outputs import (
+    OutputBusyError,
     atomic_directory,
     atomic_file,
+    exclusive_output,
     finite_json,
     json_text,
     output_problem,
@@ -225,15 +233,232 @@ def test_a_broken_symbolic_link_as_the_output_is_named_before_any_work(tmp_path)
 
 def test_staging_left_by_a_killed_command_is_removed_by_the_next_writer(tmp_path):
     """SIGKILL leaves a staging area nobody removes: the next command for the same output
-    (holding its lock) removes it, and leaves another output's staging alone."""
-    (tmp_path / ".run.partial-0123abcd").mkdir()
-    (tmp_path / ".run.partial-0123abcd" / "log.npz").write_text("half")
-    (tmp_path / ".map.partial-89abcdef.png").write_text("half")
+    (holding its lock) removes it, and leaves another output's staging alone, a live one of
+    another output of the same name included."""
+    script = (
+        "import sys, time\n"
+        "from pathlib import Path\n"
+        "from unified_ic.outputs import atomic_directory\n"
+        "with atomic_directory(Path(sys.argv[1])) as staging:\n"
+        "    (staging / 'log.npz').write_text('half')\n"
+        "    print(staging, flush=True)\n"
+        "    time.sleep(60)\n"
+    )
+    command = [sys.executable, "-c", script, str(tmp_path / "new" / "run")]
+    with subprocess.Popen(command, stdout=subprocess.PIPE, text=True) as process:
+        try:
+            killed = Path(process.stdout.readline().strip())
+        finally:
+            process.kill()
+            process.wait(timeout=20)
+    assert killed.parent == tmp_path and (killed / "log.npz").exists()
     (tmp_path / ".map.partial-89abcdef.json").write_text("another output's")
-    with atomic_directory(tmp_path / "run") as staging:
-        (staging / "summary.json").write_text("{}")
-    with atomic_file(tmp_path / "map.png") as temporary:
-        temporary.write_text("png")
+    with atomic_directory(tmp_path / "other" / "run") as live:  # another output named run
+        with atomic_directory(tmp_path / "new" / "run") as staging:
+            (staging / "summary.json").write_text("{}")
+        with atomic_file(tmp_path / "map.png") as temporary:
+            temporary.write_text("png")
+        assert not killed.exists() and live.is_dir()
+        (live / "mine.txt").write_text("mine")
     assert sorted(p.name for p in tmp_path.iterdir()) == [
-        ".map.partial-89abcdef.json", "map.png", "run",
+        ".map.partial-89abcdef.json", "map.png", "new", "other",
     ]  # fmt: skip
+    assert (tmp_path / "other" / "run" / "mine.txt").read_text() == "mine"
+
+
+_MANAGERS = {"folder": atomic_directory, "file": atomic_file, "in place": exclusive_output}
+
+
+@pytest.mark.parametrize("manager", ["folder", "file"])
+def test_concurrent_writers_of_different_outputs_of_the_same_name_both_finish(tmp_path, manager):
+    """``out/a/run`` and ``out/b/run`` (neither folder there yet) are staged side by side in
+    ``out``: the second writer, while the first works, must not take the first's staging
+    area for a stale one, and both results arrive whole."""
+    name = "run" if manager == "folder" else "map.png"
+    first_in, second_done = threading.Event(), threading.Event()
+    errors: list[BaseException] = []
+
+    def write(target: Path, text: str, first: bool) -> None:
+        try:
+            with _MANAGERS[manager](target) as staged:
+                path = staged / "result.txt" if manager == "folder" else staged
+                with path.open("w") as stream:  # as a figure or an archive is written
+                    if first:
+                        first_in.set()
+                        assert second_done.wait(20)  # the other one writes meanwhile
+                    stream.write(text)
+        except BaseException as error:
+            errors.append(error)
+        finally:
+            if not first:
+                second_done.set()
+
+    first = threading.Thread(target=write, args=(tmp_path / "a" / name, "a", True))
+    first.start()
+    assert first_in.wait(20)
+    write(tmp_path / "b" / name, "b", False)
+    first.join(30)
+    assert errors == []
+    for folder in ("a", "b"):
+        target = tmp_path / folder / name
+        assert (target / "result.txt" if manager == "folder" else target).read_text() == folder
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a", "b"]
+
+
+def _spellings(tmp_path: Path) -> dict[str, Path]:
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "link").symlink_to(tmp_path)
+    return {"dotdot": tmp_path / "sub" / ".." / "x", "symlink": tmp_path / "link" / "x",
+            "relative": Path(os.path.relpath(tmp_path / "x"))}  # fmt: skip
+
+
+@pytest.mark.parametrize("manager", list(_MANAGERS))
+@pytest.mark.parametrize("spelling", ["dotdot", "symlink", "relative"])
+def test_equal_outputs_spelled_differently_are_one_output(tmp_path, manager, spelling):
+    """Two writers at once of ``x`` and of the same folder spelled ``sub/../x`` or through a
+    symbolic link to its parent: exactly one is refused as busy, the other's result is
+    whole."""
+    targets = [tmp_path / "x", _spellings(tmp_path)[spelling]]
+    tried = [threading.Event(), threading.Event()]
+    refused: list[int] = []
+    errors: list[BaseException] = []
+
+    def write(me: int) -> None:
+        try:
+            with _MANAGERS[manager](targets[me]) as staged:
+                tried[me].set()
+                assert tried[1 - me].wait(20)  # hold it while the other one tries
+                if manager == "folder":
+                    (staged / "result.txt").write_text(str(me))
+                elif manager == "file":
+                    staged.write_text(str(me))
+        except OutputBusyError:
+            refused.append(me)
+            tried[me].set()
+        except BaseException as error:
+            errors.append(error)
+            tried[me].set()
+
+    threads = [threading.Thread(target=write, args=(me,)) for me in (0, 1)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join(30)
+    assert errors == [] and len(refused) == 1
+    winner = 1 - refused[0]
+    if manager == "folder":
+        assert (tmp_path / "x" / "result.txt").read_text() == str(winner)
+    elif manager == "file":
+        assert (tmp_path / "x").read_text() == str(winner)
+    assert sorted(p.name for p in tmp_path.iterdir()) == (
+        ["link", "sub"] if manager == "in place" else ["link", "sub", "x"]
+    )
+
+
+def test_a_released_lock_is_never_held_twice(tmp_path, monkeypatch):
+    """A writer that opened the lock file just before the holder released it takes the lock
+    on that file; a third writer then must find it taken (a lock file removed on release
+    would give the third a new file and a second lock)."""
+    from unified_ic import output_locks
+
+    real_flock = output_locks.fcntl.flock
+    opened, released = threading.Event(), threading.Event()
+
+    def slow_flock(handle: int, operation: int) -> None:
+        if threading.current_thread().name == "late":
+            opened.set()
+            assert released.wait(20)
+        real_flock(handle, operation)
+
+    monkeypatch.setattr(output_locks.fcntl, "flock", slow_flock)
+    target = tmp_path / "run"
+    late_in, late_may_leave = threading.Event(), threading.Event()
+
+    def late() -> None:
+        with exclusive_output(target):
+            late_in.set()
+            late_may_leave.wait(20)
+
+    with exclusive_output(target):
+        thread = threading.Thread(target=late, name="late")
+        thread.start()
+        assert opened.wait(20)
+    released.set()
+    try:
+        assert late_in.wait(20)
+        with pytest.raises(OutputBusyError), exclusive_output(target):
+            pass
+    finally:
+        late_may_leave.set()
+        thread.join(30)
+
+
+@contextlib.contextmanager
+def _refusing_new_entries(folder: Path) -> Iterator[None]:
+    """``folder`` made to refuse new entries: read-only for a user; immutable for root,
+    whom permission bits do not stop (``chattr +i``; skipped if that is not possible)."""
+    if os.geteuid() != 0:
+        folder.chmod(0o555)
+        undo = [lambda: folder.chmod(0o755)]
+    else:
+        chattr = shutil.which("chattr")
+        done = chattr and subprocess.run([chattr, "+i", str(folder)], capture_output=True)
+        if not done or done.returncode != 0:
+            pytest.skip("running as root, and chattr +i is not available here")
+        undo = [lambda: subprocess.run([chattr, "-i", str(folder)], check=True)]
+    try:
+        try:
+            (folder / "probe").touch()
+        except OSError:
+            pass
+        else:
+            pytest.skip(f"{folder} still takes new entries")
+        yield
+    finally:
+        for step in undo:
+            step()
+
+
+def test_a_writable_output_folder_under_a_read_only_parent_is_written(tmp_path):
+    """The lock goes to the cache, not beside the output: an existing writable output folder
+    whose parent takes no new entries is written (as a folder, a file in it, in place)."""
+    parent = tmp_path / "parent"
+    run = parent / "run"
+    run.mkdir(parents=True)
+    (run / "old.txt").write_text("old")
+    with _refusing_new_entries(parent):
+        with atomic_directory(run) as staging:
+            (staging / "new.txt").write_text("new")
+        with atomic_file(run / "map.png") as temporary:
+            temporary.write_text("png")
+        with exclusive_output(run):
+            (run / "row.csv").write_text("1")
+        assert sorted(p.name for p in parent.iterdir()) == ["run"]
+    assert sorted(p.name for p in run.iterdir()) == ["map.png", "new.txt", "old.txt", "row.csv"]
+
+
+def test_an_unwritable_cache_puts_the_locks_elsewhere_with_one_warning(tmp_path, monkeypatch,
+                                                                       caplog):  # fmt: skip
+    """With a cache folder that cannot be made (a file where a folder should be: this bites
+    as root too), the locks go to a folder of this user in the temporary folder, said once;
+    they still lock."""
+    import tempfile
+
+    from unified_ic import output_locks
+
+    (tmp_path / "file").write_text("x")
+    monkeypatch.setenv("UNIFIED_IC_CACHE", str(tmp_path / "file" / "cache"))
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "tmp"))
+    monkeypatch.setattr(output_locks, "_WARNED", [])
+    (tmp_path / "tmp").mkdir()
+    with caplog.at_level("WARNING", logger="unified_ic"):
+        with atomic_directory(tmp_path / "run") as staging:
+            (staging / "a.txt").write_text("a")
+            with pytest.raises(OutputBusyError), atomic_directory(tmp_path / "run"):
+                pass
+        with atomic_file(tmp_path / "map.png") as temporary:
+            temporary.write_text("png")
+    warnings = [record.getMessage() for record in caplog.records]
+    assert len(warnings) == 1 and "cannot write the cache folder" in warnings[0], warnings
+    assert str(tmp_path / "tmp" / f"unified_ic-{os.geteuid()}" / "locks") in warnings[0]
+    assert (tmp_path / "run" / "a.txt").read_text() == "a"

@@ -6,18 +6,17 @@ nearest existing ancestor of the target), and missing parent folders of the targ
 only when the result is committed; if that fails, the folders made are removed again. New
 files get the usual mode ``0o666 & ~umask`` (new folders ``0o777 & ~umask``); a replaced
 file keeps its mode. One output is written by one command at a time: a second command for
-the same target while the first works is refused (an advisory lock, released by the system
-if the first dies). JSON is written strictly (no ``NaN`` or ``Infinity``: non-finite
+the same target (however spelled) while the first works is refused (an advisory lock in the
+cache folder, released by the system if the first dies: :mod:`unified_ic.output_locks`).
+Staging areas are named by their target's digest, so the removal of those a killed command
+left touches this target's only. JSON is written strictly (no ``NaN`` or ``Infinity``: non-finite
 numbers become ``null``).
 """
 
 from __future__ import annotations
 
 import contextlib
-import errno
-import fcntl
 import glob
-import hashlib
 import json
 import math
 import os
@@ -30,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from unified_ic.interrupts import raise_if_requested
+from unified_ic.output_locks import OutputBusyError, exclusive, output_digest
 
 __all__ = [
     "OutputBusyError",
@@ -99,37 +99,10 @@ def _unique(folder: Path, prefix: str, suffix: str, create: Callable[[Path], Non
     raise FileExistsError(f"no free staging name in {folder}")
 
 
-class OutputBusyError(BlockingIOError):
-    """Another command is writing the same output now."""
-
-
-@contextlib.contextmanager
-def _exclusive(home: Path, target: Path) -> Iterator[None]:
-    """Hold the advisory lock of ``target`` (a lock file beside its staging area in ``home``)
-    while the body runs; removed after. The system releases it if the process dies."""
-    digest = hashlib.sha1(str(target).encode(), usedforsecurity=False).hexdigest()[:8]
-    path = home / f".{target.name}.{digest}.lock"  # one per target, wherever it is
-    handle = os.open(path, os.O_WRONLY | os.O_CREAT, 0o666)
-    try:
-        try:
-            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            raise OutputBusyError(
-                errno.EBUSY, "another command is writing this output now"
-            ) from None
-        try:
-            yield
-        finally:
-            with contextlib.suppress(OSError):
-                path.unlink()
-    finally:
-        os.close(handle)
-
-
 def _remove_stale(home: Path, prefix: str, suffix: str) -> None:
-    """Remove the staging areas of this output (named as :func:`_unique` names them) that a
-    killed command left (SIGKILL, a power cut): with the output's lock held, no live command
-    is writing them."""
+    """Remove the staging areas of this output (named as :func:`_unique` names them, with
+    the output's digest) that a killed command left (SIGKILL, a power cut): with the
+    output's lock held, no live command is writing them; another output's are other names."""
     pattern = f"{glob.escape(prefix)}{'?' * 2 * _TOKEN_BYTES}{glob.escape(suffix)}"
     for stale in home.glob(pattern):
         if stale.is_dir() and not stale.is_symlink():
@@ -139,12 +112,17 @@ def _remove_stale(home: Path, prefix: str, suffix: str) -> None:
                 stale.unlink()
 
 
+def _staging_prefix(name: str, target: Path) -> str:
+    """The start of the names of ``target``'s staging areas: its name (to be recognized)
+    and its digest (to be told apart from another output of that name staged there)."""
+    return f".{name}.partial-{output_digest(target)}-"
+
+
 def exclusive_output(target: Path) -> contextlib.AbstractContextManager[None]:
     """The lock :func:`atomic_directory` and :func:`atomic_file` hold, for an output written
     in place over a longer time (a sweep's folder): while held, a second command for the
-    same ``target`` is refused (:class:`OutputBusyError`)."""
-    target = _normalized(target)
-    return _exclusive(_nearest_existing_folder(target.parent), target)
+    same ``target`` (however spelled) is refused (:class:`OutputBusyError`)."""
+    return exclusive(Path(target))
 
 
 def _create_file(path: Path) -> None:
@@ -188,9 +166,10 @@ def atomic_directory(target: Path) -> Iterator[Path]:
     """
     target = _normalized(target)
     home = target if target.is_dir() else _nearest_existing_folder(target.parent)
-    with _exclusive(_nearest_existing_folder(target.parent), target):
-        _remove_stale(home, f".{target.name}.partial-", "")
-        staging = _unique(home, f".{target.name}.partial-", "", lambda p: p.mkdir(0o777))
+    with exclusive(target):
+        prefix = _staging_prefix(target.name, target)
+        _remove_stale(home, prefix, "")
+        staging = _unique(home, prefix, "", lambda p: p.mkdir(0o777))
         try:
             yield staging
             raise_if_requested()
@@ -218,9 +197,10 @@ def atomic_file(target: Path) -> Iterator[Path]:
     """
     target = _normalized(target)
     home = _nearest_existing_folder(target.parent)
-    with _exclusive(home, target):
-        _remove_stale(home, f".{target.stem}.partial-", target.suffix)
-        temporary = _unique(home, f".{target.stem}.partial-", target.suffix, _create_file)
+    with exclusive(target):
+        prefix = _staging_prefix(target.stem, target)
+        _remove_stale(home, prefix, target.suffix)
+        temporary = _unique(home, prefix, target.suffix, _create_file)
         try:
             yield temporary
             raise_if_requested()
