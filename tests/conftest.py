@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import tempfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -80,3 +81,43 @@ def quick_press(tmp_path_factory: pytest.TempPathFactory) -> str:
     path = tmp_path_factory.mktemp("scenarios") / "quick_press.toml"
     path.write_text(text)
     return str(path)
+
+
+@pytest.fixture
+def unwritable():
+    """``unwritable(path)``: a context manager in which the folder or file ``path`` refuses
+    writes (a new entry in a folder, an append to a file). For a user its permission bits do;
+    root ignores them, so for root ``chattr +i`` (immutable) does, and the test is skipped
+    where that is not possible. Undone at the end."""
+    import contextlib
+    import shutil
+    import subprocess
+
+    @contextlib.contextmanager
+    def refusing(path: Path):
+        chattr = shutil.which("chattr")
+        if os.geteuid() != 0:
+            mode = path.stat().st_mode & 0o777
+            path.chmod(mode & ~0o222)
+            undo = lambda: path.chmod(mode)  # noqa: E731
+        else:
+            done = chattr and subprocess.run([chattr, "+i", str(path)], capture_output=True)
+            if not done or done.returncode != 0:
+                pytest.skip("running as root, where only chattr +i makes a path unwritable")
+            undo = lambda: subprocess.run([chattr, "-i", str(path)], check=True)  # noqa: E731
+        try:
+            try:  # it must bite, or the test proves nothing
+                if path.is_dir():
+                    (path / ".probe").touch()
+                    (path / ".probe").unlink()
+                else:
+                    os.close(os.open(path, os.O_WRONLY | os.O_APPEND))
+            except OSError:
+                pass
+            else:
+                pytest.skip(f"{path} can still be written")
+            yield path
+        finally:
+            undo()
+
+    return refusing

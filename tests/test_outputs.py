@@ -2,15 +2,12 @@
 
 from __future__ import annotations
 
-import contextlib
 import json
 import math
 import os
-import shutil
 import subprocess
 import sys
 import threading
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -393,40 +390,15 @@ def test_a_released_lock_is_never_held_twice(tmp_path, monkeypatch):
         thread.join(30)
 
 
-@contextlib.contextmanager
-def _refusing_new_entries(folder: Path) -> Iterator[None]:
-    """``folder`` made to refuse new entries: read-only for a user; immutable for root,
-    whom permission bits do not stop (``chattr +i``; skipped if that is not possible)."""
-    if os.geteuid() != 0:
-        folder.chmod(0o555)
-        undo = [lambda: folder.chmod(0o755)]
-    else:
-        chattr = shutil.which("chattr")
-        done = chattr and subprocess.run([chattr, "+i", str(folder)], capture_output=True)
-        if not done or done.returncode != 0:
-            pytest.skip("running as root, and chattr +i is not available here")
-        undo = [lambda: subprocess.run([chattr, "-i", str(folder)], check=True)]
-    try:
-        try:
-            (folder / "probe").touch()
-        except OSError:
-            pass
-        else:
-            pytest.skip(f"{folder} still takes new entries")
-        yield
-    finally:
-        for step in undo:
-            step()
-
-
-def test_a_writable_output_folder_under_a_read_only_parent_is_written(tmp_path):
+def test_a_writable_output_folder_under_a_read_only_parent_is_written(tmp_path, unwritable):
     """The lock goes to the cache, not beside the output: an existing writable output folder
-    whose parent takes no new entries is written (as a folder, a file in it, in place)."""
+    whose parent takes no new entries (read-only; immutable when the tests run as root) is
+    written (as a folder, a file in it, in place)."""
     parent = tmp_path / "parent"
     run = parent / "run"
     run.mkdir(parents=True)
     (run / "old.txt").write_text("old")
-    with _refusing_new_entries(parent):
+    with unwritable(parent):
         with atomic_directory(run) as staging:
             (staging / "new.txt").write_text("new")
         with atomic_file(run / "map.png") as temporary:

@@ -141,12 +141,52 @@ def test_a_sweep_completes_with_every_point_once_when_a_worker_dies(quick_press,
 
 def test_an_unreachable_scheduler_is_one_line_and_exit_2(quick_press, tmp_path, capsys,
                                                          monkeypatch):  # fmt: skip
-    from unified_ic.sweep import engines
+    from unified_ic.sweep import cluster
 
-    monkeypatch.setattr(engines, "CONNECT_TIMEOUT_S", 2.0)
+    monkeypatch.setattr(cluster, "CONNECT_TIMEOUT_S", 2.0)
     out = tmp_path / "none"
     command = ["sweep", quick_press, "--grid", "controller.n=0.5", "--out", str(out)]
     assert main([*command, "--scheduler", "tcp://127.0.0.1:9"]) == 2
     error = capsys.readouterr().err
     assert error.count("\n") == 1 and "cannot reach the Dask scheduler" in error, error
     assert not out.exists()
+
+
+def test_a_scheduler_lost_mid_sweep_fails_the_sweep_not_its_points(quick_press, tmp_path):
+    """The scheduler killed while points run: the command stops with status 1 and says how
+    to go on; the finished rows stay and no point is recorded as failed; --resume runs the
+    rest (here on local workers)."""
+    lost = Cluster(tmp_path / "lost")
+    lost.folder.mkdir()
+    out = tmp_path / "sweep"
+    grid = ["--grid", "controller.n=lin:0.2:0.8:4"]
+    try:
+        lost.start(workers=1)
+        command = [sys.executable, "-m", "unified_ic", "sweep", quick_press, *grid,
+                   "--out", str(out), "--quiet"]  # fmt: skip
+        process = subprocess.Popen([*command, "--scheduler", lost.address], text=True,
+                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
+        results = out / "results.csv"
+        try:
+            _wait(lambda: results.exists() and len(read_results(results)) >= 1, 180, "no point")
+            lost.processes[0].send_signal(signal.SIGKILL)  # the scheduler
+            lost.processes[0].wait(timeout=20)
+            _, err = process.communicate(timeout=120)
+        finally:
+            if process.poll() is None:
+                process.kill()
+                process.communicate(timeout=20)
+    finally:
+        lost.stop()
+    assert process.returncode == 1, err
+    lines = err.splitlines()
+    assert len(lines) == 2 and "continue with --resume" in lines[0], err
+    assert "lost the Dask scheduler at" in lines[1], err
+    rows = read_results(results)
+    assert 1 <= len(rows) < 4 and all(row["error"] == "" for row in rows), rows
+    done = subprocess.run([*command, "--jobs", "1", "--resume"], capture_output=True, text=True,
+                          timeout=300)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert f"4 points ({4 - len(rows)} run now" in done.stdout
+    assert [row["point"] for row in read_results(results)] == ["0", "1", "2", "3"]
+    assert all(row["error"] == "" for row in read_results(results))

@@ -4,17 +4,20 @@ A closed bar (``leave=False``) erases itself with a carriage return: on a termin
 message then starts at the beginning of the line. Written to a file or a pipe the erasing is
 just more characters, and the next message (an error, "terminated", a summary when both
 streams go to one log) would be glued to the bar's last frame. :func:`progress_bar` makes
-tqdm bars that end their line when they close, unless standard error is a terminal.
+tqdm bars that end their line when they close, unless standard error is a terminal, and
+that do not write their final state twice there (tqdm writes it once more when it closes).
+:func:`close_bars` closes those still open, before a command's last message.
 """
 
 from __future__ import annotations
 
 import sys
+import weakref
 from typing import Any
 
 from tqdm import tqdm
 
-__all__ = ["progress_bar"]
+__all__ = ["close_bars", "progress_bar"]
 
 
 class _Stream:
@@ -56,13 +59,34 @@ class _Bar(tqdm):
     def close(self) -> None:
         # (also from __del__ of a bar whose __init__ was interrupted: no attributes yet)
         shown = not getattr(self, "disable", True)
+        _OPEN.discard(self)
+        last = getattr(self, "last_print_n", None)
+        if shown and self.leave is not False and last == self.n and not _STREAM.isatty():
+            # its last frame shows the final count already; tqdm would write the final state
+            # again, after it in a log: without a printer (tqdm's sign of a bar that draws
+            # elsewhere) its close writes nothing
+            self.sp = None
         super().close()
         if shown:
             _STREAM.end_line()
 
 
+#: The bars not closed yet (:func:`close_bars`).
+_OPEN: weakref.WeakSet[_Bar] = weakref.WeakSet()
+
+
 def progress_bar(*args: Any, **kwargs: Any) -> tqdm:
     """A tqdm bar on standard error (arguments as tqdm's) whose line is ended when it closes
-    if standard error is not a terminal."""
+    if standard error is not a terminal, where its final state is written once."""
     kwargs.setdefault("file", _STREAM)
-    return _Bar(*args, **kwargs)
+    bar = _Bar(*args, **kwargs)
+    _OPEN.add(bar)
+    return bar
+
+
+def close_bars() -> None:
+    """Close the bars still open, so that a message written now (a stop, an error) starts a
+    line of its own and no bar writes after it (a bar a stopped command's frames still hold
+    would otherwise close when they are collected, after the message)."""
+    for bar in list(_OPEN):
+        bar.close()

@@ -1,14 +1,18 @@
-"""The check of a run's log before a viewer replays it (``unified-ic replay``, ``run --html``)."""
+"""The check of a run's log before a viewer replays it (``unified-ic replay``, ``run --html``),
+and the reading of a saved log that checks each array's header before its data."""
 
 from __future__ import annotations
 
+import zipfile
 from collections.abc import Mapping
+from pathlib import Path
+from typing import IO
 
 import numpy as np
 
 from unified_ic.exceptions import DimensionError, UnifiedICError
 
-__all__ = ["REPLAY_ARRAYS", "ViewerError", "check_replay_log"]
+__all__ = ["REPLAY_ARRAYS", "ViewerError", "check_replay_log", "read_replay_log"]
 
 #: The arrays of a run's log that a replay draws (see :func:`check_replay_log`).
 REPLAY_ARRAYS = ("t", "q", "x0", "f_contact", "mode")
@@ -61,3 +65,58 @@ def check_replay_log(log: Mapping[str, np.ndarray], nq: int, *, source: str = "t
     if count == 0:
         raise ViewerError(f"{source} has no sample with a finite posture to replay")
     return count
+
+
+#: The trailing dimensions of each replayed array (``None``: the robot's joint coordinates).
+_COLUMNS: dict[str, tuple[int | None, ...]] = {
+    "t": (), "q": (None,), "x0": (3,), "f_contact": (3,), "mode": (),
+}  # fmt: skip
+
+
+def _header(stream: IO[bytes]) -> tuple[tuple[int, ...], np.dtype]:
+    """The shape and type an ``.npy`` stream's header declares (its data unread)."""
+    fmt = np.lib.format
+    version = fmt.read_magic(stream)
+    read = fmt.read_array_header_1_0 if version == (1, 0) else fmt.read_array_header_2_0
+    shape, _, dtype = read(stream)
+    return tuple(int(size) for size in shape), np.dtype(dtype)
+
+
+def read_replay_log(
+    path: Path, nq: int, max_samples: int, *, source: str = "the log"
+) -> dict[str, np.ndarray]:
+    """The arrays :data:`REPLAY_ARRAYS` of the ``.npz`` log at ``path`` (the others are not
+    read), each read only after its header says it can be a replay's: numeric, with the
+    trailing dimensions of :func:`check_replay_log` (``q``: ``nq`` columns) and at most
+    ``max_samples`` samples (the run's duration over its time step, plus one). A small
+    archive whose arrays would decompress beyond memory is refused so, before any is read.
+
+    Raises:
+        ViewerError: An array is missing or not numeric.
+        DimensionError: An array's declared shape cannot be a replay's.
+        OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error: ``path`` is not a
+            readable NumPy archive.
+    """
+    with zipfile.ZipFile(path) as archive:
+        members = {name[: -len(".npy")]: name for name in archive.namelist()
+                   if name.endswith(".npy")}  # fmt: skip
+        missing = [name for name in REPLAY_ARRAYS if name not in members]
+        if missing:
+            raise ViewerError(
+                f"{source} has no array {', '.join(missing)} (a replay needs "
+                f"{', '.join(REPLAY_ARRAYS)})"
+            )
+        for name in REPLAY_ARRAYS:
+            with archive.open(members[name]) as stream:
+                shape, dtype = _header(stream)
+            if dtype.hasobject or not (np.issubdtype(dtype, np.number) or dtype.kind == "b"):
+                raise ViewerError(f"the array {name} of {source} is not numeric ({dtype})")
+            columns = tuple(nq if size is None else size for size in _COLUMNS[name])
+            if len(shape) != 1 + len(columns) or shape[1:] != columns or shape[0] > max_samples:
+                expected = str((max_samples, *columns)).replace("(", "(at most ", 1)
+                raise DimensionError(f"{name} of {source}", shape, expected)
+        arrays = {}
+        for name in REPLAY_ARRAYS:
+            with archive.open(members[name]) as stream:
+                arrays[name] = np.lib.format.read_array(stream, allow_pickle=False)
+    return arrays

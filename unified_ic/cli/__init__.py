@@ -50,15 +50,27 @@ def main(argv: Sequence[str] | None = None) -> int:
     return status
 
 
+def _close_bars() -> None:
+    """Close the progress bars a failed or stopped command left open (its frames hold them),
+    before its one line (see :func:`unified_ic.progress.close_bars`)."""
+    progress = sys.modules.get("unified_ic.progress")  # not imported: no bar to close
+    if progress is not None:
+        progress.close_bars()
+
+
 def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     prog = parser.prog
     try:
-        args = parser.parse_args(argv)
-        prog = args.prog
-        status = int(args.handler(args))
-        raise_if_requested()  # a stop whose raise was swallowed (see unified_ic.interrupts)
-        return status
+        try:
+            args = parser.parse_args(argv)
+            prog = args.prog
+            status = int(args.handler(args))
+            raise_if_requested()  # a stop whose raise was swallowed (see unified_ic.interrupts)
+            return status
+        except BaseException:
+            _close_bars()
+            raise
     except SystemExit as exit_:
         code = exit_.code
         return code if isinstance(code, int) else (0 if code is None else 1)

@@ -5,11 +5,13 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import logging
 import sys
 import textwrap
 import threading
 import time
 from collections import Counter
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -33,12 +35,32 @@ def _sweep(args: argparse.Namespace) -> int:
     warm = (args.scenario, tuple(scenario_overrides(args)))
     engine = LocalEngine(args.jobs if args.scheduler is None else 1, warm)  # starting now
     try:
-        status = _run(args, engine)
+        with contextlib.nullcontext() if args.scheduler is None else _quiet_dask_logs():
+            status = _run(args, engine)
     except BaseException:  # bad input, a stop: the workers' work is not wanted any more
         engine.close(kill=True)
         raise
     engine.close()
     return status
+
+
+@contextlib.contextmanager
+def _quiet_dask_logs() -> Iterator[None]:
+    """dask.distributed's own log records off (a lost scheduler makes its client log
+    tracebacks while it tries to reconnect): the command says what happened, in its lines."""
+    import distributed  # noqa: F401  (its import sets up its loggers, each with a handler)
+
+    names = [name for name in logging.root.manager.loggerDict
+             if name == "distributed" or name.startswith("distributed.")]  # fmt: skip
+    loggers = {name: logging.getLogger(name) for name in names}
+    disabled = {name: logger.disabled for name, logger in loggers.items()}
+    for logger in loggers.values():
+        logger.disabled = True
+    try:
+        yield
+    finally:
+        for name, logger in loggers.items():
+            logger.disabled = disabled[name]
 
 
 def _run(args: argparse.Namespace, engine: Any) -> int:
@@ -60,11 +82,11 @@ def _run(args: argparse.Namespace, engine: Any) -> int:
 def _run_locked(args: argparse.Namespace, engine: Any, plan: Any, folder: Path) -> int:
     """The sweep into ``folder``, which this command alone writes (its lock is held)."""
     from unified_ic.progress import progress_bar
-    from unified_ic.sweep.engines import cluster_outcomes, connect
+    from unified_ic.sweep.engines import ClusterLostError, cluster_outcomes, connect
     from unified_ic.sweep.results import RESULTS_FILE, SWEEP_FILE, SweepFolder
 
-    done = SweepFolder.check(folder, plan, resume=args.resume)
-    client = connect(args.scheduler) if args.scheduler else None  # before the folder is made
+    done = SweepFolder.check(folder, plan, resume=args.resume, keep_logs=args.keep_logs)
+    client = None if args.scheduler is None else connect(args.scheduler)  # before any write
     try:
         sweep = SweepFolder.open(folder, plan, resume=args.resume)
     except OSError:
@@ -84,12 +106,15 @@ def _run_locked(args: argparse.Namespace, engine: Any, plan: Any, folder: Path) 
             for outcome in outcomes:
                 sweep.add(outcome)
                 bar.update(1)
-    except BaseException:  # Ctrl-C, SIGTERM, a lost scheduler: the finished points stay
+    except BaseException as error:  # Ctrl-C, SIGTERM, a lost scheduler: the finished points stay
         outcomes.close()
         sys.stderr.write(
             f"{args.prog}: stopped with {len(sweep.done)} of {total} points done in "
             f"{folder / RESULTS_FILE}; continue with --resume\n"
         )
+        if isinstance(error, ClusterLostError):  # the sweep failed inside, not the input
+            sys.stderr.write(f"{args.prog}: the sweep failed: {' '.join(str(error).split())}\n")
+            return 1
         raise
     wall = time.perf_counter() - start
     rows = sweep.finish()
@@ -165,12 +190,27 @@ def _write_map(plan: Any, rows: list[dict[str, str]], folder: Path, prediction: 
     if map_keys(plan) is None:
         return None
     title = f"{Path(plan.scenario).stem}: simulated verdicts"
-    if plan.overrides:
-        title += "\n" + textwrap.shorten(", ".join(plan.overrides), 110, placeholder=" ...")
+    overrides = plan.record(folder)["overrides"]  # a robot file relative to the folder
+    if overrides:
+        title += "\n" + textwrap.shorten(", ".join(overrides), 110, placeholder=" ...")
     path = folder / MAP_FILE
     with atomic_file(path) as staged:
         plot_sweep_map(plan, rows, staged, prediction.get(), title)
     return path
+
+
+def _scheduler(text: str) -> str:
+    """The argparse type of --scheduler: a scheduler's address (an empty one is no
+    address, not "no cluster")."""
+    from unified_ic.exceptions import InvalidParameterError
+    from unified_ic.sweep.cluster import check_address
+
+    try:
+        return check_address(text)
+    except InvalidParameterError as error:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not allowed: expected {error.allowed}"
+        ) from None
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -204,7 +244,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help=f"local worker processes: -1 for all cores (default) or 1 to {MAX_JOBS}",
     )  # fmt: skip
     engine.add_argument(
-        "--scheduler", metavar="tcp://HOST:PORT", default=None,
+        "--scheduler", metavar="tcp://HOST:PORT", default=None, type=_scheduler,
         help="run on the workers of this dask.distributed scheduler instead",
     )  # fmt: skip
     p.add_argument("--out", required=True, metavar="DIR", help="the sweep's folder")

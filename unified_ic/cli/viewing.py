@@ -114,14 +114,23 @@ def _read_scenario(args: argparse.Namespace, folder: Path) -> ScenarioSpec:
         _not_a_run(args, folder, f"scenario.json: {error}")
 
 
-def _read_log(args: argparse.Namespace, folder: Path) -> dict[str, np.ndarray]:
-    """The arrays of a run folder's log.npz; exits 2 if it is not a NumPy archive."""
+def _read_log(args: argparse.Namespace, folder: Path, spec: ScenarioSpec, nq: int
+              ) -> dict[str, np.ndarray]:  # fmt: skip
+    """The replay's arrays of a run folder's log.npz, each read only after its header fits a
+    log of ``spec`` on a robot with ``nq`` joint coordinates; exits 2 if it does not, or if
+    the file is not a NumPy archive."""
+    from unified_ic.replay_log import read_replay_log
+
+    path = folder / "log.npz"
+    samples = round(spec.duration / spec.dt) + 1  # as many as the run logs, at most
     try:
-        data = np.load(folder / "log.npz", allow_pickle=False)
-        if not isinstance(data, np.lib.npyio.NpzFile):
+        with path.open("rb") as stream:
+            single = stream.read(6) == b"\x93NUMPY"
+        if single:
             _not_a_run(args, folder, "log.npz is a single array, not an archive of arrays")
-        with data:
-            return {name: data[name] for name in data.files}
+        return read_replay_log(path, nq, samples, source="log.npz")
+    except UnifiedICError as error:
+        _not_a_run(args, folder, str(error))
     except OSError as error:
         _not_a_run(args, folder, f"cannot read log.npz: {error.strerror or error}")
     except (ValueError, EOFError, zipfile.BadZipFile, zlib.error):
@@ -138,8 +147,8 @@ def _replay(args: argparse.Namespace) -> int:
         if not (folder / name).is_file():
             _not_a_run(args, folder, f"no {name} there")
     spec = _read_scenario(args, folder)
-    log = _read_log(args, folder)
     robot = load_robot(spec.robot)
+    log = _read_log(args, folder, spec, robot.nq)
     try:
         check_replay_log(log, robot.nq, source="log.npz")
     except UnifiedICError as error:

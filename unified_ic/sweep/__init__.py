@@ -11,9 +11,9 @@ from unified_ic._lazy import lazy_attributes
 if TYPE_CHECKING:
     from unified_ic.sweep.engines import cluster_outcomes, connect, local_outcomes
     from unified_ic.sweep.grid import GridAxis, grid_points, parse_axis
-    from unified_ic.sweep.plan import plan_sweep
+    from unified_ic.sweep.plan import SweepPlan, plan_sweep
     from unified_ic.sweep.point import PointOutcome, PointTask, run_point
-    from unified_ic.sweep.results import SweepFolder, SweepPlan, read_results
+    from unified_ic.sweep.results import SweepFolder, read_results
 
 _LAZY = {
     "cluster_outcomes": "unified_ic.sweep.engines",
@@ -27,7 +27,7 @@ _LAZY = {
     "PointTask": "unified_ic.sweep.point",
     "run_point": "unified_ic.sweep.point",
     "SweepFolder": "unified_ic.sweep.results",
-    "SweepPlan": "unified_ic.sweep.results",
+    "SweepPlan": "unified_ic.sweep.plan",
     "read_results": "unified_ic.sweep.results",
 }
 

@@ -1,6 +1,7 @@
 """Where a sweep's points run: worker processes on this machine (joblib), or the workers of
-an existing dask.distributed scheduler. Both run :func:`~unified_ic.sweep.point.run_point`
-on the same tasks, so they give the same numbers; both yield the outcomes as they finish."""
+an existing dask.distributed scheduler (:mod:`unified_ic.sweep.cluster`, whose names are
+here too). Both run :func:`~unified_ic.sweep.point.run_point` on the same tasks, so they
+give the same numbers; both yield the outcomes as they finish."""
 
 from __future__ import annotations
 
@@ -11,27 +12,24 @@ import threading
 from collections.abc import Generator, Sequence
 from typing import Any
 
-from unified_ic.exceptions import UnifiedICError
-from unified_ic.sweep.point import (
-    PointOutcome,
-    PointTask,
-    run_point,
-    warm_worker,
-    worker_version,
+from unified_ic.sweep.cluster import (
+    CONNECT_TIMEOUT_S,
+    ClusterError,
+    ClusterLostError,
+    cluster_outcomes,
+    connect,
 )
+from unified_ic.sweep.point import PointOutcome, PointTask, run_point, warm_worker
 
 __all__ = [
     "CONNECT_TIMEOUT_S",
     "ClusterError",
+    "ClusterLostError",
     "LocalEngine",
     "cluster_outcomes",
     "connect",
     "local_outcomes",
 ]
-
-#: How long to wait for the scheduler to answer, and for a first worker to join [s].
-CONNECT_TIMEOUT_S = 10.0
-
 
 _TRACKER_FILTER = "ignore:resource_tracker:UserWarning"
 
@@ -44,10 +42,6 @@ def _leave_stops_to_the_command() -> None:
     for stop in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(stop, signal.SIG_IGN)
     logging.getLogger("unified_ic").setLevel(logging.ERROR)
-
-
-class ClusterError(UnifiedICError):
-    """The Dask scheduler cannot be reached, has no workers, or runs another version."""
 
 
 class LocalEngine:
@@ -125,73 +119,3 @@ class LocalEngine:
 def local_outcomes(tasks: Sequence[PointTask], jobs: int) -> Generator[PointOutcome, None, None]:
     """Run ``tasks`` on ``jobs`` local worker processes (see :class:`LocalEngine`)."""
     yield from LocalEngine(jobs).outcomes(tasks)
-
-
-def connect(address: str) -> Any:
-    """A client of the scheduler at ``address`` with at least one worker, all of them running
-    this version of unified_ic.
-
-    Raises:
-        ClusterError: No answer within :data:`CONNECT_TIMEOUT_S`, no worker, or a worker
-            that runs another version.
-    """
-    from distributed import Client
-
-    from unified_ic import __version__
-
-    try:
-        client = Client(address, timeout=CONNECT_TIMEOUT_S, set_as_default=False)
-    except (OSError, TimeoutError, ValueError) as error:
-        raise ClusterError(
-            f"cannot reach the Dask scheduler at {address} within {CONNECT_TIMEOUT_S:g} s "
-            f"({type(error).__name__}: {error}); start one with 'dask scheduler' and its "
-            "workers with 'dask worker ADDRESS'"
-        ) from None
-    try:
-        client.wait_for_workers(1, timeout=CONNECT_TIMEOUT_S)
-        versions = client.run(worker_version)
-    except (OSError, TimeoutError) as error:
-        client.close()
-        raise ClusterError(
-            f"the Dask scheduler at {address} has no worker after {CONNECT_TIMEOUT_S:g} s "
-            f"({type(error).__name__}); start one with 'dask worker {address}'"
-        ) from None
-    other = {worker: version for worker, version in versions.items() if version != __version__}
-    if other:
-        worker, version = next(iter(other.items()))
-        client.close()
-        raise ClusterError(
-            f"the Dask worker {worker} runs unified_ic {version}, this is {__version__}: "
-            "install the same version on every worker"
-        )
-    return client
-
-
-def cluster_outcomes(
-    tasks: Sequence[PointTask], client: Any
-) -> Generator[PointOutcome, None, None]:
-    """Run ``tasks`` on the workers of ``client``'s scheduler (see :func:`connect`); the
-    client is closed at the end. A worker lost in
-    the middle of a point is replaced: the scheduler runs the point again elsewhere, and it
-    is yielded once. A point that kills every worker it is given (Dask's
-    ``allowed-failures``) is yielded with its error."""
-    from distributed import as_completed
-
-    futures: dict[Any, int] = {}
-    try:
-        with client.as_current():
-            submitted = client.map(run_point, list(tasks), pure=False)
-            futures = {future: task.index for future, task in zip(submitted, tasks, strict=True)}
-            completed = as_completed(submitted)
-        for future in completed:
-            try:
-                outcome = future.result()
-            except Exception as error:  # e.g. KilledWorker: the point failed, not the sweep
-                message = " ".join(f"{type(error).__name__}: {error}".split())
-                outcome = PointOutcome(futures[future], error=f"internal error: {message}")
-            future.release()
-            yield outcome
-    finally:
-        if futures:
-            client.cancel(list(futures))
-        client.close()

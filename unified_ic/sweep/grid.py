@@ -2,15 +2,19 @@
 
 A grid axis is written ``KEY=V1,V2,...``: a scenario key (any key ``--set`` takes, e.g.
 ``world.table.stiffness`` or ``controller.n``) and a list of values, each a TOML value (a
-number, ``true``, a quoted string, a bare word such as ``hybrid``), or a range
-``log:START:STOP:COUNT`` (geometric) or ``lin:START:STOP:COUNT`` (evenly spaced), both ends
-included. The points of a sweep are the product of its axes, the first axis varying slowest;
-each point is a list of ``KEY=VALUE`` overrides for :func:`unified_ic.scenarios.load_scenario`.
+number, ``true``, a quoted string, a bare word such as ``hybrid``, an array: for a key whose
+value is a list of tables, ``sensor.faults`` or ``world.table.patches``, an array of inline
+tables such as ``[{kind = "dropout", start = 1.0, duration = 0.1}]``, or ``[]``), or a range
+``log:START:STOP:COUNT`` (geometric) or ``lin:START:STOP:COUNT`` (evenly spaced, COUNT at
+most :data:`MAX_POINTS`), both ends included. The points of a sweep are the product of its
+axes, the first axis varying slowest; each point is a list of ``KEY=VALUE`` overrides for
+:func:`unified_ic.scenarios.load_scenario`.
 """
 
 from __future__ import annotations
 
 import itertools
+import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -19,10 +23,12 @@ from unified_ic.exceptions import InvalidParameterError
 from unified_ic.scenarios.keys import apply_overrides
 from unified_ic.scenarios.schema import parse_value
 
-__all__ = ["MAX_POINTS", "GridAxis", "grid_points", "parse_axis"]
+__all__ = ["MAX_POINTS", "GridAxis", "grid_points", "parse_axis", "toml_text"]
 
 #: The most points one sweep may have (the product of its axes).
 MAX_POINTS = 100_000
+#: Bare words that TOML reads as another type: a string of that text is quoted.
+_TOML_WORDS = ("true", "false", "inf", "nan")
 
 
 @dataclass(frozen=True)
@@ -39,17 +45,32 @@ class GridAxis:
 
     def overrides(self) -> list[str]:
         """``KEY=VALUE`` for each value, as ``--set`` takes them."""
-        return [f"{self.key}={_toml(value)}" for value in self.values]
+        return [f"{self.key}={toml_text(value)}" for value in self.values]
 
 
-def _toml(value: object) -> str:
+def toml_text(value: object, *, bare: bool = True) -> str:
+    """``value`` (a parsed TOML value: a number, boolean, string, array or inline table) as
+    TOML text that parses back to it; a string that is a name stays a bare word if ``bare``
+    (as ``--set`` takes ``kind=hybrid``)."""
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, float):
         return repr(value)
     if isinstance(value, str):
-        return value if value.isidentifier() else '"' + value.replace('"', '\\"') + '"'
+        word = bare and value.isidentifier() and value not in _TOML_WORDS
+        return value if word else json.dumps(value, ensure_ascii=False)
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(toml_text(item, bare=False) for item in value) + "]"
+    if isinstance(value, dict):
+        items = (f"{_toml_key(key)} = {toml_text(item, bare=False)}" for key, item in value.items())
+        return "{ " + ", ".join(items) + " }" if value else "{}"
     return str(value)
+
+
+def _toml_key(key: object) -> str:
+    text = str(key)
+    bare = text and all(char.isascii() and (char.isalnum() or char in "_-") for char in text)
+    return text if bare else json.dumps(text, ensure_ascii=False)
 
 
 def _split(text: str) -> list[str]:
@@ -88,6 +109,8 @@ def _range(item: str, text: str) -> tuple[float, ...]:
         raise InvalidParameterError("--grid", item, allowed) from None
     if not (math.isfinite(start) and math.isfinite(stop)) or count < 1:
         raise InvalidParameterError("--grid", item, allowed)
+    if count > MAX_POINTS:  # before its values are made
+        raise InvalidParameterError("--grid", item, f"a COUNT of at most {MAX_POINTS} (points)")
     if count == 1:
         if start != stop:
             raise InvalidParameterError("--grid", item, "COUNT >= 2 when START != STOP")
@@ -123,8 +146,8 @@ def parse_axis(item: str) -> GridAxis:
             values.extend(_range(item, part))
         else:
             values.append(parse_value(part))
-    apply_overrides({}, [f"{key}={_toml(values[0])}"])  # the key must be a value key
-    if len(set(map(_toml, values))) != len(values):
+    apply_overrides({}, [f"{key}={toml_text(values[0])}"])  # the key must be a value key
+    if len(set(map(toml_text, values))) != len(values):
         raise InvalidParameterError("--grid", item, "each value once")
     return GridAxis(key, tuple(values))
 

@@ -15,15 +15,15 @@ import csv
 import io
 import json
 import os
+import tempfile
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import NoReturn
 
 from unified_ic.exceptions import InvalidParameterError, UnifiedICError
 from unified_ic.outputs import atomic_file, json_text
-from unified_ic.sweep.grid import GridAxis, grid_points
-from unified_ic.sweep.point import PointOutcome, PointTask
+from unified_ic.sweep.plan import SweepPlan
+from unified_ic.sweep.point import PointOutcome
 
 __all__ = ["RESULTS_FILE", "SWEEP_FILE", "SweepFolder", "SweepPlan", "read_results"]
 
@@ -33,78 +33,6 @@ LOGS_FOLDER = "logs"
 #: Entries of sweep.json that may differ in a resumed sweep: where the scenario's file is
 #: (its content, the table, must be the same).
 _WHEREVER = {"source"}
-#: Columns of results.csv after the grid values and before the summary's metrics ...
-_LEAD = ("point",)
-#: ... and after them.
-_TAIL = ("point_wall_time_s", "startup_s", "error")
-
-
-@dataclass(frozen=True)
-class SweepPlan:
-    """What a sweep runs.
-
-    Attributes:
-        scenario: The scenario as given (a name or a file).
-        source: The scenario file.
-        table: The scenario's table with the sweep's ``--set`` overrides applied.
-        overrides: Those overrides.
-        axes: The grid.
-        summary_keys: The keys of a run's summary (the metric columns).
-        version: The version of unified_ic.
-    """
-
-    scenario: str
-    source: str
-    table: dict[str, Any]
-    overrides: tuple[str, ...]
-    axes: tuple[GridAxis, ...]
-    summary_keys: tuple[str, ...]
-    version: str
-
-    def points(self) -> list[list[str]]:
-        """Each point's overrides, in grid order."""
-        return grid_points(self.axes)
-
-    def values(self, index: int) -> list[object]:
-        """The grid values of point ``index`` (the first axis slowest)."""
-        values = []
-        for axis in reversed(self.axes):
-            index, place = divmod(index, len(axis.values))
-            values.append(axis.values[place])
-        return values[::-1]
-
-    def tasks(self, indices: Sequence[int], *, keep_log: bool) -> list[PointTask]:
-        """The tasks of the points ``indices``."""
-        points = self.points()
-        return [PointTask(i, self.table, self.source, tuple(points[i]), keep_log) for i in indices]
-
-    @property
-    def columns(self) -> list[str]:
-        """The columns of results.csv: the point, its grid values, its verdict and summary,
-        its wall times and its error."""
-        keys = [key for key in self.summary_keys if key != "verdict"]
-        return [*_LEAD, *(axis.key for axis in self.axes), "verdict", *keys, *_TAIL]
-
-    def record(self) -> dict[str, Any]:
-        """The content of sweep.json."""
-        return {
-            "scenario": self.scenario,
-            "source": self.source,
-            "overrides": list(self.overrides),
-            "grid": [{"key": axis.key, "values": list(axis.values)} for axis in self.axes],
-            "points": len(self.points()),
-            "version": self.version,
-            "table": self.table,
-        }
-
-    def row(self, outcome: PointOutcome) -> dict[str, object]:
-        """The results.csv row of ``outcome``."""
-        row: dict[str, object] = {"point": outcome.index}
-        row.update(zip((axis.key for axis in self.axes), self.values(outcome.index), strict=True))
-        row.update({key: value for key, value in outcome.summary.items() if key in self.columns})
-        row.update(point_wall_time_s=outcome.wall_time, startup_s=outcome.startup)
-        row["error"] = outcome.error
-        return row
 
 
 def _cell(value: object) -> str:
@@ -132,6 +60,37 @@ def read_results(path: Path) -> list[dict[str, str]]:
     return list(csv.DictReader(io.StringIO(complete.decode())))
 
 
+def _check_writable(folder: Path, *, keep_logs: bool) -> None:
+    """Raise unless the sweep can write what it will write in ``folder``: a new file in it
+    (made and removed again) and in its logs folder, an appended row to its results.csv;
+    for a folder still to be made, its nearest existing ancestor must take a new folder."""
+    if not folder.exists():
+        ancestor = next(p for p in (folder, *folder.absolute().parents) if p.exists())
+        if not os.access(ancestor, os.W_OK | os.X_OK):
+            _cannot_write(folder, ancestor, "no permission to make a folder there")
+        return
+    places = [folder, folder / LOGS_FOLDER] if keep_logs else [folder]
+    for place in (p for p in places if p.is_dir()):
+        try:
+            descriptor, probe = tempfile.mkstemp(dir=place, prefix=".write-probe-")
+        except OSError as error:
+            _cannot_write(folder, place, error.strerror or str(error))
+        os.close(descriptor)
+        os.unlink(probe)
+    results = folder / RESULTS_FILE
+    if results.is_file():
+        try:
+            os.close(os.open(results, os.O_WRONLY | os.O_APPEND))
+        except OSError as error:
+            _cannot_write(folder, results, error.strerror or str(error))
+
+
+def _cannot_write(folder: Path, place: Path, reason: str) -> NoReturn:
+    raise InvalidParameterError(
+        "--out", str(folder), f"a folder this command can write (cannot write {place}: {reason})"
+    )
+
+
 class SweepFolder:
     """The output folder of a sweep (see the module's docstring); made by :meth:`open`."""
 
@@ -142,15 +101,25 @@ class SweepFolder:
         self._columns = plan.columns
 
     @classmethod
-    def check(cls, folder: Path, plan: SweepPlan, *, resume: bool) -> set[int]:
+    def check(
+        cls, folder: Path, plan: SweepPlan, *, resume: bool, keep_logs: bool = False
+    ) -> set[int]:
         """The points already finished in ``folder`` (none if it holds no sweep), checked
         before any run.
 
         Raises:
             InvalidParameterError: ``folder`` holds a sweep and ``resume`` is off, holds
-                another sweep (its sweep.json differs), holds other files, or its files are
-                not a sweep's.
+                another sweep (its sweep.json differs), holds other files, its files are
+                not a sweep's, or what the sweep writes cannot be written (the folder, or
+                the nearest existing one above it; its results.csv; with ``keep_logs`` its
+                logs folder).
         """
+        done = cls._finished(folder, plan, resume=resume)
+        _check_writable(folder, keep_logs=keep_logs)
+        return done
+
+    @classmethod
+    def _finished(cls, folder: Path, plan: SweepPlan, *, resume: bool) -> set[int]:
         if not folder.exists():
             return set()
         if not folder.is_dir():
@@ -173,7 +142,7 @@ class SweepFolder:
             raise InvalidParameterError(
                 "--out", str(folder), f"a readable {SWEEP_FILE} (it is not: {error})"
             ) from None
-        expected = json.loads(json_text(plan.record()))
+        expected = json.loads(json_text(plan.record(folder)))
         if not isinstance(stored, dict):
             stored = {"sweep.json": stored}
         keys = sorted((set(stored) | set(expected)) - _WHEREVER)
@@ -214,7 +183,7 @@ class SweepFolder:
         record = folder / SWEEP_FILE
         if not record.exists():
             with atomic_file(record) as staged:
-                staged.write_text(json_text(plan.record()) + "\n")
+                staged.write_text(json_text(plan.record(folder)) + "\n")
         results = folder / RESULTS_FILE
         if not results.exists():
             with atomic_file(results) as staged:
