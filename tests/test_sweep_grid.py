@@ -77,3 +77,82 @@ def test_a_grid_needs_an_axis_distinct_keys_and_a_bounded_size():
     )
     with pytest.raises(InvalidParameterError, match=f"at most {MAX_POINTS}"):
         grid_points([big, other])
+
+
+def test_a_range_s_count_is_checked_before_its_values_are_made(monkeypatch):
+    """``lin:0:1:100000000`` used to build its 1e8 values (a MemoryError) before the limit on
+    the points was checked: the count alone is refused, whatever it is."""
+    from unified_ic.sweep import grid
+
+    made: list[int] = []
+    real_exp = grid.math.exp
+
+    def counting_exp(x: float) -> float:
+        made.append(1)
+        return real_exp(x)
+
+    monkeypatch.setattr(grid.math, "exp", counting_exp)
+    for item in ("controller.n=lin:0:1:100000000", "world.table.stiffness=log:1:2:10000000000"):
+        with pytest.raises(InvalidParameterError, match=f"a COUNT of at most {MAX_POINTS}"):
+            parse_axis(item)
+    assert made == []  # no value of the refused log range was made
+    monkeypatch.setattr(grid, "MAX_POINTS", 5)  # the limit applies to one axis already
+    with pytest.raises(InvalidParameterError, match="a COUNT of at most 5"):
+        parse_axis("controller.n=lin:0:1:6")
+    assert len(parse_axis("controller.n=lin:0:1:5").values) == 5
+
+
+def test_the_huge_range_is_one_line_and_exit_2_on_the_command_line(tmp_path, capsys):
+    from unified_ic.cli import main
+
+    out = tmp_path / "out"
+    grid = ["--grid", "controller.n=lin:0:1:100000000"]
+    assert main(["sweep", "table_press", *grid, "--out", str(out), "--quiet"]) == 2
+    error = capsys.readouterr().err
+    assert error.count("\n") == 1 and "lin:0:1:100000000" in error and "at most" in error
+    assert not out.exists()
+
+
+DROPOUT = '[{kind = "dropout", start = 1.0, duration = 0.1}]'
+PATCH = '[{name = "pad", center = [0.0, 0.0], size = [0.1, 0.1], stiffness = 2000.0}]'
+
+
+def test_keys_holding_lists_of_tables_take_arrays_of_inline_tables_as_axis_values():
+    """``sensor.faults`` and ``world.table.patches`` hold lists of tables: an axis value is
+    a TOML array of inline tables (or ``[]``), and each point's scenario gets that list."""
+    faults = parse_axis(f"sensor.faults=[],{DROPOUT}")
+    assert faults.values == ([], [{"kind": "dropout", "start": 1.0, "duration": 0.1}])
+    patches = parse_axis(f"world.table.patches={PATCH},[]")
+    specs = [load_scenario("soft_pad", point) for point in grid_points([faults, patches])]
+    assert [(len(s.sensor_faults), len(s.patches)) for s in specs] == [(0, 1), (0, 0), (1, 1),
+                                                                         (1, 0)]  # fmt: skip
+    fault, patch = specs[2].sensor_faults[0], specs[2].patches[0]
+    assert (fault.kind, fault.start, fault.duration) == ("dropout", 1.0, 0.1)
+    assert (patch.name, patch.size, patch.stiffness) == ("pad", (0.1, 0.1), 2000.0)
+    with pytest.raises(InvalidParameterError, match="each value once"):
+        parse_axis(f"sensor.faults={DROPOUT},{DROPOUT}")
+
+
+def test_a_list_of_tables_axis_is_checked_and_recorded_as_toml():
+    """A fault the scenario refuses is bad input before any run; a results.csv cell shows
+    the list as the TOML it was given as, which reads back to the same value."""
+    from unified_ic.scenarios.schema import parse_value
+    from unified_ic.sweep import plan_sweep
+    from unified_ic.sweep.point import PointOutcome
+
+    with pytest.raises(UnknownNameError, match=r"sensor\.faults\[0\]\.kind 'gremlin'"):
+        plan_sweep("table_press", ['sensor.faults=[{kind = "gremlin", start = 1.0, duration = 0.1}]'])
+    plan = plan_sweep("table_press", [f"sensor.faults=[],{DROPOUT}"])
+    cell = plan.row(PointOutcome(1))["sensor.faults"]
+    assert isinstance(cell, str) and parse_value(cell) == parse_value(DROPOUT)
+    assert plan.row(PointOutcome(0))["sensor.faults"] == "[]"
+
+
+@pytest.mark.parametrize(
+    "value", ["true", "nan", "hybrid", 'a "quoted" \\ word', 1e300, [1, {"a b": [True]}], {}]
+)
+def test_an_axis_value_is_written_as_toml_that_reads_back_to_it(value):
+    from unified_ic.scenarios.schema import parse_value
+    from unified_ic.sweep.grid import toml_text
+
+    assert parse_value(toml_text(value)) == value
