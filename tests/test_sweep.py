@@ -3,6 +3,7 @@ the reuse of worlds between points, stops, and bad input refused before any run.
 
 from __future__ import annotations
 
+import argparse
 import csv
 import dataclasses
 import json
@@ -339,3 +340,84 @@ def test_plan_sweep_checks_the_grid_as_the_command_does():
         with pytest.raises(UnifiedICError, match=message) as caught:
             plan_sweep("table_press", grid, overrides)
         assert "\n" not in str(caught.value)
+
+
+@pytest.mark.parametrize("place", ["folder", "results.csv"])
+def test_resume_into_a_folder_it_cannot_write_is_refused_before_any_point(
+    quick_press, tmp_path, capsys, unwritable, place
+):
+    """A sweep to resume whose folder (or results.csv) cannot be written: one line, exit 2,
+    before any point runs (it used to run points and fail when writing them or at the end).
+    Read-only for a user; immutable when the tests run as root."""
+    from unified_ic.sweep import plan_sweep
+
+    grid = ["controller.n=0.2,0.5"]
+    out = tmp_path / "out"
+    SweepFolder.open(out, plan_sweep(quick_press, grid), resume=False)
+    before = (out / "results.csv").read_bytes()
+    command = ["sweep", quick_press, "--grid", grid[0], "--jobs", "1", "--out", str(out),
+               "--quiet", "--resume"]  # fmt: skip
+    with unwritable(out if place == "folder" else out / "results.csv"):
+        assert main(command) == 2
+    error = capsys.readouterr().err
+    assert error.count("\n") == 1 and "a folder this command can write" in error, error
+    assert (out / "results.csv").read_bytes() == before  # no point ran
+    assert sorted(p.name for p in out.iterdir()) == ["results.csv", "sweep.json"]
+
+
+def test_a_new_sweep_under_a_folder_it_cannot_write_is_refused_before_any_point(
+    quick_press, tmp_path, capsys, unwritable
+):
+    parent = tmp_path / "parent"
+    parent.mkdir()
+    with unwritable(parent):
+        command = ["sweep", quick_press, "--grid", "controller.n=0.2", "--jobs", "1",
+                   "--out", str(parent / "new" / "out"), "--quiet"]  # fmt: skip
+        assert main(command) == 2
+        assert list(parent.iterdir()) == []
+    error = capsys.readouterr().err
+    assert error.count("\n") == 1 and "cannot write" in error, error
+
+
+def test_a_robot_file_is_recorded_relative_to_the_sweep_folder(quick_press, tmp_path,
+                                                               monkeypatch):  # fmt: skip
+    """sweep.json and the map's subtitle name a robot file by its path relative to --out,
+    not by the absolute path the points run with: the same from any working directory (a
+    resume from elsewhere is the same sweep), and no home folder in a shared record."""
+    import shutil
+
+    from unified_ic.cli import sweep as sweep_command
+    from unified_ic.cli.scenario_commands import scenario_overrides
+    from unified_ic.data import data_folder
+    from unified_ic.sweep import maps, plan_sweep
+
+    arms = tmp_path / "arms"
+    arms.mkdir()
+    shutil.copy(data_folder("robots") / "panda.toml", arms / "arm.toml")
+    (tmp_path / "runs").mkdir()
+    grid = ["world.table.stiffness=1e4,2e4", "controller.n=0.5"]
+
+    def plan_from(cwd: Path, robot: str, out: str):
+        monkeypatch.chdir(cwd)
+        args = argparse.Namespace(set=[], robot=robot, prog="unified-ic sweep")
+        return plan_sweep(quick_press, grid, scenario_overrides(args)), Path(out)
+
+    plan, out = plan_from(tmp_path, "arms/arm.toml", "runs/s")
+    assert plan.table["robot"]["name"] == str(arms / "arm.toml")  # what the points run with
+    SweepFolder.open(out, plan, resume=False)
+    record = json.loads((out / "sweep.json").read_text())
+    assert record["table"]["robot"]["name"] == "../../arms/arm.toml"
+    assert record["overrides"] == ['robot.name="../../arms/arm.toml"']
+    assert str(tmp_path) not in json.dumps({k: v for k, v in record.items() if k != "source"})
+    # the same sweep, asked for from the runs folder: its record is the same
+    again, out = plan_from(tmp_path / "runs", "../arms/arm.toml", "s")
+    assert SweepFolder.check(out, again, resume=True) == set()
+    titles: list[str] = []
+    monkeypatch.setattr(maps, "plot_sweep_map", lambda *args: titles.append(args[-1]))
+
+    class NoPrediction:
+        def get(self) -> str:
+            return "no predicted border: not computed here"
+
+    sweep_command._write_map(again, [], out, NoPrediction())
+    assert titles[0].splitlines()[1] == 'robot.name="../../arms/arm.toml"'
