@@ -11,6 +11,7 @@ that do not write their final state twice there (tqdm writes it once more when i
 
 from __future__ import annotations
 
+import contextlib
 import sys
 import weakref
 from typing import Any
@@ -27,6 +28,8 @@ class _Stream:
     open_line = False
 
     def write(self, text: str) -> int:
+        if text:  # open while it is written: a stop right after the write still ends it
+            self.open_line = True
         written = sys.stderr.write(text)
         if text:
             self.open_line = not text.endswith("\n")
@@ -56,12 +59,16 @@ _STREAM = _Stream()
 
 
 class _Bar(tqdm):
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        _OPEN.add(self)  # before tqdm draws a first frame: a stop may come right after it
+        super().__init__(*args, **kwargs)
+
     def close(self) -> None:
         # (also from __del__ of a bar whose __init__ was interrupted: no attributes yet)
         shown = not getattr(self, "disable", True)
         _OPEN.discard(self)
-        last = getattr(self, "last_print_n", None)
-        if shown and self.leave is not False and last == self.n and not _STREAM.isatty():
+        drawn = getattr(self, "last_print_n", None) == getattr(self, "n", 0)
+        if shown and getattr(self, "leave", True) is not False and drawn and not _STREAM.isatty():
             # its last frame shows the final count already; tqdm would write the final state
             # again, after it in a log: without a printer (tqdm's sign of a bar that draws
             # elsewhere) its close writes nothing
@@ -79,14 +86,15 @@ def progress_bar(*args: Any, **kwargs: Any) -> tqdm:
     """A tqdm bar on standard error (arguments as tqdm's) whose line is ended when it closes
     if standard error is not a terminal, where its final state is written once."""
     kwargs.setdefault("file", _STREAM)
-    bar = _Bar(*args, **kwargs)
-    _OPEN.add(bar)
-    return bar
+    return _Bar(*args, **kwargs)
 
 
 def close_bars() -> None:
-    """Close the bars still open, so that a message written now (a stop, an error) starts a
-    line of its own and no bar writes after it (a bar a stopped command's frames still hold
-    would otherwise close when they are collected, after the message)."""
+    """Close the bars still open and end the line one left open, so that a message written
+    now (a stop, an error) starts a line of its own and no bar writes after it (a bar a
+    stopped command's frames still hold would otherwise close when they are collected,
+    after the message)."""
     for bar in list(_OPEN):
-        bar.close()
+        with contextlib.suppress(Exception):  # one whose construction a stop cut short
+            bar.close()
+    _STREAM.end_line()
