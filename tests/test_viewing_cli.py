@@ -223,6 +223,31 @@ def _corrupt(folder: Path, case: str) -> None:
         np.savez(folder / "log.npz", **{**log, "q": log["q"][:, :3]})
     elif case == "no log":
         (folder / "log.npz").unlink()
+    elif case == "q beyond memory":
+        _declared_log(folder / "log.npz", log, "q", (10**12, 7))  # 56 TB
+    elif case == "t beyond the run":
+        _declared_log(folder / "log.npz", log, "t", (4 * 10**8,))  # 3.2 GB of zeros
+    elif case == "one sample too many":
+        np.savez(folder / "log.npz", **{name: np.concatenate([a, a[-1:]]) for name, a in
+                                        log.items()})  # fmt: skip
+
+
+def _declared_log(path: Path, log: dict[str, np.ndarray], name: str, shape: tuple) -> None:
+    """A small log.npz whose array ``name`` declares ``shape`` (its data: 1 MB of zeros):
+    read as declared, it would take far more memory than the file's size."""
+    import zipfile
+
+    np.savez(path, **{key: value for key, value in log.items() if key != name})
+    header = io.BytesIO()
+    np.lib.format.write_array_header_2_0(
+        header, {"descr": "<f8", "fortran_order": False, "shape": shape}
+    )
+    with (
+        zipfile.ZipFile(path, "a", zipfile.ZIP_DEFLATED) as archive,
+        archive.open(f"{name}.npy", "w", force_zip64=True) as member,
+    ):
+        member.write(header.getvalue())
+        member.write(bytes(2**20))
 
 
 BAD_RUNS = {
@@ -235,6 +260,10 @@ BAD_RUNS = {
     "log without q": "log.npz has no array q",
     "q of the wrong size": "q of log.npz has shape (301, 3): expected (301, 7)",
     "no log": "no log.npz there",
+    "q beyond memory": "q of log.npz has shape (1000000000000, 7): expected (301, 7)",
+    "t beyond the run": "t of log.npz has shape (400000000,): expected (samples,) with at most "
+    "301 samples",
+    "one sample too many": "t of log.npz has shape (302,): expected (samples,) with at most 301",
 }
 
 

@@ -67,10 +67,9 @@ def check_replay_log(log: Mapping[str, np.ndarray], nq: int, *, source: str = "t
     return count
 
 
-#: The trailing dimensions of each replayed array (``None``: the robot's joint coordinates).
-_COLUMNS: dict[str, tuple[int | None, ...]] = {
-    "t": (), "q": (None,), "x0": (3,), "f_contact": (3,), "mode": (),
-}  # fmt: skip
+#: The trailing dimensions of the other replayed arrays (``None``: the robot's nq).
+_COLUMNS: dict[str, tuple[int | None, ...]] = {"q": (None,), "x0": (3,), "f_contact": (3,),
+                                               "mode": ()}  # fmt: skip
 
 
 def _header(stream: IO[bytes]) -> tuple[tuple[int, ...], np.dtype]:
@@ -86,10 +85,10 @@ def read_replay_log(
     path: Path, nq: int, max_samples: int, *, source: str = "the log"
 ) -> dict[str, np.ndarray]:
     """The arrays :data:`REPLAY_ARRAYS` of the ``.npz`` log at ``path`` (the others are not
-    read), each read only after its header says it can be a replay's: numeric, with the
-    trailing dimensions of :func:`check_replay_log` (``q``: ``nq`` columns) and at most
-    ``max_samples`` samples (the run's duration over its time step, plus one). A small
-    archive whose arrays would decompress beyond memory is refused so, before any is read.
+    read), each read only after its header says it can be a replay's: numeric, ``t`` with at
+    most ``max_samples`` samples (the run's duration over its time step, plus one), the
+    others of the shapes :func:`check_replay_log` expects for them. A small archive whose
+    arrays would decompress beyond memory is refused so, before any is read.
 
     Raises:
         ViewerError: An array is missing or not numeric.
@@ -106,15 +105,21 @@ def read_replay_log(
                 f"{source} has no array {', '.join(missing)} (a replay needs "
                 f"{', '.join(REPLAY_ARRAYS)})"
             )
-        for name in REPLAY_ARRAYS:
+        samples = 0
+        for name in REPLAY_ARRAYS:  # t first: its length is the others'
             with archive.open(members[name]) as stream:
                 shape, dtype = _header(stream)
             if dtype.hasobject or not (np.issubdtype(dtype, np.number) or dtype.kind == "b"):
                 raise ViewerError(f"the array {name} of {source} is not numeric ({dtype})")
-            columns = tuple(nq if size is None else size for size in _COLUMNS[name])
-            if len(shape) != 1 + len(columns) or shape[1:] != columns or shape[0] > max_samples:
-                expected = str((max_samples, *columns)).replace("(", "(at most ", 1)
-                raise DimensionError(f"{name} of {source}", shape, expected)
+            if name == "t":
+                if len(shape) != 1 or shape[0] > max_samples:
+                    allowed = f"(samples,) with at most {max_samples} samples (the run's)"
+                    raise DimensionError(f"t of {source}", shape, allowed)
+                samples = shape[0]
+                continue
+            expected = (samples, *(nq if size is None else size for size in _COLUMNS[name]))
+            if shape != expected:
+                raise DimensionError(f"{name} of {source}", shape, str(expected))
         arrays = {}
         for name in REPLAY_ARRAYS:
             with archive.open(members[name]) as stream:
