@@ -140,8 +140,9 @@ def test_a_list_of_tables_axis_is_checked_and_recorded_as_toml():
     from unified_ic.sweep import plan_sweep
     from unified_ic.sweep.point import PointOutcome
 
+    gremlin = DROPOUT.replace("dropout", "gremlin")
     with pytest.raises(UnknownNameError, match=r"sensor\.faults\[0\]\.kind 'gremlin'"):
-        plan_sweep("table_press", ['sensor.faults=[{kind = "gremlin", start = 1.0, duration = 0.1}]'])
+        plan_sweep("table_press", [f"sensor.faults={gremlin}"])
     plan = plan_sweep("table_press", [f"sensor.faults=[],{DROPOUT}"])
     cell = plan.row(PointOutcome(1))["sensor.faults"]
     assert isinstance(cell, str) and parse_value(cell) == parse_value(DROPOUT)
