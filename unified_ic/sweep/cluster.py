@@ -72,9 +72,12 @@ def _identity(address: str, timeout: float) -> Any:
     """What the listener at ``address`` says it is (Dask's ``identity``), asked in a thread
     of its own and given up after ``timeout``; raises what went wrong."""
     from distributed.comm import connect as open_comm
+    from distributed.security import Security
+
+    security = Security().get_connection_args("client")  # as the client gets it (dask config)
 
     async def ask() -> Any:
-        comm = await open_comm(address, timeout=timeout)
+        comm = await open_comm(address, timeout=timeout, **security)
         try:
             await comm.write({"op": "identity", "reply": True})
             return await comm.read()
