@@ -77,7 +77,9 @@ def _identity(address: str, timeout: float) -> Any:
     security = Security().get_connection_args("client")  # as the client gets it (dask config)
 
     async def ask() -> Any:
-        comm = await open_comm(address, timeout=timeout, **security)
+        # connecting gives up first (nothing listens: OSError), the whole question later (a
+        # listener that accepts and never answers: TimeoutError)
+        comm = await open_comm(address, timeout=0.8 * timeout, **security)
         try:
             await comm.write({"op": "identity", "reply": True})
             return await comm.read()
