@@ -2,7 +2,8 @@
 
 from unified_ic.analysis.borders import StabilityBorders, stability_borders
 from unified_ic.analysis.hybrid_system import LinearHybridSystem
-from unified_ic.analysis.sampled_system import SampledHybridSystem, sampled_stability_map
+from unified_ic.analysis.period_maps import sampled_stability_map
+from unified_ic.analysis.sampled_system import SampledHybridSystem
 from unified_ic.analysis.stability_map import (
     StabilityMap,
     monodromy_batch,

@@ -136,7 +136,8 @@ def _plot_group(
                 style = {"color": "black"}
             hybrid_index += 1
         y = run.deviation if normalized else (run.log.position[:, 0] - run.x_ref) * 1e3
-        ax.plot(run.log.t, y, label=spec.label, **({"linewidth": 1.2} | style))
+        line: dict[str, Any] = {"linewidth": 1.2, **style}
+        ax.plot(run.log.t, y, label=spec.label, **line)
     ylabel = "(x - x_ref) / x_ref,final  [-]" if normalized else "x - x_ref [mm]"
     _deviation_axes(ax, title, ylabel)
     fig.tight_layout()

@@ -39,8 +39,9 @@ from unified_ic.analysis import (
     StabilityMap,
 )
 from unified_ic.analysis import stability_borders as _stability_borders
+from unified_ic.analysis.period_maps import sampled_stability_map
 from unified_ic.analysis.sampled_plants import ImplicitContactPlant
-from unified_ic.analysis.sampled_system import MAX_DELAY_SAMPLES, sampled_stability_map
+from unified_ic.analysis.sampled_system import MAX_DELAY_SAMPLES
 from unified_ic.controllers.hybrid import handover_samples
 from unified_ic.exceptions import InvalidParameterError
 from unified_ic.gains import InertiaShapedGains, PositionLoopGains, TargetImpedance
