@@ -30,11 +30,11 @@ import time
 import mujoco
 import numpy as np
 
+from unified_ic.models import load_robot
 from unified_ic.plants import SurfacePatch, Table, WrenchSensor
 from unified_ic.plants._pybullet import pybullet
 from unified_ic.plants.arm_world import ArmTableWorld
 from unified_ic.plants.mujoco_world import MujocoArmWorld
-from unified_ic.robots import load_robot
 
 #: The table top 3 mm below the Panda's probe at home (its centre hangs at z = 0.390 m).
 TABLE_HEIGHT = 0.372

@@ -17,9 +17,9 @@ import time
 import numpy as np
 import pybullet
 
+from unified_ic.models import load_robot
 from unified_ic.plants import Table, WrenchSensor
 from unified_ic.plants.arm_world import ArmTableWorld
-from unified_ic.robots import load_robot
 
 STEPS = 3000
 

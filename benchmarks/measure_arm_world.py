@@ -17,10 +17,10 @@ import numpy as np
 import pinocchio as pin
 import pybullet
 
+from unified_ic.models import load_robot
 from unified_ic.plants import Table
 from unified_ic.plants.arm_world import ArmTableWorld
 from unified_ic.plants.calibration import measure_probe_stiffness
-from unified_ic.robots import load_robot
 
 
 def main() -> None:

@@ -131,8 +131,8 @@ def _tangential(spec, stiffness: float) -> dict[str, float]:
 
 
 def _physics(robot: str) -> dict[str, object]:
+    from unified_ic.models import load_robot
     from unified_ic.plants.agreement import felt_stiffness, model_agreement
-    from unified_ic.robots import load_robot
 
     model = load_robot(robot)
     agreement = dataclasses.asdict(model_agreement(model))

@@ -16,7 +16,7 @@ from unified_ic.controllers import (
 from unified_ic.controllers.arm import ArmController, NullspacePosture, TorqueLimits
 from unified_ic.exceptions import DimensionError
 from unified_ic.gains import InertiaShapedGains, TargetImpedance
-from unified_ic.robots import load_robot
+from unified_ic.models import load_robot
 from unified_ic.scenarios.build import build_scenario
 from unified_ic.scenarios.library import load_scenario
 from unified_ic.scenarios.runner import run_scenario

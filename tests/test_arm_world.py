@@ -8,10 +8,10 @@ import pybullet
 import pytest
 
 from unified_ic.exceptions import InvalidParameterError
+from unified_ic.models import load_robot
 from unified_ic.plants import SurfacePatch, Table, WrenchSensor
 from unified_ic.plants.arm_world import ArmTableWorld, SimulatorError
 from unified_ic.plants.calibration import measure_probe_stiffness
-from unified_ic.robots import load_robot
 
 # the probe hangs at z = 0.390 m at home: a table top 3 mm below its lowest point
 TABLE_HEIGHT = 0.372

@@ -10,6 +10,7 @@ import pinocchio as pin
 import pytest
 
 from unified_ic.exceptions import InvalidParameterError, UnknownNameError
+from unified_ic.models import load_robot
 from unified_ic.plants import SurfacePatch, Table, WrenchSensor
 from unified_ic.plants.agreement import felt_stiffness, model_agreement
 from unified_ic.plants.calibration import measure_probe_stiffness
@@ -17,7 +18,7 @@ from unified_ic.plants.engines import arm_world, engine, engine_names
 from unified_ic.plants.mujoco_contact import ContactRealisation
 from unified_ic.plants.mujoco_model import MujocoLoadError
 from unified_ic.plants.mujoco_world import MujocoArmWorld
-from unified_ic.robots import available_robots, load_robot
+from unified_ic.robots import available_robots
 from unified_ic.scenarios.library import load_scenario
 from unified_ic.scenarios.runner import run_scenario
 

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 from unified_ic.exceptions import InvalidParameterError
+from unified_ic.models import load_robot
 from unified_ic.robots import (
     SettingsFileError,
     derived_urdf,
-    load_robot,
     robot_settings,
     source_urdf,
 )

@@ -8,8 +8,13 @@ import pinocchio as pin
 import pytest
 
 from unified_ic.exceptions import DimensionError, InvalidParameterError
-from unified_ic.models import HOME_INERTIA_FACTOR, PointMassModel, RobotModel, TaskInertiaBound
-from unified_ic.robots import load_robot
+from unified_ic.models import (
+    HOME_INERTIA_FACTOR,
+    PointMassModel,
+    RobotModel,
+    TaskInertiaBound,
+    load_robot,
+)
 
 #: q4 at which the Panda's elbow is stretched so far that the probe's pose Jacobian loses rank,
 #: the other joints at home (sigma_min(J) < 1e-12 there; found by minimizing sigma_min).

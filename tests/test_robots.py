@@ -10,11 +10,11 @@ import pinocchio as pin
 import pytest
 
 from unified_ic.exceptions import InvalidParameterError, UnknownNameError
+from unified_ic.models import load_robot
 from unified_ic.robots import (
     SettingsFileError,
     available_robots,
     derived_urdf,
-    load_robot,
     robot_reference,
     robot_settings,
     source_urdf,
@@ -280,7 +280,7 @@ def test_a_link_without_inertial_gets_zero_inertia_in_both_models_and_one_warnin
     import sys
 
     code = (
-        "from unified_ic.robots import load_robot\n"
+        "from unified_ic.models import load_robot\n"
         "from unified_ic.plants.arm_world import ArmTableWorld\n"
         "for _ in range(2):\n"
         "    ArmTableWorld(load_robot('xarm7'), None).close()\n"

@@ -119,7 +119,7 @@ def test_timing_keys_are_bounded_and_consistent():
 def test_the_table_is_placed_relative_to_the_probe_at_home_or_in_world_coordinates(robot):
     """world.table.frame = "start" (the default): height, centre and patch centres are offsets
     from the probe centre at the robot's home; "world" takes them as they are."""
-    from unified_ic.robots import load_robot
+    from unified_ic.models import load_robot
     from unified_ic.scenarios.build import scenario_table
 
     model = load_robot(robot)

@@ -342,7 +342,7 @@ def test_the_viewer_draws_an_arm_with_continuous_joints_at_its_posture():
     drawn probe is where the controller's model puts it."""
     import pinocchio as pin
 
-    from unified_ic.robots import load_robot
+    from unified_ic.models import load_robot
 
     spec = load_scenario("table_press", ['robot.name="kinova"'])
     model = load_robot("kinova")

@@ -49,12 +49,12 @@ if TYPE_CHECKING:
         UnknownNameError,
     )
     from unified_ic.gains import PositionLoopGains, TargetImpedance
+    from unified_ic.models import load_robot
     from unified_ic.models.robot import RobotModel
     from unified_ic.plants import MassSpringPlant, WrenchSensor
     from unified_ic.plants.arm_world import ArmTableWorld
     from unified_ic.plants.table import SurfacePatch, Table
     from unified_ic.references import ConstantReference, StepReference
-    from unified_ic.robots import load_robot
     from unified_ic.scenarios import ScenarioResult, ScenarioSpec, load_scenario, run_scenario
     from unified_ic.simulation import SimulationLog, simulate
     from unified_ic.spaces import EuclideanSpace, PoseSpace
@@ -104,7 +104,7 @@ _LAZY = {
     "UnknownNameError": "unified_ic.exceptions",
     "WrenchMeasurement": "unified_ic.task",
     "WrenchSensor": "unified_ic.plants",
-    "load_robot": "unified_ic.robots",
+    "load_robot": "unified_ic.models",
     "load_scenario": "unified_ic.scenarios",
     "run_scenario": "unified_ic.scenarios",
     "simulate": "unified_ic.simulation",

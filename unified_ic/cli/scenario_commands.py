@@ -134,9 +134,9 @@ def _list(args: argparse.Namespace) -> int:
 
 
 def _check_robot(args: argparse.Namespace) -> int:
+    from unified_ic.models import load_robot
     from unified_ic.plants.agreement import check_robot
     from unified_ic.plants.engines import DEFAULT_ENGINE
-    from unified_ic.robots import load_robot
 
     report = check_robot(load_robot(args.check), engine=args.engine or DEFAULT_ENGINE)
     if args.json:

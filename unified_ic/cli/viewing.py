@@ -138,8 +138,8 @@ def _read_log(args: argparse.Namespace, folder: Path, spec: ScenarioSpec, nq: in
 
 
 def _replay(args: argparse.Namespace) -> int:
+    from unified_ic.models import load_robot
     from unified_ic.replay_log import check_replay_log
-    from unified_ic.robots import load_robot
 
     folder = Path(args.folder)
     check_html(args)

@@ -1,4 +1,5 @@
-"""Task-space models: a robot arm through Pinocchio, and the paper's point mass."""
+"""Task-space models: a robot arm through Pinocchio (:func:`load_robot`), and the paper's
+point mass."""
 
 from unified_ic.models.base import (
     TaskInertiaBound,
@@ -6,6 +7,7 @@ from unified_ic.models.base import (
     TaskSpaceDynamics,
     symmetrize_upper,
 )
+from unified_ic.models.loading import load_robot
 from unified_ic.models.point_mass import PointMassModel
 from unified_ic.models.robot import HOME_INERTIA_FACTOR, RobotModel
 
@@ -16,5 +18,6 @@ __all__ = [
     "TaskInertiaBound",
     "TaskModel",
     "TaskSpaceDynamics",
+    "load_robot",
     "symmetrize_upper",
 ]

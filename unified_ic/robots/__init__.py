@@ -1,4 +1,5 @@
-"""Robots: settings files in robots/, and loading them as Pinocchio task models."""
+"""Robots: the settings files in robots/ and the URDFs they name (the model of a robot is
+:func:`unified_ic.models.load_robot`'s)."""
 
 from __future__ import annotations
 
@@ -17,24 +18,20 @@ from unified_ic.robots.settings import (
 )
 
 if TYPE_CHECKING:
-    from unified_ic.models.robot import RobotModel
     from unified_ic.robots.urdf import derived_urdf, source_urdf
 
 # Pinocchio loads on first use (the settings files are read without it)
 _LAZY = {
-    "RobotModel": "unified_ic.models.robot",
     "derived_urdf": "unified_ic.robots.urdf",
     "source_urdf": "unified_ic.robots.urdf",
 }
 
 __all__ = [
-    "RobotModel",
     "RobotSettings",
     "SettingsFileError",
     "ToolSettings",
     "available_robots",
     "derived_urdf",
-    "load_robot",
     "robot_reference",
     "robot_settings",
     "source_urdf",
@@ -79,7 +76,7 @@ _WARNED: set[str] = set()  # robots whose links without inertia were reported
 def warn_links_without_inertia(name: str) -> None:
     """Warn (logger ``unified_ic``, on stderr by default) of the links of robot ``name`` that
     have no ``<inertial>`` and get zero inertia in both models: once per robot file and
-    process (:func:`load_robot` calls it)."""
+    process (:func:`unified_ic.models.load_robot` calls it)."""
     _warn_massless(robot_settings(name))
 
 
@@ -95,39 +92,6 @@ def _warn_massless(settings: RobotSettings) -> None:
             "warning: robot %s: link%s %s without <inertial> given zero mass and inertia "
             "in both models", settings.name, "s" if len(links) > 1 else "", ", ".join(links),
         )  # fmt: skip
-
-
-def load_robot(
-    name: str,
-    *,
-    inertia_scale: float = 1.0,
-    max_task_mass: float | None = None,
-    max_task_inertia: float | None = None,
-) -> RobotModel:
-    """Load robot ``name`` as a :class:`RobotModel` (its ``.model`` is the pinocchio.Model).
-
-    Args:
-        name: One of :func:`available_robots`, or the path of a robot file.
-        inertia_scale: Scale every link's mass and inertia (a controller model with
-            uncertainty, like the paper's m_hat = 0.8 m).
-        max_task_mass: Largest apparent mass [kg] of the task frame: the bound on the task
-            inertia near singularities (default 10x the home posture's, see
-            :class:`RobotModel`).
-        max_task_inertia: Largest apparent rotational inertia [kg m^2] (default likewise).
-    """
-    import pinocchio as pin
-
-    from unified_ic.models.robot import RobotModel
-    from unified_ic.robots.urdf import derived_urdf
-
-    settings = robot_settings(name)
-    path = derived_urdf(settings)
-    _warn_massless(settings)
-    model = pin.buildModelFromUrdf(str(path))
-    return RobotModel(
-        settings, model, path, inertia_scale=inertia_scale, max_task_mass=max_task_mass,
-        max_task_inertia=max_task_inertia,
-    )  # fmt: skip
 
 
 _lazy_attribute, _ = lazy_attributes(__name__, _LAZY, __all__)

@@ -182,7 +182,7 @@ class ArmContactModel:
 def arm_contact_model(spec: ScenarioSpec, *, posture: FloatArray | None = None) -> ArmContactModel:
     """The linearized arm in contact of ``spec`` (its kind must be one of
     :data:`ANALYSED_KINDS`), at ``posture`` (default :func:`contact_posture`)."""
-    from unified_ic.robots import load_robot
+    from unified_ic.models import load_robot
     from unified_ic.scenarios.build import law_parts
 
     if spec.controller.kind not in ANALYSED_KINDS:

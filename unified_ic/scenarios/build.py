@@ -18,12 +18,13 @@ from unified_ic.controllers.safety import SafetyLimits
 from unified_ic.controllers.torque import NullspacePosture, TorqueLimits
 from unified_ic.exceptions import InvalidParameterError
 from unified_ic.gains import InertiaShapedGains, TargetImpedance, damping_for_ratio
+from unified_ic.models import load_robot
 from unified_ic.models.robot import RobotModel
 from unified_ic.plants import SurfacePatch, Table, WrenchSensor
 from unified_ic.plants.base import ArmWorld, table_placement
 from unified_ic.plants.engines import arm_world
 from unified_ic.plants.sensors import SensorFault
-from unified_ic.robots import load_robot, robot_settings
+from unified_ic.robots import robot_settings
 from unified_ic.scenarios.kinds import LawParts, controller_kind
 from unified_ic.scenarios.motion import Waypoint, WaypointMotion
 from unified_ic.scenarios.spec import ScenarioSpec
