@@ -1,30 +1,26 @@
-"""Speed of the arm stack: controller step latency, and whole scenario runs.
+"""Speed of the arm stack: the controller's sample against the world's step, and whole runs.
 
-- the controller step (Pinocchio dynamics + the law + torque mapping + limits), median over
-  samples of a table_press run, for impedance, admittance and hybrid (n = 0.5), against the
-  physics step of the same run (PyBullet's stepSimulation alone), in the same process; for
-  the hybrid also the mean step and the median of its reset samples (the real-time factor
-  sees the mean), and the 99th percentile of the step (a real 1 kHz loop cares about its
-  tail) against the median physics step;
-- the wrist sensor's cost per sample (tare and rotation of the mount's reaction to the world
-  frame, then the sensor model: delay, noise), apart from the simulator queries that read the
-  joint state, the reaction and the probe's pose (``getJointStates``, ``getLinkState``); the
-  issue's target is controller + sensor below the physics step;
+- the controller's sample (``ArmController.sample``: Pinocchio dynamics, the sensor monitor,
+  the law, the torque mapping, the limits), median over the samples of a table_press run,
+  for impedance, admittance and hybrid (n = 0.5), against the world's step that it drives
+  (``ArmTableWorld.step``: friction, the surface under the probe, PyBullet's step, the
+  state, contact and sensor reads), in the same process; for the hybrid also the mean and
+  the median of its switch samples (the real-time factor sees the mean), and the 99th
+  percentile of the sample (a real 1 kHz loop cares about its tail) against the median world
+  step;
 - the Pinocchio terms of the controller's model alone (``RobotModel.rigid_body_terms``:
   kinematics, Jacobian, J-dot v, C v + g, M^-1) at the same states: the part of the
-  controller step that a faster law cannot remove;
+  controller's sample that a faster law cannot remove;
 - whole table_press runs on one core: the real-time factor (simulated / wall time), best
   of 3;
-- the real-time ceiling of the host, from the same samples: ``dt`` over the median of the
-  physics step and the simulator queries alone (no controller at all), and with the
-  Pinocchio terms and the sensor added (a controller whose law and torque mapping cost
-  nothing). Where these are below 10 no controller can make table_press 10x real time.
+- the real-time ceiling of the host, from the same samples: ``dt`` over the median world
+  step alone (no controller), and with the Pinocchio terms added (a controller whose law and
+  torque mapping cost nothing).
 
-The latencies are measured in ``--passes`` passes (default 3), the three controllers in turn
-in each. A shared VM has spells in which other load slows everything, the Python side more
-than PyBullet's physics: each controller's figures are those of its quietest pass (the
-smallest median physics step), and the range of its ratio over all passes is printed with
-them.
+Only public calls are timed. The latencies are measured in ``--passes`` passes (default 3),
+the three controllers in turn in each. A shared VM has spells in which other load slows
+everything: each controller's figures are those of its quietest pass (the smallest median
+world step), and the range of its ratio over all passes is printed with them.
 
     python benchmarks/bench_arm.py [--passes N] [--json]
 """
@@ -37,10 +33,8 @@ import math
 import time
 
 import numpy as np
-import pybullet
 from threadpoolctl import threadpool_limits
 
-from unified_ic.plants.arm_body import wrist_wrench
 from unified_ic.scenarios.build import build_scenario
 from unified_ic.scenarios.library import load_scenario
 from unified_ic.scenarios.runner import (
@@ -50,85 +44,60 @@ from unified_ic.scenarios.runner import (
 )
 
 
+def _timed(function, *args):
+    """``function(*args)`` and its wall time [s]."""
+    start = time.perf_counter()
+    result = function(*args)
+    return result, time.perf_counter() - start
+
+
 def step_latencies(kind: str, samples: int = 5000) -> dict[str, float]:
-    """Median controller-step and physics-step times [us] along a table_press run, up to
+    """Median controller-sample and world-step times [us] along a table_press run, up to
     its end or its divergence (the admittance run diverges in the stiff contact)."""
     spec = load_scenario("table_press", [f"controller.kind={kind}", "controller.n=0.5"])
     setup = build_scenario(spec)
-    world, controller, motion = setup.world, setup.controller, setup.motion
+    world, controller, motion, model = setup.world, setup.controller, setup.motion, setup.model
     world.reset()
     controller.reset()
-    control, physics, querying, sensing, dynamics = [], [], [], [], []
-    resets: list[bool] = []  # the hybrid's reset samples (impedance -> admittance)
-    model = setup.model
-    velocity_limit = [DIVERGENCE_VELOCITY_FACTOR * limit for limit in model.settings.velocity_limit]
+    control, stepping, dynamics, switches = [], [], [], []
+    limit = [DIVERGENCE_VELOCITY_FACTOR * value for value in model.settings.velocity_limit]
     for k in range(samples):
         t = k * spec.dt
         q, v = world.read_state()
         reference, measurement = motion(t), world.read_sensor()
-        start = time.perf_counter()
-        torque = controller.step(t, q, v, reference, measurement)
-        control.append(time.perf_counter() - start)
-        resets.append(bool(getattr(controller.controller, "switched", False)))
-        start = time.perf_counter()
-        model.rigid_body_terms(q, v)
-        dynamics.append(time.perf_counter() - start)
+        sample, seconds = _timed(controller.sample, t, q, v, reference, measurement)
+        _, terms = _timed(model.rigid_body_terms, q, v)
         # the runner's divergence test, as the runner does it (on lists)
-        error = math.dist(controller.last_dynamics.position.tolist(), reference.position[:, 3])
+        error = math.dist(sample.dynamics.position.tolist(), reference.position[:, 3])
         if (
-            not math.isfinite(sum(torque.tolist()))
+            not math.isfinite(sum(sample.torque.tolist()))
             or error > DIVERGENCE_ERROR_M
-            or any([abs(a) > b for a, b in zip(v.tolist(), velocity_limit, strict=True)])
+            or any([abs(a) > b for a, b in zip(v.tolist(), limit, strict=True)])
         ):
-            control.pop(), dynamics.pop(), resets.pop()  # this sample has no physics step
-            break  # the run diverged (the runner's test): later samples would time garbage
-        # world.step() up to the physics step: viscous friction, the surface under the probe
-        applied = (torque - world.viscous * world._velocity).tolist()
-        world._update_surface()
-        pybullet.setJointMotorControlArray(
-            world.body, world.arm_indices, pybullet.TORQUE_CONTROL, forces=applied,
-            physicsClientId=world.client,
-        )  # fmt: skip
-        start = time.perf_counter()
-        pybullet.stepSimulation(physicsClientId=world.client)
-        physics.append(time.perf_counter() - start)
-        world._samples += 1
-        start = time.perf_counter()
-        reaction, orientation = world._query()  # world._read() in two timed parts
-        querying.append(time.perf_counter() - start)
-        start = time.perf_counter()
-        world._sense(wrist_wrench(reaction, orientation, world._tool_weight))
-        sensing.append(time.perf_counter() - start)
+            break  # the run diverged: later samples would time garbage
+        control.append(seconds)
+        dynamics.append(terms)
+        switches.append(sample.switched)
+        stepping.append(_timed(world.step, sample.torque)[1])
     world.close()
+    control_us, world_us = np.array(control) * 1e6, np.array(stepping) * 1e6
     row = {
         "samples": float(len(control)),
-        "controller_step_us": float(np.median(control)) * 1e6,
-        "controller_step_mean_us": float(np.mean(control)) * 1e6,
-        "controller_step_p99_us": float(np.percentile(control, 99)) * 1e6,
-        "physics_step_us": float(np.median(physics)) * 1e6,
-        "sensor_us": float(np.median(sensing)) * 1e6,
-        "simulator_queries_us": float(np.median(querying)) * 1e6,
+        "controller_step_us": float(np.median(control_us)),
+        "controller_step_mean_us": float(np.mean(control_us)),
+        "controller_step_p99_us": float(np.percentile(control_us, 99)),
+        "world_step_us": float(np.median(world_us)),
         "pinocchio_calls_us": float(np.median(dynamics)) * 1e6,
+        # the per-sample ratio, sample by sample (median of the ratios)
+        "controller_over_world_step": float(np.median(control_us / world_us)),
     }
-    # the per-sample sum against the physics step, sample by sample (median of the ratios)
-    ratio = (np.array(control) + np.array(sensing)) / np.array(physics)
-    if any(resets):
-        row["reset_sample_us"] = float(np.median(np.array(control)[np.array(resets)])) * 1e6
-    row["controller_plus_sensor_over_physics"] = float(np.median(ratio))
-    # the tail a real 1 kHz loop cares about: the 99th percentile of the controller step
-    # against the median physics step
-    row["controller_p99_over_physics_median"] = (
-        row["controller_step_p99_us"] / row["physics_step_us"]
-    )
-    # the same with the simulator queries counted as well (they also read the sensor's reaction)
-    ratio = (np.array(control) + np.array(sensing) + np.array(querying)) / np.array(physics)
-    row["with_simulator_queries_over_physics"] = float(np.median(ratio))
+    if any(switches):
+        row["switch_sample_us"] = float(np.median(control_us[np.array(switches)]))
+    row["controller_p99_over_world_median"] = row["controller_step_p99_us"] / row["world_step_us"]
     # what this host allows, whatever the controller: the real-time factor of a sample that
-    # only steps and reads the simulator, and of one whose controller is the Pinocchio terms
-    # and the sensor alone (a law and a torque mapping that cost nothing)
-    floor = np.array(physics) + np.array(querying)
-    row["realtime_ceiling_no_controller"] = spec.dt / float(np.median(floor))
-    floor += np.array(sensing) + np.array(dynamics)
+    # only steps the world, and of one whose controller is the Pinocchio terms alone
+    row["realtime_ceiling_no_controller"] = spec.dt / float(np.median(stepping))
+    floor = np.array(stepping) + np.array(dynamics)
     row["realtime_ceiling_free_law"] = spec.dt / float(np.median(floor))
     return row
 
@@ -157,8 +126,8 @@ def main() -> None:
                 passes[kind].append(step_latencies(kind))
     results: dict[str, dict[str, float]] = {}
     for kind, rows in passes.items():
-        ratios = [row["controller_plus_sensor_over_physics"] for row in rows]
-        results[kind] = dict(min(rows, key=lambda row: row["physics_step_us"]))  # the quietest
+        ratios = [row["controller_over_world_step"] for row in rows]
+        results[kind] = dict(min(rows, key=lambda row: row["world_step_us"]))  # the quietest
         results[kind]["ratio_lowest_over_passes"] = min(ratios)
         results[kind]["ratio_highest_over_passes"] = max(ratios)
     for kind in ("impedance", "hybrid"):
@@ -168,29 +137,25 @@ def main() -> None:
         return
     for kind, row in results.items():
         line = (
-            f"{kind:>10} ({row['samples']:.0f} samples): controller step "
-            f"{row['controller_step_us']:.1f} us (Pinocchio terms "
-            f"alone {row['pinocchio_calls_us']:.1f} us), sensor {row['sensor_us']:.1f} us, "
-            f"physics step {row['physics_step_us']:.1f} us: (controller + sensor) / physics "
-            f"{row['controller_plus_sensor_over_physics']:.2f} (over {args.passes} passes "
-            f"{row['ratio_lowest_over_passes']:.2f}-{row['ratio_highest_over_passes']:.2f}); "
-            f"controller step's 99th percentile {row['controller_step_p99_us']:.1f} us "
-            f"({row['controller_p99_over_physics_median']:.2f} x the median physics step); "
-            f"simulator queries "
-            f"{row['simulator_queries_us']:.1f} us (with them "
-            f"{row['with_simulator_queries_over_physics']:.2f})"
+            f"{kind:>10} ({row['samples']:.0f} samples): controller sample "
+            f"{row['controller_step_us']:.1f} us (Pinocchio terms alone "
+            f"{row['pinocchio_calls_us']:.1f} us), world step {row['world_step_us']:.1f} us: "
+            f"controller / world {row['controller_over_world_step']:.2f} (over {args.passes} "
+            f"passes {row['ratio_lowest_over_passes']:.2f}-{row['ratio_highest_over_passes']:.2f});"
+            f" its 99th percentile {row['controller_step_p99_us']:.1f} us "
+            f"({row['controller_p99_over_world_median']:.2f} x the median world step)"
         )
-        if "reset_sample_us" in row:
+        if "switch_sample_us" in row:
             line += (
-                f"; mean controller step {row['controller_step_mean_us']:.1f} us, reset "
-                f"samples {row['reset_sample_us']:.1f} us"
+                f"; mean sample {row['controller_step_mean_us']:.1f} us, switch samples "
+                f"{row['switch_sample_us']:.1f} us"
             )
         if "table_press_realtime_factor" in row:
             line += f"; table_press {row['table_press_realtime_factor']:.1f}x real time"
         line += (
             f"; real-time ceiling on this host {row['realtime_ceiling_no_controller']:.1f}x "
-            f"stepping and reading the simulator alone, {row['realtime_ceiling_free_law']:.1f}x "
-            f"with the Pinocchio terms and the sensor (a law that costs nothing)"
+            f"stepping the world alone, {row['realtime_ceiling_free_law']:.1f}x with the "
+            "Pinocchio terms (a law that costs nothing)"
         )
         print(line)
 

@@ -49,10 +49,7 @@ def main() -> None:
             gravity_error, np.abs(bullet_gravity - gravity).max() / np.abs(gravity).max()
         )
         v, torque = rng.normal(size=7), 5.0 * rng.normal(size=7)
-        for index, (angle, rate) in enumerate(zip(q, v, strict=True)):
-            pybullet.resetJointState(world.body, world.arm_indices[index], angle, rate,
-                                     physicsClientId=world.client)  # fmt: skip
-        world._read(stepped=False)
+        world.reset(q, v)
         world.step(torque)
         expected = pin.aba(robot.model, data, q, v, torque)
         measured = (world.read_state()[1] - v) / world.dt
