@@ -166,14 +166,8 @@ def simulate(
     bound = check_positive("divergence_bound", divergence_bound)
     d = controller.dimension
     inertia = np.asarray(model_inertia, dtype=float).reshape(d, d)
-    log = {
-        name: np.full((samples, d), np.nan)
-        for name in ("position", "velocity", "reference", "force", "wrench_true", "wrench_measured")
-    }
-    mode = np.zeros(samples, dtype=np.int8)
-    duty = np.full(samples, np.nan)
-    switched = np.zeros(samples, dtype=bool)
-    times = np.arange(samples) * plant.dt
+    log = _empty_log(samples, d)
+    mode, duty, switched = log["mode"], log["duty_cycle"], log["switched"]
     plant.reset()
     controller.reset()
     wrench_true_of = getattr(plant, "external_wrench", None)
@@ -206,20 +200,23 @@ def simulate(
         return force
 
     count, diverged_at = closed_loop(samples, plant.dt, one_sample, plant.step, progress=progress)
-    keep = slice(0, count)
+    log["t"] = np.arange(samples) * plant.dt
     return SimulationLog(
-        t=times[keep],
-        position=log["position"][keep],
-        velocity=log["velocity"][keep],
-        reference=log["reference"][keep],
-        force=log["force"][keep],
-        wrench_true=log["wrench_true"][keep],
-        wrench_measured=log["wrench_measured"][keep],
-        mode=mode[keep],
-        duty_cycle=duty[keep],
-        switched=switched[keep],
+        **{name: array[:count] for name, array in log.items()},
         dt=plant.dt,
         duration=float(duration),
         diverged=diverged_at is not None,
         diverged_at=diverged_at if diverged_at is None else float(diverged_at),
     )
+
+
+def _empty_log(samples: int, dimension: int) -> dict[str, np.ndarray]:
+    """The arrays of :class:`SimulationLog` for ``samples`` samples, unwritten (nan)."""
+    log = {
+        name: np.full((samples, dimension), np.nan)
+        for name in ("position", "velocity", "reference", "force", "wrench_true", "wrench_measured")
+    }
+    log["mode"] = np.zeros(samples, dtype=np.int8)
+    log["duty_cycle"] = np.full(samples, np.nan)
+    log["switched"] = np.zeros(samples, dtype=bool)
+    return log
