@@ -26,7 +26,7 @@ def test_run_writes_log_summary_and_plots(tmp_path, capsys):
     assert main(["run", "--quiet", "--json", "--out", str(out)]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["scenario"] == "table_press" and summary["controller"] == "hybrid"
-    assert summary["stable"] is True
+    assert summary["stable"] is True and summary["verdict"] == "stable"  # as printed
     for key in ("free_steady_state_error_m", "contact_force_std_N", "max_contact_force_N",
                 "max_torque_jump_at_switch_Nm", "realtime_factor"):  # fmt: skip
         assert isinstance(summary[key], float), key
@@ -37,7 +37,8 @@ def test_run_writes_log_summary_and_plots(tmp_path, capsys):
     for name in ("t", "q", "dq", "tau", "mode", "n", "x_ee", "x0", "f_contact"):
         assert log[name].shape[0] == 8001, name
     assert set(np.unique(log["mode"])) == {0, 1}
-    assert json.loads((out / "summary.json").read_text())["stable"] is True
+    written = json.loads((out / "summary.json").read_text())
+    assert written["stable"] is True and written["verdict"] == "stable"
 
 
 def test_a_diverging_run_is_reported_unstable_and_keeps_its_log(tmp_path, capsys):
@@ -97,6 +98,14 @@ def test_empty_or_enclosing_output_folders_are_refused(tmp_path, monkeypatch, ca
         (["run", "--set", 'name="../up"'], "name = '../up'"),
         (["run", "--set", 'name=".."'], "name = '..'"),
         (["run", "--set", "metrics.free_window=[0.1001, 0.1009]"], "at least world.dt"),
+        (
+            ["run", "--set", 'sensor.faults=[{kind="nan", start=100, duration=1}]'],
+            "sensor.faults[0] (nan) = [100.0, 101.0] is not allowed",
+        ),
+        (
+            ["run", "--set", 'sensor.faults=[{kind="spike", start=1, duration=1}]'],
+            "sensor.faults[0].magnitude",
+        ),
         (["run", "folder.toml"], "a folder, not a scenario file"),
     ],
 )

@@ -195,3 +195,91 @@ def test_a_second_sweep_into_the_same_folder_is_refused(tmp_path, capsys, quick_
                        "--out", str(out), "--quiet"])  # fmt: skip
     assert status == 2 and not out.exists()
     assert "another command is writing this output now" in capsys.readouterr().err
+
+
+def _contact_monitor(**checks) -> SensorMonitor:
+    """The monitor of table_press's sensor on its 5e4 N/m table (0.1 N of noise)."""
+    return SensorMonitor(SensorChecks(contact_stiffness=5e4, noise_std=0.1, **checks), DT)
+
+
+def _steady(samples: int, force: float = 10.0, seed: int = 3) -> np.ndarray:
+    """A steady normal force with the scenarios' 0.1 N noise on each force axis."""
+    wrench = np.zeros((samples, 6))
+    wrench[:, 2] = force
+    wrench[:, :3] += 0.1 * np.random.default_rng(seed).standard_normal((samples, 3))
+    return wrench
+
+
+def test_a_spike_inside_the_range_is_held_for_its_whole_length():
+    """200 N for 10 ms on a 10 N contact at rest: inside the sensor's 1e4 N range, finite and
+    fresh, but no contact grows its force so fast without moving: every sample of the spike
+    is held (the fallback from the 6th), counted as implausible, and the sensor is good
+    again once it ends; without the check the spike passes."""
+    wrench = _steady(200)
+    wrench[100:110, :3] += 200.0
+    for checked, expected in ((_contact_monitor(), 10), (SensorMonitor(SensorChecks(), DT), 0)):
+        used, states = [], []
+        for k in range(200):
+            used.append(checked.check(k * DT, WrenchMeasurement(wrench[k], stamp=k), 0.0))
+            states.append(checked.state)
+        assert checked.bad_samples == checked.implausible_samples == expected
+        if expected:
+            assert max(abs(m.wrench[2] - 10.0) for m in used) < 1.0  # never the spike
+            assert states[104] == FaultState.HOLD and states[105] == FaultState.FALLBACK
+            assert checked.first_bad == pytest.approx(0.1)
+            assert 0.0 < checked.largest_change < 1.0
+
+
+@pytest.mark.parametrize("speed", [0.05, 0.5])
+def test_an_impact_is_a_genuine_fast_change(speed):
+    """The probe strikes the 5e4 N/m table at ``speed`` [m/s], presses to 50 N, rests and
+    withdraws at the same speed: the force steps by c v at once and grows by k v a sample
+    (the contact the world makes, 2 ms late), then falls as fast. None of it is
+    implausible; the same impact told that the probe does not move is."""
+    from unified_ic.plants.table import default_damping
+
+    ramp = round(50.0 / (5e4 * speed * DT))  # samples to 50 N
+    rate = np.concatenate([np.zeros(50), np.full(ramp, speed), np.zeros(100),
+                           np.full(ramp, -speed), np.zeros(50)])  # fmt: skip
+    depth = np.cumsum(rate) * DT
+    force = np.maximum(5e4 * depth + default_damping(5e4) * rate, 0.0)
+    assert force.max() > 50.0 - 1e-9 and force[-1] == 0.0
+    wrench = _steady(len(force), 0.0)
+    wrench[2:, 2] += force[:-2]  # the sensor's 2 ms delay
+    for told, expected_bad in ((np.abs(rate), False), (np.zeros_like(rate), True)):
+        monitor = _contact_monitor()
+        for k in range(len(force)):
+            monitor.check(k * DT, WrenchMeasurement(wrench[k], stamp=k - 2), float(told[k]))
+        assert (monitor.implausible_samples > 0) == expected_bad
+        if not expected_bad:
+            assert monitor.largest_change < 0.6  # twice the contact's own stiffness, damping
+
+
+def test_a_level_that_stays_is_taken_as_the_contact_s_after_the_recovery_time():
+    """A step the check cannot explain (a bias step of 200 N) that stays: held for the
+    recovery time (50 ms), each sample plausible from the one before, then taken as the
+    contact's: the monitor does not hold a sensor's new level for ever."""
+    wrench = _steady(400)
+    wrench[100:, :3] += 200.0
+    monitor = _contact_monitor()
+    for k in range(400):
+        monitor.check(k * DT, WrenchMeasurement(wrench[k], stamp=k), 0.0)
+    assert monitor.implausible_samples == 50 and monitor.state == FaultState.OK
+
+
+def test_a_200_N_spike_on_the_pressing_arm_is_held_counted_and_survived():
+    """table_press (noise on): the spike is caught for its 10 samples and nothing else of
+    the run is flagged (not the impact at first contact, 3.5 s); the controller holds 5
+    samples, then runs the impedance fallback for the rest and its 50 ms recovery."""
+    from unified_ic.scenarios.runner import run_scenario
+
+    spike = '{kind="spike", start=5.0, duration=0.01, magnitude=200}'
+    result = run_scenario(load_scenario("table_press", [f"sensor.faults=[{spike}]"]))
+    summary = result.summary
+    assert summary["sensor_implausible_samples"] == summary["sensor_bad_samples"] == 10
+    assert summary["first_sensor_fault_s"] == pytest.approx(5.0)
+    assert summary["sensor_held_samples"] == 5
+    assert summary["sensor_fallback_time_s"] == pytest.approx(0.005 + 0.049, abs=1e-9)
+    assert summary["verdict"] == "stable"
+    held = result.log["fault"] > 0
+    assert np.abs(result.log["wrench_measured"][held, 2]).max() > 200.0  # the spike, held

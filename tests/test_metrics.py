@@ -168,3 +168,32 @@ def test_the_fallback_and_a_safe_stop_are_not_the_law_s_switches():
     assert summary["max_torque_step_Nm"] == pytest.approx(3.0)  # the run's steps all count
     assert summary["max_torque_jump_back_Nm"] == pytest.approx(0.0)
     assert summary["max_torque_jump_at_switch_Nm"] == pytest.approx(0.25)
+
+
+@pytest.mark.parametrize(
+    ("changes", "expected"),
+    [
+        ({}, "stable"),
+        ({"force": 0.0}, "no contact"),
+        ({"diverged": True}, "diverged"),
+        ({"failure": "at t = 1 s: n = nan"}, "failed"),
+        ({"safety_stop": ("contact force 9 N > 8 N", 6.0)}, "stopped"),
+        ({"ripple": 4.0}, "oscillating"),
+    ],
+)
+def test_the_summary_carries_its_verdict(changes, expected):
+    """summary.json and run --json had no verdict although docs/cli.md lists the verdicts
+    under --json: the summary carries the verdict the command prints."""
+    options = {"diverged": False, **changes}
+    log = _log(8001, force=options.pop("force", 8.0), ripple=options.pop("ripple", 0.0))
+    summary = summarize(SPEC, log, wall_time=1.0, **options)
+    assert summary["verdict"] == expected == verdict(summary)
+
+
+def test_the_summary_keys_known_before_a_run_hold_the_verdict_and_the_implausible_count():
+    from unified_ic.scenarios.runner import summary_keys
+
+    keys = summary_keys(SPEC)
+    assert "verdict" in keys and "sensor_implausible_samples" in keys
+    summary = summarize(SPEC, _log(8001), diverged=False, wall_time=1.0, implausible_samples=4)
+    assert summary["sensor_implausible_samples"] == 4

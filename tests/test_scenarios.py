@@ -190,3 +190,84 @@ def test_a_scenario_file_with_a_utf8_bom_reads_as_without(tmp_path):
     path = tmp_path / "bom.toml"
     path.write_bytes(b"\xef\xbb\xbf" + scenario_path("table_press").read_bytes())
     assert load_scenario(str(path)).waypoints == load_scenario("table_press").waypoints
+
+
+def _fault(**item):
+    fields = ", ".join(f"{key}={value!r}".replace("'", '"') for key, value in item.items())
+    return f"sensor.faults=[{{{fields}}}]"
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        (_fault(kind="nan", start=100, duration=1),
+         "sensor.faults[0] (nan) = [100.0, 101.0] is not allowed: expected a window "
+         "[start, start + duration] within the run: 0 <= start < end <= duration = 8 s"),
+        (_fault(kind="dropout", start=7.5, duration=1),  # partly beyond the end
+         "sensor.faults[0] (dropout) = [7.5, 8.5] is not allowed"),
+        (_fault(kind="nan", start=5, duration=0.0004),  # it could miss every sample
+         "sensor.faults[0] (nan) = [5.0, 5.0004] is not allowed: expected at least world.dt"),
+        ("metrics.free_window=[2.0, 9.0]",
+         "metrics.free_window = [2.0, 9.0] is not allowed: expected a window [start, end] "
+         "within the run: 0 <= start < end <= duration = 8 s"),
+        ("safety.workspace=[[0.1, -0.1, -0.1], [0.2, 0.1, 0.1]]",
+         "safety.workspace = [[0.1, -0.1, -0.1], [0.2, 0.1, 0.1]] is not allowed: expected a "
+         "box around the probe's start"),
+    ],
+)  # fmt: skip
+def test_a_window_outside_the_run_is_refused_naming_its_key(override, message):
+    """A fault after the end of the run was accepted and the summary read "stable, 0 bad
+    samples" as if it had been survived; the faults' windows are checked as the metrics'
+    are (one check), and so is the safety box around the start (outside it, the run stopped
+    at its first sample)."""
+    with pytest.raises(InvalidParameterError) as info:
+        load_scenario("table_press", [override])
+    assert message in str(info.value), str(info.value)
+
+
+def test_a_fault_window_is_named_by_its_index_and_one_that_ends_with_the_run_is_fine():
+    two = ('sensor.faults=[{kind="nan", start=1, duration=1}, '
+           '{kind="spike", start=6, duration=3, magnitude=5}]')  # fmt: skip
+    with pytest.raises(InvalidParameterError, match=r"sensor\.faults\[1\] \(spike\) = \[6\.0, 9"):
+        load_scenario("table_press", [two])
+    spec = load_scenario("table_press", [_fault(kind="nan", start=7, duration=1)])
+    assert spec.sensor_faults[0].start == 7.0
+
+
+@pytest.mark.parametrize(
+    ("item", "message"),
+    [
+        ({"kind": "spike", "start": 5, "duration": 0.1},
+         "sensor.faults[0].magnitude = '(missing)' is not allowed: expected a force [N] "
+         "other than 0 for a spike fault"),
+        ({"kind": "bias_step", "start": 5, "duration": 0.1, "magnitude": 0},
+         "sensor.faults[0].magnitude = 0 is not allowed"),
+        ({"kind": "delay_spike", "start": 5, "duration": 0.1},
+         "expected an extra delay [s] > 0 for a delay_spike fault"),
+        ({"kind": "nan", "start": 5, "duration": 0.1, "magnitude": 50},
+         "sensor.faults[0].magnitude = 50 is not allowed: expected no magnitude: a nan fault "
+         "has none"),
+        ({"kind": "dropout", "start": 5, "duration": 0.1, "magnitude": 1},
+         "a dropout fault has none"),
+    ],
+)  # fmt: skip
+def test_a_fault_s_magnitude_is_required_where_it_acts_and_refused_where_it_would_be_ignored(
+    item, message
+):
+    """A spike without a magnitude added nothing and a nan fault's magnitude was ignored:
+    both silently."""
+    with pytest.raises(InvalidParameterError) as info:
+        load_scenario("table_press", [_fault(**item)])
+    assert message in str(info.value), str(info.value)
+
+
+def test_the_rate_check_keys_are_typed():
+    spec = load_scenario("table_press")
+    assert spec.sensor_rate_check is True and spec.sensor_rate_check_stiffness is None
+    spec = load_scenario("table_press", ["sensor.rate_check=false",
+                                         "sensor.rate_check_stiffness=2e5"])  # fmt: skip
+    assert spec.sensor_rate_check is False and spec.sensor_rate_check_stiffness == 2e5
+    with pytest.raises(InvalidParameterError, match=r"sensor\.rate_check_stiffness = 0 "):
+        load_scenario("table_press", ["sensor.rate_check_stiffness=0"])
+    with pytest.raises(InvalidParameterError, match=r"sensor\.rate_check = 'yes'"):
+        load_scenario("table_press", ["sensor.rate_check=yes"])

@@ -24,6 +24,7 @@ posture away from singularities, the relations above are exact.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
@@ -304,8 +305,10 @@ class ArmController:
         q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
         state, dynamics = self.task_state(q, v)
         law, fault = self.controller, 0
-        if self.monitor is not None:  # a good sample, or the last good one
-            measurement = self.monitor.check(t, measurement)
+        if self.monitor is not None:  # a good sample, or the last good one (the probe's
+            # speed bounds how fast the contact force can change)
+            speed = math.hypot(*state.velocity[:3].tolist())
+            measurement = self.monitor.check(t, measurement, speed)
             fault = int(self.monitor.state)
         self.checked_wrench = measurement.wrench
         if self._stopping and self.fallback is not None:

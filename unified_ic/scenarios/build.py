@@ -20,6 +20,7 @@ from unified_ic.models.robot import RobotModel
 from unified_ic.plants import SurfacePatch, Table, WrenchSensor
 from unified_ic.plants.arm_world import ArmTableWorld, table_placement
 from unified_ic.plants.sensors import SensorFault
+from unified_ic.plants.table import default_damping
 from unified_ic.robots import load_robot, robot_settings
 from unified_ic.scenarios.kinds import LawParts, controller_kind
 from unified_ic.scenarios.motion import Waypoint, WaypointMotion
@@ -169,6 +170,19 @@ def _new_world(
     )  # fmt: skip
 
 
+def _rate_check_contact(spec: ScenarioSpec, table: Table) -> tuple[float | None, float]:
+    """The contact stiffness [N/m] and damping [N s/m] of the sensor's force-change check:
+    ``sensor.rate_check_stiffness`` or the world's stiffest surface, and the largest damping
+    of its surfaces (no stiffness: the check is off)."""
+    surfaces = [(table.stiffness, table.damping)]
+    surfaces += [(patch.stiffness, patch.damping) for patch in table.patches]
+    damping = max(default_damping(k) if c is None else c for k, c in surfaces)
+    if not spec.sensor_rate_check:
+        return None, damping
+    stiffness = spec.sensor_rate_check_stiffness
+    return (max(k for k, _ in surfaces) if stiffness is None else stiffness), damping
+
+
 def build_scenario(
     spec: ScenarioSpec, *, gui: bool = False, cache: WorldCache | None = None
 ) -> ScenarioSetup:
@@ -203,7 +217,8 @@ def build_scenario(
     nullspace = NullspacePosture(model.home, c.nullspace_stiffness, c.nullspace_damping)
     checks = SensorChecks(
         spec.sensor_force_range, spec.sensor_torque_range, c.fallback_hold_time,
-        c.fallback_recovery_time,
+        c.fallback_recovery_time, *_rate_check_contact(spec, table),
+        noise_std=float(sensor.noise_std[:3].max()),
     )  # fmt: skip
     controller = ArmController(
         model, interaction, nullspace=nullspace, limits=limits,

@@ -60,6 +60,12 @@ _BASE_SCHEMA: dict[str, Any] = {
         # beyond them is bad (see controller.fallback)
         "force_range": ("positive", 1e4, (0.0, 1e7)),
         "torque_range": ("positive", 1e3, (0.0, 1e6)),
+        # a sample whose force changed from the last good one's faster than the contact can
+        # make it change (see unified_ic.controllers.faults.SensorChecks) is bad too
+        "rate_check": ("bool", True),
+        # the stiffest contact that check allows [N/m] (default: the world's stiffest surface,
+        # with its damping)
+        "rate_check_stiffness": ("positive_or_none", None, (0.0, 1e9)),
         # injected faults: [[sensor.faults]] kind = "nan" | "dropout" | "spike" |
         # "bias_step" | "delay_spike", start [s], duration [s], magnitude [N, or s]
         "faults": ("faults", ()),
@@ -90,9 +96,9 @@ _BASE_SCHEMA: dict[str, Any] = {
             "torque": ("bool", True),
             "torque_rate": ("bool", True),
         },
-        # a bad wrench sample (not finite, not fresh, out of range) is replaced by the last
-        # good one for hold_time [s]; then impedance control (no force sensor) takes over
-        # until the sensor has been good for recovery_time [s]
+        # a bad wrench sample (not finite, not fresh, out of range, implausible) is replaced
+        # by the last good one for hold_time [s]; then impedance control (no force sensor)
+        # takes over until the sensor has been good for recovery_time [s]
         "fallback": {
             "hold_time": ("nonneg", 0.005, (0.0, 10.0)),
             "recovery_time": ("nonneg", 0.05, (0.0, 100.0)),

@@ -8,6 +8,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from unified_ic.scenarios.kinds import controller_kind
+from unified_ic.scenarios.ringing import moving_average, ringing, within
 from unified_ic.scenarios.spec import ScenarioSpec
 
 __all__ = [
@@ -25,15 +26,6 @@ __all__ = [
 #: mean force, and 0.5 N.
 OSCILLATION_FRACTION = 0.1
 _TREND_WINDOW = 0.05
-#: The contact force's ringing: its oscillatory part is the true normal force minus its
-#: moving average over this window [s] (long against the arm's 5-6 Hz contact modes, short
-#: against a wipe's slow changes) ...
-_RINGING_TREND_WINDOW = 0.5
-#: ... and a run still rings when that part's peak to peak over the last this [s] of the
-#: contact window exceeds OSCILLATION_FRACTION of the mean force (and 0.5 N).
-_RINGING_END = 0.5
-#: The envelope of the ringing: maxima of |oscillatory part| over pieces of this [s].
-_ENVELOPE_PIECE = 0.2
 #: A ringing whose envelope decays faster than this [1/s] (halving in under 1.4 s) is settling,
 #: not a sustained oscillation.
 SETTLING_RATE_PER_S = 0.5
@@ -42,53 +34,8 @@ SETTLING_RATE_PER_S = 0.5
 CONTACT_FORCE_MIN_N = 1.0
 
 
-def _window(t: np.ndarray, window: tuple[float, float]) -> np.ndarray:
-    return (t >= window[0] - 1e-9) & (t <= window[1] + 1e-9)
-
-
 def _finite(value: float) -> float | None:
     return value if math.isfinite(value) else None
-
-
-def _moving_average(values: np.ndarray, width: int) -> np.ndarray:
-    """Centred moving average over ``width`` samples, the ends padded with the end values
-    (so that a run's last samples are not pulled toward zero)."""
-    width = max(1, min(width, len(values)))
-    if len(values) == 0:
-        return values
-    left = width // 2
-    padded = np.pad(values, (left, width - 1 - left), mode="edge")
-    return np.convolve(padded, np.ones(width) / width, mode="valid")
-
-
-def ringing(
-    t: np.ndarray, force: np.ndarray, window: tuple[float, float], dt: float
-) -> tuple[float, float, float]:
-    """The ringing of ``force`` [N] in ``window`` [s]: (peak to peak of its oscillatory part
-    over the last :data:`_RINGING_END` s of the window [N], over the whole window [N], and
-    the decay rate of its envelope [1/s], negative when it dies out).
-
-    The oscillatory part is ``force`` minus its centred moving average over
-    :data:`_RINGING_TREND_WINDOW`, both within the window; the envelope is the maxima of
-    its magnitude over pieces of :data:`_ENVELOPE_PIECE`, fitted by a line in log scale
-    (``nan`` with fewer than 3 pieces or no ringing at all)."""
-    inside = _window(t, window)
-    if not inside.any():
-        return math.nan, math.nan, math.nan
-    inner = force[inside]  # the window alone: the phases before and after do not leak in
-    part = inner - _moving_average(inner, round(_RINGING_TREND_WINDOW / dt))
-    times = t[inside]
-    end = times >= times[-1] - _RINGING_END + 1e-9
-    ptp_end, ptp_all = float(np.ptp(part[end])), float(np.ptp(part))
-    piece = max(1, round(_ENVELOPE_PIECE / dt))
-    count = len(part) // piece
-    if count < 3:
-        return ptp_end, ptp_all, math.nan
-    envelope = np.abs(part[: count * piece]).reshape(count, piece).max(axis=1)
-    if not np.all(envelope > 0.0):
-        return ptp_end, ptp_all, math.nan
-    centres = times[: count * piece].reshape(count, piece).mean(axis=1)
-    return ptp_end, ptp_all, float(np.polyfit(centres, np.log(envelope), 1)[0])
 
 
 #: Every verdict :func:`verdict` gives.
@@ -134,6 +81,7 @@ def summarize(
     failure: str | None = None,
     safety_stop: tuple[str, float] | None = None,
     bad_samples: int = 0,
+    implausible_samples: int = 0,
 ) -> dict[str, object]:
     """The run's metrics; non-finite values (empty windows) become ``None``.
 
@@ -186,7 +134,9 @@ def summarize(
       ``other_contact_in_window`` whether they carried at least ``CONTACT_FORCE_MIN_N`` in
       the contact window: such a run is not ``stable`` (its verdict is ``other contact``);
     - ``sensor_bad_samples``: the wrench samples the monitor found bad (not finite, not
-      fresh, out of range), in the fallback too; ``sensor_held_samples`` those of them
+      fresh, out of range, or a force change the contact cannot make), in the fallback too;
+      ``sensor_implausible_samples`` those of them bad for their change alone (see
+      :class:`~unified_ic.controllers.faults.SensorChecks`); ``sensor_held_samples`` those
       replaced by the last good one before the fallback; ``sensor_fallback_time_s`` the time run
       by the impedance fallback (a sensor bad for longer than ``controller.fallback.
       hold_time``, until good for ``recovery_time``); ``first_sensor_fault_s`` when the
@@ -196,43 +146,19 @@ def summarize(
     - ``stopped_by``: the safety limit that stopped the run (one line), ``stopped_at_s``
       when; the run then held a safe stop for ``safety.stop_duration`` and ended: its
       verdict is ``stopped``, not ``stable``;
-    - ``realtime_factor``: simulated time / wall-clock time of the loop.
+    - ``realtime_factor``: simulated time / wall-clock time of the loop;
+    - ``verdict``: the run's :func:`verdict` (what ``unified-ic run`` prints).
     """
     t = log["t"]
-    free = _window(t, spec.metrics.free_window)
-    contact = _window(t, spec.metrics.contact_window)
+    free, contact = within(t, spec.metrics.free_window), within(t, spec.metrics.contact_window)
     error = np.linalg.norm(log["x_ee"] - log["x0"], axis=1)
     normal = log["f_contact_true"][:, 2]
-    steps = np.abs(np.diff(log["tau"], axis=0)).max(axis=1) if len(t) > 1 else np.zeros(0)
-    raw_steps = np.abs(np.diff(log["tau_raw"], axis=0)).max(axis=1) if len(t) > 1 else steps
-    mode, reset = log["mode"], log["switched"].astype(bool)
-    if len(t) > 1:
-        # the scheduled law's own switches: both samples run it (not the sensor fallback,
-        # not a safe stop)
-        law = log["fault"] != 2
-        if safety_stop is not None:
-            law &= t < safety_stop[1]
-        both = law[1:] & law[:-1]
-        after_impedance = mode[:-1] == 0
-        # impedance -> admittance: a reset right after an impedance sample
-        switches = np.flatnonzero(reset[1:] & after_impedance & both) + 1
-        # admittance -> impedance, and the resets of n = 1 periods (right after an admittance
-        # sample), where the admittance force hands over to the impedance law's
-        backs = np.flatnonzero((reset[1:] | (mode[1:] == 0)) & ~after_impedance & both) + 1
-    else:
-        switches = backs = np.zeros(0, int)
-    after = switches[switches < len(raw_steps)]  # tau(k+1) - tau(k) for a switch at k
-    # the ordinary steps: into a sample in contact, away from the switches and the sample
-    # after an impedance -> admittance reset
-    ordinary = normal[1:] >= CONTACT_FORCE_MIN_N
-    ordinary[np.concatenate([switches - 1, after, backs - 1])] = False
-    touching = raw_steps[ordinary]
     free_error = float(error[free].mean()) if free.any() else math.nan
     force_mean = float(normal[contact].mean()) if contact.any() else math.nan
     force_std = float(normal[contact].std()) if contact.any() else math.nan
     # the ends padded with the end values, as the ringing's trend: zeros past a run's last
     # sample would read as oscillation in a window that ends with the run
-    trend = _moving_average(normal, round(_TREND_WINDOW / spec.dt))
+    trend = moving_average(normal, round(_TREND_WINDOW / spec.dt))
     oscillation = (
         float(np.sqrt(np.mean((normal - trend)[contact] ** 2))) if contact.any() else math.nan
     )
@@ -245,11 +171,11 @@ def summarize(
     limit = max(0.5, OSCILLATION_FRACTION * abs(force_mean))
     chatter = not math.isfinite(oscillation) or oscillation > limit
     oscillating = chatter or not math.isfinite(ringing_end) or ringing_end > limit
-    other, fault = log["f_other"], log["fault"]
+    other = log["f_other"]
     other_in_window = bool(contact.any() and other[contact].max() >= CONTACT_FORCE_MIN_N)
     simulated = float(t[-1]) if len(t) else 0.0
     kind = controller_kind(spec.controller.kind)
-    return {
+    summary: dict[str, object] = {
         "scenario": spec.name,
         "controller": spec.controller.kind,
         "n": spec.controller.n if kind.fixed_duty_cycle else None,
@@ -280,33 +206,87 @@ def summarize(
         "contact_force_chatter": bool(chatter),
         "impedance_error_rms_N": _finite(impedance_error),
         "max_contact_force_N": float(normal.max()) if len(t) else None,
-        "max_torque_jump_at_switch_Nm": float(raw_steps[switches - 1].max())
-        if switches.size
-        else None,
-        "max_torque_step_after_switch_Nm": float(raw_steps[after].max()) if after.size else None,
-        "max_torque_jump_back_Nm": float(raw_steps[backs - 1].max()) if backs.size else None,
-        "max_torque_step_Nm": float(raw_steps.max()) if raw_steps.size else None,
-        "median_torque_jump_at_switch_Nm": float(np.median(raw_steps[switches - 1]))
-        if switches.size
-        else None,
-        "median_torque_step_after_switch_Nm": float(np.median(raw_steps[after]))
-        if after.size
-        else None,
-        "median_torque_step_Nm": float(np.median(steps)) if steps.size else None,
-        "median_torque_step_in_contact_Nm": float(np.median(touching)) if touching.size else None,
-        "p99_torque_step_in_contact_Nm": float(np.percentile(touching, 99))
-        if touching.size
-        else None,
+        **_torque_steps(log, normal, safety_stop),
         "saturated_fraction": float(np.mean(log["saturated"])) if len(t) else None,
         "mean_duty_cycle": float(np.nanmean(log["n"])) if len(t) else None,
-        "sensor_bad_samples": int(bad_samples),
-        "sensor_held_samples": int(np.count_nonzero(fault == 1)),
-        "sensor_fallback_time_s": float(np.count_nonzero(fault == 2) * spec.dt),
-        "first_sensor_fault_s": float(t[np.argmax(fault > 0)]) if np.any(fault > 0) else None,
+        **_sensor_counts(log, spec.dt, bad_samples, implausible_samples),
         "other_contacts": list(other_contacts),
         "max_other_contact_force_N": float(other.max()) if len(t) else None,
         "other_contact_in_window": other_in_window,
         "simulated_time_s": simulated,
         "wall_time_s": wall_time,
         "realtime_factor": simulated / wall_time if wall_time > 0 else None,
+    }
+    summary["verdict"] = verdict(summary)
+    return summary
+
+
+def _law_switches(
+    log: dict[str, np.ndarray], safety_stop: tuple[str, float] | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """The samples of the scheduled law's own switches (both samples run it: not the sensor
+    fallback, not a safe stop): impedance -> admittance (a reset right after an impedance
+    sample), and admittance -> impedance with the resets of n = 1 periods (right after an
+    admittance sample), where the admittance force hands over to the impedance law's."""
+    t, mode, reset = log["t"], log["mode"], log["switched"].astype(bool)
+    if len(t) < 2:
+        return np.zeros(0, int), np.zeros(0, int)
+    law = log["fault"] != 2
+    if safety_stop is not None:
+        law &= t < safety_stop[1]
+    both = law[1:] & law[:-1]
+    after_impedance = mode[:-1] == 0
+    switches = np.flatnonzero(reset[1:] & after_impedance & both) + 1
+    backs = np.flatnonzero((reset[1:] | (mode[1:] == 0)) & ~after_impedance & both) + 1
+    return switches, backs
+
+
+def _torque_steps(
+    log: dict[str, np.ndarray], normal: np.ndarray, safety_stop: tuple[str, float] | None
+) -> dict[str, float | None]:
+    """The torque metrics of :func:`summarize` (``max_torque_jump_at_switch_Nm`` ...
+    ``p99_torque_step_in_contact_Nm``)."""
+    t = log["t"]
+    steps = np.abs(np.diff(log["tau"], axis=0)).max(axis=1) if len(t) > 1 else np.zeros(0)
+    raw_steps = np.abs(np.diff(log["tau_raw"], axis=0)).max(axis=1) if len(t) > 1 else steps
+    switches, backs = _law_switches(log, safety_stop)
+    after = switches[switches < len(raw_steps)]  # tau(k+1) - tau(k) for a switch at k
+    # the ordinary steps: into a sample in contact, away from the switches and the sample
+    # after an impedance -> admittance reset
+    ordinary = normal[1:] >= CONTACT_FORCE_MIN_N
+    ordinary[np.concatenate([switches - 1, after, backs - 1])] = False
+    touching = raw_steps[ordinary]
+
+    def largest(values: np.ndarray) -> float | None:
+        return float(values.max()) if values.size else None
+
+    def median(values: np.ndarray) -> float | None:
+        return float(np.median(values)) if values.size else None
+
+    return {
+        "max_torque_jump_at_switch_Nm": largest(raw_steps[switches - 1]),
+        "max_torque_step_after_switch_Nm": largest(raw_steps[after]),
+        "max_torque_jump_back_Nm": largest(raw_steps[backs - 1]),
+        "max_torque_step_Nm": largest(raw_steps),
+        "median_torque_jump_at_switch_Nm": median(raw_steps[switches - 1]),
+        "median_torque_step_after_switch_Nm": median(raw_steps[after]),
+        "median_torque_step_Nm": median(steps),
+        "median_torque_step_in_contact_Nm": median(touching),
+        "p99_torque_step_in_contact_Nm": float(np.percentile(touching, 99))
+        if touching.size
+        else None,
+    }
+
+
+def _sensor_counts(
+    log: dict[str, np.ndarray], dt: float, bad_samples: int, implausible_samples: int
+) -> dict[str, object]:
+    """The sensor metrics of :func:`summarize` (``sensor_bad_samples`` ...)."""
+    t, fault = log["t"], log["fault"]
+    return {
+        "sensor_bad_samples": int(bad_samples),
+        "sensor_implausible_samples": int(implausible_samples),
+        "sensor_held_samples": int(np.count_nonzero(fault == 1)),
+        "sensor_fallback_time_s": float(np.count_nonzero(fault == 2) * dt),
+        "first_sensor_fault_s": float(t[np.argmax(fault > 0)]) if np.any(fault > 0) else None,
     }

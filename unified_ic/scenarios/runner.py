@@ -225,10 +225,12 @@ def _run(
     # log(R R0^T) as a rotation vector, all samples at once
     log["orientation_error"] = _orientation_errors(rotations[:count], setup.motion.rotation)
     result = ScenarioResult(spec, log, diverged=diverged, wall_time=wall)
+    monitor = controller.monitor
     result.summary = summarize(
         spec, log, diverged=diverged, wall_time=wall, other_contacts=sorted(other_links),
         failure=failure, safety_stop=(tripped[1], tripped[0]) if tripped else None,
-        bad_samples=0 if controller.monitor is None else controller.monitor.bad_samples,
+        bad_samples=0 if monitor is None else monitor.bad_samples,
+        implausible_samples=0 if monitor is None else monitor.implausible_samples,
     )  # fmt: skip
     result.summary["kernels_backend"] = KERNELS_BACKEND  # which backend ran (see kernels)
     return result

@@ -3,8 +3,8 @@
 A schema is a nested dictionary: a key maps either to a sub-table (a dictionary) or to
 ``(type, default)`` or ``(type, default, (low, high))``, with the types ``float``,
 ``nonneg``, ``positive``, ``fraction``, ``bool``, ``str``, ``seed``, ``vec2``,
-``vec6_nonneg``, ``window``, ``inertia``, ``nonneg_or_none``, ``float_or_none``, ``patches``
-and ``waypoints``. A default of ``None``
+``vec6_nonneg``, ``window``, ``inertia``, ``nonneg_or_none``, ``positive_or_none``,
+``float_or_none``, ``box_or_none``, ``patches``, ``faults`` and ``waypoints``. A default of ``None``
 for ``positive``, ``waypoints`` and ``window`` makes the key required. Every number has a
 physical range: ``(low, high)`` of its entry (for each element of a vector), else
 ``|value| <= MAX_MAGNITUDE``. Every error names the dotted key, the value and what is
@@ -50,8 +50,8 @@ FRICTION_COEFFICIENT = (0.0, 10.0)
 #: The value types a schema entry may name.
 VALUE_TYPES = (
     "str", "bool", "seed", "float", "positive", "nonneg", "fraction", "nonneg_or_none",
-    "float_or_none", "vec2", "vec6_nonneg", "inertia", "window", "patches", "waypoints",
-    "faults", "box_or_none",
+    "positive_or_none", "float_or_none", "vec2", "vec6_nonneg", "inertia", "window",
+    "patches", "waypoints", "faults", "box_or_none",
 )  # fmt: skip
 
 
@@ -138,8 +138,8 @@ def _typed(kind: str, where: str, value: Any) -> Any:
         if kind == "fraction" and not 0.0 <= number <= 1.0:
             raise InvalidParameterError(where, value, "0 <= value <= 1")
         return number
-    if kind == "nonneg_or_none":
-        return None if value is None else _typed("nonneg", where, value)
+    if kind in ("nonneg_or_none", "positive_or_none"):
+        return None if value is None else _typed(kind.removesuffix("_or_none"), where, value)
     if kind == "float_or_none":
         return None if value is None else _typed("float", where, value)
     if kind == "vec2":
@@ -268,17 +268,42 @@ def _faults(value: Any, where: str) -> tuple[FaultSpec, ...]:
         kind = _check("str", f"{name}.kind", item["kind"])
         if kind not in FAULT_KINDS:
             raise UnknownNameError(f"{name}.kind", kind, FAULT_KINDS)
-        magnitude = item.get("magnitude", 0.0)
-        bounds = (0.0, 1.0) if kind == "delay_spike" else (-1e6, 1e6)  # [s] or [N]
         faults.append(
             FaultSpec(
                 kind=kind,
                 start=_check("nonneg", f"{name}.start", item["start"], TIME_S),
                 duration=_check("positive", f"{name}.duration", item["duration"], TIME_S),
-                magnitude=_check("float", f"{name}.magnitude", magnitude, bounds),
+                magnitude=_fault_magnitude(name, kind, item),
             )
         )
     return tuple(faults)
+
+
+#: What ``magnitude`` is for the kinds of fault that have one: its meaning and range.
+_FAULT_MAGNITUDES = {
+    "spike": ("a force [N] other than 0", (-1e6, 1e6)),
+    "bias_step": ("a force [N] other than 0", (-1e6, 1e6)),
+    "delay_spike": ("an extra delay [s] > 0", (0.0, 1.0)),
+}
+
+
+def _fault_magnitude(name: str, kind: str, item: dict[str, Any]) -> float:
+    """The ``magnitude`` of fault ``name``: required (and not 0) for the kinds that add a
+    force or a delay, refused for those that have none (it would be ignored)."""
+    where = f"{name}.magnitude"
+    if kind not in _FAULT_MAGNITUDES:
+        if "magnitude" in item:
+            raise InvalidParameterError(
+                where, item["magnitude"], f"no magnitude: a {kind} fault has none"
+            )
+        return 0.0
+    meaning, bounds = _FAULT_MAGNITUDES[kind]
+    if "magnitude" not in item:
+        raise InvalidParameterError(where, "(missing)", f"{meaning} for a {kind} fault")
+    magnitude = _check("float", where, item["magnitude"], bounds)
+    if magnitude == 0.0:
+        raise InvalidParameterError(where, item["magnitude"], f"{meaning} for a {kind} fault")
+    return float(magnitude)
 
 
 def _waypoints(value: Any, where: str) -> tuple[tuple[float, tuple[float, float, float]], ...]:

@@ -32,6 +32,7 @@ __all__ = [
     "SafetySpec",
     "ScenarioSpec",
     "apply_overrides",
+    "check_window",
     "parse_scenario",
     "read_scenario_table",
 ]
@@ -129,6 +130,10 @@ class ScenarioSpec:
     metrics: MetricsSpec
     source: str
     safety: SafetySpec = SafetySpec(None, None, None, None, 0.5)
+    #: the force-change check of the sensor's samples, and the stiffest contact it allows
+    #: [N/m] (``None``: the world's stiffest surface)
+    sensor_rate_check: bool = True
+    sensor_rate_check_stiffness: float | None = None
 
 
 def read_scenario_table(path: Path) -> dict[str, Any]:
@@ -179,6 +184,41 @@ def _check_timing(
             )
 
 
+def check_window(
+    key: str, window: tuple[float, float], duration: float, dt: float, form: str = "[start, end]"
+) -> None:
+    """A time window ``(start, end)`` [s] of a scenario (a metric's, a fault's) within the run,
+    ``0 <= start < end <= duration``, and at least one sample ``dt`` [s] long; ``form`` says
+    how the key gives it (in the message)."""
+    start, end = window
+    if not 0.0 <= start < end <= duration + 1e-12:
+        raise InvalidParameterError(
+            key, [start, end], f"a window {form} within the run: 0 <= start < end <= "
+            f"duration = {duration:g} s",
+        )  # fmt: skip
+    if end - start < dt * (1.0 - 1e-9):
+        raise InvalidParameterError(key, [start, end], f"at least world.dt = {dt:g} s long")
+
+
+def _check_windows(v: Mapping[str, Any]) -> None:
+    """The scenario's windows: those in time (the metrics', the faults') within the run, and
+    the safety workspace around the probe's start."""
+    duration, dt = v["duration"], v["world"]["dt"]
+    for key in ("free_window", "contact_window"):
+        check_window(f"metrics.{key}", v["metrics"][key], duration, dt)
+    for index, fault in enumerate(v["sensor"]["faults"]):
+        check_window(
+            f"sensor.faults[{index}] ({fault.kind})", (fault.start, fault.start + fault.duration),
+            duration, dt, "[start, start + duration]",
+        )  # fmt: skip
+    box = v["safety"]["workspace"]
+    if box is not None and not all(a < 0.0 < b for a, b in zip(box[:3], box[3:], strict=True)):
+        raise InvalidParameterError(
+            "safety.workspace", [list(box[:3]), list(box[3:])],
+            "a box around the probe's start (offsets from it): min < 0 < max on every axis",
+        )  # fmt: skip
+
+
 def parse_scenario(table: Mapping[str, Any], source: str = "") -> ScenarioSpec:
     """Validate a raw scenario table (after overrides) into a :class:`ScenarioSpec`."""
     v = section(dict(table), scenario_schema(), "")
@@ -198,15 +238,7 @@ def parse_scenario(table: Mapping[str, Any], source: str = "") -> ScenarioSpec:
             kind.check(settings[kind.name])
     duration, dt = v["duration"], world["dt"]
     _check_timing(duration, dt, sensor["delay"], controller, sensor["faults"])
-    for key in ("free_window", "contact_window"):
-        if metrics[key][1] > duration + 1e-12:
-            raise InvalidParameterError(
-                f"metrics.{key}", list(metrics[key]), f"within the duration {duration:g} s"
-            )
-        if metrics[key][1] - metrics[key][0] < world["dt"] * (1.0 - 1e-9):
-            raise InvalidParameterError(
-                f"metrics.{key}", list(metrics[key]), f"at least world.dt = {world['dt']:g} s long"
-            )
+    _check_windows(v)
     height, center = TABLE_DEFAULTS[table_values["frame"]]
     table_height = height if table_values["height"] is None else table_values["height"]
     table_center = center if table_values["center"] is None else table_values["center"]
@@ -248,6 +280,8 @@ def parse_scenario(table: Mapping[str, Any], source: str = "") -> ScenarioSpec:
         sensor_force_range=sensor["force_range"],
         sensor_torque_range=sensor["torque_range"],
         sensor_faults=sensor["faults"],
+        sensor_rate_check=sensor["rate_check"],
+        sensor_rate_check_stiffness=sensor["rate_check_stiffness"],
         controller=ControllerSpec(
             kind=controller["kind"],
             n=controller["n"],
