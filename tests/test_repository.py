@@ -157,9 +157,13 @@ def test_the_extending_guide_s_law_registers_and_runs(tmp_path):
     assert result.stdout.split() == ["damped", "True"]
 
 
-@pytest.mark.parametrize(
-    "module", ["kinds", "keys", "schema", "spec", "library", "metrics", "motion"]
-)
+LIGHT_SCENARIO_MODULES = (
+    "kinds", "keys", "schema", "spec", "library", "metrics", "motion", "checks", "fault_keys",
+    "ringing",
+)  # fmt: skip
+
+
+@pytest.mark.parametrize("module", LIGHT_SCENARIO_MODULES)
 def test_each_light_scenario_module_imports_on_its_own(module):
     """Imported first, in a fresh process (an import cycle shows only in some orders)."""
     import subprocess

@@ -20,7 +20,6 @@ from dataclasses import dataclass
 from typing import Any
 
 from unified_ic.exceptions import InvalidParameterError, UnknownNameError
-from unified_ic.task import FAULT_KINDS
 
 __all__ = [
     "DAMPING_N_S_PER_M",
@@ -30,7 +29,6 @@ __all__ = [
     "SIZE_M",
     "TIME_S",
     "VALUE_TYPES",
-    "FaultSpec",
     "PatchSpec",
     "parse_value",
     "section",
@@ -197,7 +195,9 @@ def section(data: Any, schema: dict[str, Any], where: str) -> dict[str, Any]:
         elif kind == "waypoints":
             values[key] = _waypoints(data[key], name)
         elif kind == "faults":
-            values[key] = _faults(data[key], name)
+            from unified_ic.scenarios.fault_keys import parse_faults  # it uses ours
+
+            values[key] = parse_faults(data[key], name)
         else:
             values[key] = _check(kind, name, data[key], bounds)
     return values
@@ -247,63 +247,6 @@ def _patches(value: Any, where: str) -> tuple[PatchSpec, ...]:
             )
         )
     return tuple(patches)
-
-
-@dataclass(frozen=True)
-class FaultSpec:
-    """An injected sensor fault (see :class:`~unified_ic.plants.sensors.SensorFault`)."""
-
-    kind: str
-    start: float
-    duration: float
-    magnitude: float
-
-
-_FAULT_KEYS = ("kind", "start", "duration", "magnitude")
-
-
-def _faults(value: Any, where: str) -> tuple[FaultSpec, ...]:
-    faults = []
-    for name, item in _tables(value, where, _FAULT_KEYS, ("kind", "start", "duration")):
-        kind = _check("str", f"{name}.kind", item["kind"])
-        if kind not in FAULT_KINDS:
-            raise UnknownNameError(f"{name}.kind", kind, FAULT_KINDS)
-        faults.append(
-            FaultSpec(
-                kind=kind,
-                start=_check("nonneg", f"{name}.start", item["start"], TIME_S),
-                duration=_check("positive", f"{name}.duration", item["duration"], TIME_S),
-                magnitude=_fault_magnitude(name, kind, item),
-            )
-        )
-    return tuple(faults)
-
-
-#: What ``magnitude`` is for the kinds of fault that have one: its meaning and range.
-_FAULT_MAGNITUDES = {
-    "spike": ("a force [N] other than 0", (-1e6, 1e6)),
-    "bias_step": ("a force [N] other than 0", (-1e6, 1e6)),
-    "delay_spike": ("an extra delay [s] > 0", (0.0, 1.0)),
-}
-
-
-def _fault_magnitude(name: str, kind: str, item: dict[str, Any]) -> float:
-    """The ``magnitude`` of fault ``name``: required (and not 0) for the kinds that add a
-    force or a delay, refused for those that have none (it would be ignored)."""
-    where = f"{name}.magnitude"
-    if kind not in _FAULT_MAGNITUDES:
-        if "magnitude" in item:
-            raise InvalidParameterError(
-                where, item["magnitude"], f"no magnitude: a {kind} fault has none"
-            )
-        return 0.0
-    meaning, bounds = _FAULT_MAGNITUDES[kind]
-    if "magnitude" not in item:
-        raise InvalidParameterError(where, "(missing)", f"{meaning} for a {kind} fault")
-    magnitude = _check("float", where, item["magnitude"], bounds)
-    if magnitude == 0.0:
-        raise InvalidParameterError(where, item["magnitude"], f"{meaning} for a {kind} fault")
-    return float(magnitude)
 
 
 def _waypoints(value: Any, where: str) -> tuple[tuple[float, tuple[float, float, float]], ...]:
