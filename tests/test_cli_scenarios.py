@@ -72,6 +72,11 @@ def test_empty_or_enclosing_output_folders_are_refused(tmp_path, monkeypatch, ca
     assert list(tmp_path.iterdir()) == []
 
 
+#: A patch 2 m beyond the probe's start (the table reaches 0.5 m beyond it): named with its
+#: key and the values as given, not those placed in the world.
+OFF_THE_TABLE = 'world.table.patches=[{name="p", center=[2.0, 0], size=[0.1, 0.1], stiffness=1e3}]'
+
+
 @pytest.mark.parametrize(
     ("args", "fragment"),
     [
@@ -107,6 +112,8 @@ def test_empty_or_enclosing_output_folders_are_refused(tmp_path, monkeypatch, ca
             "sensor.faults[0].magnitude",
         ),
         (["run", "folder.toml"], "a folder, not a scenario file"),
+        (["run", "--set", OFF_THE_TABLE], "world.table.patches[0] (p) = {'center': (2.0, 0.0)"),
+        (["run", "--set", "safety.max_contact_force=0"], "safety.max_contact_force = 0"),
     ],
 )
 def test_bad_input_exits_2_with_one_line_and_no_output(tmp_path, monkeypatch, capsys, args,
@@ -148,6 +155,19 @@ def test_summary_line_says_n_a_for_missing_and_non_finite_metrics():
                          "max_contact_force_N": float("inf"), "diverged": True})  # fmt: skip
     assert "free-motion error n/a" in line and "max n/a" in line and "2x real time" in line
     assert "nan" not in line and "inf" not in line
+
+
+def test_summary_line_says_what_the_sensor_monitor_saw():
+    """A run whose sensor failed printed the same line as one whose sensor did not."""
+    base = {"diverged": False, "stable": True, "in_contact": True}
+    clean = summary_line({**base, "sensor_bad_samples": 0})
+    assert "sensor" not in clean
+    line = summary_line({**base, "sensor_bad_samples": 10, "sensor_implausible_samples": 10,
+                         "sensor_fallback_time_s": 0.054, "first_sensor_fault_s": 5.0})  # fmt: skip
+    assert line.endswith(
+        "; sensor: 10 bad samples from 5 s, 10 of them implausible, 0.054 s in the impedance "
+        "fallback"
+    )
 
 
 def test_an_output_path_through_a_new_folder_and_back_is_written_where_it_points(tmp_path):

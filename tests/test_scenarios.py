@@ -271,3 +271,19 @@ def test_the_rate_check_keys_are_typed():
         load_scenario("table_press", ["sensor.rate_check_stiffness=0"])
     with pytest.raises(InvalidParameterError, match=r"sensor\.rate_check = 'yes'"):
         load_scenario("table_press", ["sensor.rate_check=yes"])
+
+
+def test_a_patch_off_the_table_or_on_another_is_named_by_its_key_as_the_scenario_gives_it():
+    """The table checked its patches in world coordinates: the message named "patch q" at a
+    place the scenario never wrote (its offset from the probe's start, moved)."""
+    from unified_ic.robots import load_robot
+    from unified_ic.scenarios.build import scenario_table
+
+    patches = ('world.table.patches=[{name="p", center=[0.1, 0], size=[0.1, 0.1], stiffness=1e3}'
+               ', {name="q", center=[0.15, 0], size=[0.1, 0.1], stiffness=1e3}]')  # fmt: skip
+    with pytest.raises(InvalidParameterError) as info:
+        scenario_table(load_scenario("table_press", [patches]), load_robot("panda"))
+    assert str(info.value) == (
+        "world.table.patches[1] (q) = (0.15, 0.0) is not allowed: expected no overlap with "
+        "patch p (world.table.frame = 'start': offsets from the probe's start)"
+    )

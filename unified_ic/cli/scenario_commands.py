@@ -112,8 +112,22 @@ def summary_line(summary: dict[str, Any]) -> str:
         f"{number('contact_decay_rate_per_s', 1, '/s')}), max "
         f"{number('max_contact_force_N', 1, ' N')}, torque jump at switches "
         f"{number('max_torque_jump_at_switch_Nm', 1, ' N m')}, "
-        f"{number('realtime_factor', 1, 'x')} real time{touching}{stopped}"
+        f"{number('realtime_factor', 1, 'x')} real time{touching}{_sensor_part(summary)}"
+        f"{stopped}"
     )
+
+
+def _sensor_part(summary: dict[str, Any]) -> str:
+    """What the sensor monitor saw, for :func:`summary_line` (nothing if all was good)."""
+    bad = summary.get("sensor_bad_samples") or 0
+    if not bad:
+        return ""
+    implausible = summary.get("sensor_implausible_samples") or 0
+    kinds = f", {implausible} of them implausible" if implausible else ""
+    fallback = summary.get("sensor_fallback_time_s") or 0.0
+    first = summary.get("first_sensor_fault_s")
+    since = "" if first is None else f" from {first:.4g} s"
+    return f"; sensor: {bad} bad samples{since}{kinds}, {fallback:.3g} s in the impedance fallback"
 
 
 def _list(args: argparse.Namespace) -> int:

@@ -65,10 +65,31 @@ def scenario_table(spec: ScenarioSpec, model: RobotModel) -> Table:
     """The scenario's table in world coordinates: with ``world.table.frame = "start"`` its
     height, centre and patches are placed relative to the probe centre at the robot's home
     (so one scenario fits every robot), with ``"world"`` as given."""
+    _placed_table(spec, 0.0, 0.0, 0.0)  # the patches checked where the scenario gives them
     if spec.table_frame == "start":
         x, y, z = (float(value) for value in model.frame_pose(model.home).translation)
     else:
         x = y = z = 0.0
+    return _placed_table(spec, x, y, z)
+
+
+def _placed_table(spec: ScenarioSpec, x: float, y: float, z: float) -> Table:
+    """The scenario's table moved by (x, y, z) [m]; a patch off the table or on another is
+    named by its scenario key and the values as the scenario gives them (no move)."""
+    try:
+        return _table(spec, x, y, z)
+    except InvalidParameterError as error:
+        if (x, y, z) != (0.0, 0.0, 0.0) or not error.name.startswith("patch "):
+            raise
+        index = [p.name for p in spec.patches].index(error.name.removeprefix("patch "))
+        where = "offsets from the probe's start" if spec.table_frame == "start" else "world"
+        raise InvalidParameterError(
+            f"world.table.patches[{index}] ({spec.patches[index].name})", error.value,
+            f"{error.allowed} (world.table.frame = {spec.table_frame!r}: {where})",
+        ) from None  # fmt: skip
+
+
+def _table(spec: ScenarioSpec, x: float, y: float, z: float) -> Table:
     return Table(
         height=z + spec.table_height, center=(x + spec.table_center[0], y + spec.table_center[1]),
         size=spec.table_size, thickness=spec.table_thickness, stiffness=spec.table_stiffness,

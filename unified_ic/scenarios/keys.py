@@ -108,9 +108,10 @@ _BASE_SCHEMA: dict[str, Any] = {
     # impedance hold where it is, the torque rate limited) held for stop_duration [s], and
     # the run ends there
     "safety": {
-        "max_contact_force": ("nonneg_or_none", None, (0.0, 1e6)),  # measured |f| [N]
-        "joint_velocity_scale": ("nonneg_or_none", None, (0.0, 10.0)),  # x velocity limits
-        "torque_rate_scale": ("nonneg_or_none", None, (0.0, 1e3)),  # x torque-rate limits
+        # (a limit of 0 would trip at the first sample: the sensor's noise, the first move)
+        "max_contact_force": ("positive_or_none", None, (0.0, 1e6)),  # measured |f| [N]
+        "joint_velocity_scale": ("positive_or_none", None, (0.0, 10.0)),  # x velocity limits
+        "torque_rate_scale": ("positive_or_none", None, (0.0, 1e3)),  # x torque-rate limits
         # [[x, y, z]_min, [x, y, z]_max] of the probe centre, offsets from its start [m]
         "workspace": ("box_or_none", None, PLACE_M),
         "stop_duration": ("nonneg", 0.5, (0.0, 10.0)),
