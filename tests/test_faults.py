@@ -210,17 +210,19 @@ def _steady(samples: int, force: float = 10.0, seed: int = 3) -> np.ndarray:
     return wrench
 
 
-def test_a_spike_inside_the_range_is_held_for_its_whole_length():
+@pytest.mark.parametrize("stamped", [True, False])
+def test_a_spike_inside_the_range_is_held_for_its_whole_length(stamped):
     """200 N for 10 ms on a 10 N contact at rest: inside the sensor's 1e4 N range, finite and
     fresh, but no contact grows its force so fast without moving: every sample of the spike
     is held (the fallback from the 6th), counted as implausible, and the sensor is good
-    again once it ends; without the check the spike passes."""
+    again once it ends (with stamps or without); without the check the spike passes."""
     wrench = _steady(200)
     wrench[100:110, :3] += 200.0
     for checked, expected in ((_contact_monitor(), 10), (SensorMonitor(SensorChecks(), DT), 0)):
         used, states = [], []
         for k in range(200):
-            used.append(checked.check(k * DT, WrenchMeasurement(wrench[k], stamp=k), 0.0))
+            sample = WrenchMeasurement(wrench[k], stamp=k if stamped else None)
+            used.append(checked.check(k * DT, sample, 0.0))
             states.append(checked.state)
         assert checked.bad_samples == checked.implausible_samples == expected
         if expected:
@@ -283,3 +285,57 @@ def test_a_200_N_spike_on_the_pressing_arm_is_held_counted_and_survived():
     assert summary["verdict"] == "stable"
     held = result.log["fault"] > 0
     assert np.abs(result.log["wrench_measured"][held, 2]).max() > 200.0  # the spike, held
+
+
+def _flagged(scenario: str, overrides: list[str]) -> tuple[dict, float]:
+    """The summary of ``scenario`` and the largest force change of a good sample as a
+    fraction of what the force-change check allowed."""
+    from unified_ic.scenarios.build import build_scenario
+    from unified_ic.scenarios.runner import run_scenario
+
+    spec = load_scenario(scenario, overrides)
+    setup = build_scenario(spec)
+    try:
+        summary = run_scenario(spec, setup=setup).summary
+    finally:
+        setup.world.close()
+    assert setup.controller.monitor is not None
+    return summary, setup.controller.monitor.largest_change
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("scenario", "overrides"),
+    [("table_press", []), ("soft_pad", []), ("wipe", []), ("varying_stiffness", []),
+     ("table_press", ["sensor.noise_power=0"]),
+     *[("table_press", [f'robot.name="{r}"']) for r in ("ur5", "kinova", "xarm7", "z1")]],
+)  # fmt: skip
+def test_no_false_alarm_of_the_force_change_check_on_shipped_runs(scenario, overrides):
+    """Every shipped scenario with its noise on, table_press without noise (its impact the
+    largest change) and on every shipped robot: no sample flagged, and every genuine change
+    below half of what the check allows (docs/arm.md states the margins)."""
+    summary, largest = _flagged(scenario, overrides)
+    assert summary["sensor_implausible_samples"] == summary["sensor_bad_samples"] == 0
+    assert summary["verdict"] == "stable"
+    assert 0.2 < largest < 0.5
+
+
+def test_the_force_change_check_s_settings_are_checked():
+    for field, value in (("contact_stiffness", 0.0), ("contact_damping", -1.0),
+                         ("noise_std", -0.1)):  # fmt: skip
+        with pytest.raises(InvalidParameterError, match=field):
+            SensorChecks(**{field: value})
+
+
+def test_an_untared_payload_reads_its_weight_from_the_first_sample(quick_press):
+    """The sensor read 0 before the world's first step and the payload's weight after it:
+    a 20 N jump in free space at 3 ms that no contact explains (5 samples flagged). Before
+    the first step it now reads the arm at rest, as after a step at rest."""
+    summary, _ = _flagged(quick_press, ["robot.payload_mass=2"])
+    assert summary["sensor_implausible_samples"] == summary["sensor_bad_samples"] == 0
+    from unified_ic.scenarios.runner import run_scenario
+
+    log = run_scenario(load_scenario(quick_press, ["robot.payload_mass=2"])).log
+    held = log["wrench_measured"][:3, 2]  # the state at rest, 2 ms of delay
+    assert np.abs(held - (-2.0 * 9.81)).max() < 0.5  # 0.1 N of noise
+    assert log["wrench_measured"][3, 2] > -16.0  # released, the arm sags: m (g - a)

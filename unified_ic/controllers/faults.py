@@ -186,7 +186,7 @@ class SensorMonitor:
             samples = stamp - last
             window = self._count - last + 1  # ... and the speeds since the older one
         else:
-            samples = window = self._since_good + 1
+            samples, window = self._since_good, self._since_good + 1
         forces = measurement.wrench.tolist()[:3]
         fraction = math.dist(forces, reference) / self._change.allowed(
             reference, samples, self._top_speed(window)

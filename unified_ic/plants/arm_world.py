@@ -324,8 +324,13 @@ class ArmTableWorld(Plant):
     ) -> None:
         """The wrist sensor's sample from the mount's ``reaction`` (probe frame) and the probe's
         ``orientation`` (quaternion): tared, in the world frame, through the sensor model."""
-        # PyBullet reports reactions only after a step: the sensor reads 0 before
-        wrench = wrist_wrench(reaction, orientation, self._tool_weight) if stepped else np.zeros(6)
+        # PyBullet reports reactions only after a step: before, the sensor reads the arm at
+        # rest, the untared payload's weight alone (as after a step at rest)
+        if stepped:
+            wrench = wrist_wrench(reaction, orientation, self._tool_weight)
+        else:
+            wrench = np.zeros(6)
+            wrench[2] = self.payload_mass * GRAVITY
         self._tared_wrench = wrench
         self._measurement = self.sensor.measure(wrench)
 
