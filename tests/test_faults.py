@@ -54,6 +54,11 @@ def test_each_fault_acts_on_its_window_only(kind):
 def test_a_fault_kind_and_a_delay_spike_are_checked():
     with pytest.raises(InvalidParameterError, match="fault kind"):
         SensorFault("gremlin", 0.0, 1.0)
+    # a spike of nothing adds nothing, a NaN's magnitude would be ignored: both silently
+    with pytest.raises(InvalidParameterError, match=r"spike fault magnitude = 0\.0 .* a force"):
+        SensorFault("spike", 0.0, 1.0)
+    with pytest.raises(InvalidParameterError, match=r"nan fault magnitude = 5\.0 .* it has none"):
+        SensorFault("nan", 0.0, 1.0, 5.0)
     with pytest.raises(InvalidParameterError, match="delay_spike magnitude"):
         WrenchSensor(DT, 6, faults=(SensorFault("delay_spike", 0.0, 1.0, 0.0005),))
     with pytest.raises(InvalidParameterError, match=r"sensor\.faults\[0\]\.magnitude = 0\.0005"):

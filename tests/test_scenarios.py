@@ -243,7 +243,7 @@ def test_a_fault_window_is_named_by_its_index_and_one_that_ends_with_the_run_is_
         ({"kind": "bias_step", "start": 5, "duration": 0.1, "magnitude": 0},
          "sensor.faults[0].magnitude = 0 is not allowed"),
         ({"kind": "delay_spike", "start": 5, "duration": 0.1},
-         "expected an extra delay [s] > 0 for a delay_spike fault"),
+         "expected an extra delay [s] other than 0 for a delay_spike fault"),
         ({"kind": "nan", "start": 5, "duration": 0.1, "magnitude": 50},
          "sensor.faults[0].magnitude = 50 is not allowed: expected no magnitude: a nan fault "
          "has none"),

@@ -10,7 +10,7 @@ from typing import NamedTuple
 
 from unified_ic.validation import FloatArray
 
-__all__ = ["FAULT_KINDS", "TaskReference", "TaskState", "WrenchMeasurement"]
+__all__ = ["FAULT_KINDS", "FAULT_MAGNITUDES", "TaskReference", "TaskState", "WrenchMeasurement"]
 
 
 class TaskState(NamedTuple):
@@ -48,6 +48,12 @@ class TaskReference(NamedTuple):
 #: The kinds of fault a wrench sensor can have (:class:`~unified_ic.plants.sensors.SensorFault`,
 #: a scenario's ``[[sensor.faults]]``).
 FAULT_KINDS = ("nan", "dropout", "spike", "bias_step", "delay_spike")
+#: The kinds of fault that have a ``magnitude``, and what it is (the others have none).
+FAULT_MAGNITUDES = {
+    "spike": "a force [N]",
+    "bias_step": "a force [N]",
+    "delay_spike": "an extra delay [s]",
+}
 
 
 class WrenchMeasurement(NamedTuple):

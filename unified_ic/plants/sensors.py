@@ -9,7 +9,7 @@ import numpy as np
 import numpy.typing as npt
 
 from unified_ic.exceptions import InvalidParameterError
-from unified_ic.task import FAULT_KINDS, WrenchMeasurement
+from unified_ic.task import FAULT_KINDS, FAULT_MAGNITUDES, WrenchMeasurement
 from unified_ic.validation import FloatArray, as_vector, check_nonnegative, check_positive
 
 __all__ = ["FAULT_KINDS", "SensorFault", "WrenchSensor"]
@@ -37,6 +37,10 @@ class SensorFault:
             raise InvalidParameterError("fault kind", self.kind, f"one of {', '.join(FAULT_KINDS)}")
         check_nonnegative("fault start", self.start)
         check_positive("fault duration", self.duration)
+        meaning = FAULT_MAGNITUDES.get(self.kind)
+        if (meaning is None) != (self.magnitude == 0.0):  # one would be ignored, or add nothing
+            allowed = "0: it has none" if meaning is None else f"{meaning} other than 0"
+            raise InvalidParameterError(f"{self.kind} fault magnitude", self.magnitude, allowed)
 
     def active(self, t: float) -> bool:
         """Whether the fault acts at time ``t`` [s]."""

@@ -9,7 +9,7 @@ from typing import Any
 
 from unified_ic.exceptions import InvalidParameterError, UnknownNameError
 from unified_ic.scenarios.schema import TIME_S, _check, _tables
-from unified_ic.task import FAULT_KINDS
+from unified_ic.task import FAULT_KINDS, FAULT_MAGNITUDES
 
 __all__ = ["FaultSpec", "parse_faults"]
 
@@ -44,28 +44,25 @@ def parse_faults(value: Any, where: str) -> tuple[FaultSpec, ...]:
     return tuple(faults)
 
 
-#: What ``magnitude`` is for the kinds of fault that have one: its meaning and range.
-_FAULT_MAGNITUDES = {
-    "spike": ("a force [N] other than 0", (-1e6, 1e6)),
-    "bias_step": ("a force [N] other than 0", (-1e6, 1e6)),
-    "delay_spike": ("an extra delay [s] > 0", (0.0, 1.0)),
-}
+#: The range of ``magnitude`` for the kinds that have one: [N], or [s] of extra delay.
+_MAGNITUDE_RANGES = {"spike": (-1e6, 1e6), "bias_step": (-1e6, 1e6), "delay_spike": (0.0, 1.0)}
 
 
 def _fault_magnitude(name: str, kind: str, item: dict[str, Any]) -> float:
     """The ``magnitude`` of fault ``name``: required (and not 0) for the kinds that add a
-    force or a delay, refused for those that have none (it would be ignored)."""
+    force or a delay (:data:`~unified_ic.task.FAULT_MAGNITUDES`), refused for those that
+    have none (it would be ignored)."""
     where = f"{name}.magnitude"
-    if kind not in _FAULT_MAGNITUDES:
+    if kind not in FAULT_MAGNITUDES:
         if "magnitude" in item:
             raise InvalidParameterError(
                 where, item["magnitude"], f"no magnitude: a {kind} fault has none"
             )
         return 0.0
-    meaning, bounds = _FAULT_MAGNITUDES[kind]
+    allowed = f"{FAULT_MAGNITUDES[kind]} other than 0 for a {kind} fault"
     if "magnitude" not in item:
-        raise InvalidParameterError(where, "(missing)", f"{meaning} for a {kind} fault")
-    magnitude = _check("float", where, item["magnitude"], bounds)
+        raise InvalidParameterError(where, "(missing)", allowed)
+    magnitude = _check("float", where, item["magnitude"], _MAGNITUDE_RANGES[kind])
     if magnitude == 0.0:
-        raise InvalidParameterError(where, item["magnitude"], f"{meaning} for a {kind} fault")
+        raise InvalidParameterError(where, item["magnitude"], allowed)
     return float(magnitude)
