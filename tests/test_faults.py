@@ -262,16 +262,19 @@ def test_an_impact_is_a_genuine_fast_change(speed):
             assert monitor.largest_change < 0.6  # twice the contact's own stiffness, damping
 
 
-def test_a_level_that_stays_is_taken_as_the_contact_s_after_the_recovery_time():
-    """A step the check cannot explain (a bias step of 200 N) that stays: held for the
-    recovery time (50 ms), each sample plausible from the one before, then taken as the
-    contact's: the monitor does not hold a sensor's new level for ever."""
-    wrench = _steady(400)
+def test_a_step_that_stays_is_held_until_the_probe_has_moved_enough_to_make_it():
+    """A 200 N step on the three forces (346 N) of a 10 N contact that stays: held (the
+    fallback on, which needs no sensor) as long as the probe rests; moving at 1 cm/s, it is
+    taken once the probe has gone far enough for a contact twice as stiff as the 5e4 N/m
+    table: (346 - 1.1 - 20 - 2 c v) N / (2 k v) = 0.32 s."""
+    wrench = _steady(1000)
     wrench[100:, :3] += 200.0
-    monitor = _contact_monitor()
-    for k in range(400):
-        monitor.check(k * DT, WrenchMeasurement(wrench[k], stamp=k), 0.0)
-    assert monitor.implausible_samples == 50 and monitor.state == FaultState.OK
+    for speed, held in ((0.0, 900), (0.01, 324)):
+        monitor = _contact_monitor()
+        for k in range(1000):
+            monitor.check(k * DT, WrenchMeasurement(wrench[k], stamp=k), speed)
+        assert monitor.implausible_samples == pytest.approx(held, abs=2)
+        assert monitor.state == (FaultState.FALLBACK if speed == 0.0 else FaultState.OK)
 
 
 def test_a_200_N_spike_on_the_pressing_arm_is_held_counted_and_survived():

@@ -58,12 +58,13 @@ class SensorChecks:
     reversing), but it grows only as fast as the probe moves into the surface, by its
     stiffness :math:`k` and damping :math:`c`. A sample :math:`F_k` is implausible when
 
-    .. math::  \|F_k - F_g\| > 8 \sqrt 2\, \sigma + 2 \|F_g\| + 2 (c + k T) v
+    .. math::  \|F_k - F_g\| > 8 \sqrt 2\, \sigma + 2 \|F_g\| + 2 (c v + k d)
 
-    with :math:`F_g` the last good sample's force, :math:`T` the time between their data,
-    :math:`v` the largest probe speed over it, :math:`\sigma` the noise's standard deviation
-    (:data:`NOISE_SIGMAS`, :data:`RATE_MARGIN`). A new level that stays, each sample
-    plausible from the one before, for ``recovery_time`` is taken as the contact's.
+    with :math:`F_g` the last good sample's force, :math:`d` the distance the probe moved
+    between their data, :math:`v` its largest speed in that time, :math:`\sigma` the noise's
+    standard deviation (:data:`NOISE_SIGMAS`, :data:`RATE_MARGIN`). Such a sample is held
+    until the force is again within what the contact allows from the last good one, which
+    grows as the probe moves (a step that stays, the arm at rest, keeps the fallback on).
 
     Attributes:
         force_range: Largest |force| on any axis the sensor can report [N].
@@ -108,15 +109,16 @@ class ForceChangeCheck:
         damping = checks.contact_damping
         damping = default_damping(stiffness) if damping is None else damping
         self._band = NOISE_SIGMAS * math.sqrt(2.0) * checks.noise_std + 1e-9 * checks.force_range
-        self._damping, self._stiffness = RATE_MARGIN * damping, RATE_MARGIN * stiffness * dt
+        self._damping, self._stiffness = RATE_MARGIN * damping, RATE_MARGIN * stiffness
 
-    def allowed(self, reference: list[float], samples: int, speed: float) -> float:
-        """The largest plausible ``|F - reference|`` [N] for data ``samples`` after the
-        reference's, the probe no faster than ``speed`` [m/s] in between."""
+    def allowed(self, reference: list[float], distance: float, speed: float) -> float:
+        """The largest plausible ``|F - reference|`` [N] once the probe has moved
+        ``distance`` [m] since the reference's data, no faster than ``speed`` [m/s]."""
         return (
             self._band
             + 2.0 * math.hypot(*reference)
-            + (self._damping + self._stiffness * samples) * speed
+            + self._damping * speed
+            + self._stiffness * distance
         )
 
 
@@ -152,10 +154,10 @@ class SensorMonitor:
         self._bad_run = 0
         self._good_run = 0
         self._speeds: deque[float] = deque(maxlen=_SPEED_HISTORY)
+        self._travels: deque[float] = deque(maxlen=_SPEED_HISTORY)  # the path so far [m]
+        self._good_travel = 0.0  # the path when the last good sample's data was taken [m]
         self._since_good = 0  # samples since the last good one
         self._good_forces: list[float] | None = None  # the last good sample's forces
-        self._previous: list[float] | None = None  # the last valid sample's forces
-        self._level_run = 0  # implausible samples in a row, each plausible from the last
         self._count = -1  # the index of the sample checked
 
     def good(self, measurement: WrenchMeasurement) -> bool:
@@ -182,14 +184,12 @@ class SensorMonitor:
         if self._change is None or reference is None or not self._speeds:
             return True
         stamp, last = measurement.stamp, self._last_stamp
-        if stamp is not None and last is not None:  # the time between their data ...
-            samples = stamp - last
-            window = self._count - last + 1  # ... and the speeds since the older one
-        else:
-            samples, window = self._since_good, self._since_good + 1
+        # the speeds since the older data (all those kept when the stamps say nothing)
+        window = self._count - last + 1 if stamp is not None and last is not None else 0
+        distance = self._travels[-1] - self._good_travel
         forces = measurement.wrench.tolist()[:3]
         fraction = math.dist(forces, reference) / self._change.allowed(
-            reference, samples, self._top_speed(window)
+            reference, distance, self._top_speed(window or self._since_good + 1)
         )
         if fraction <= 1.0:
             self.largest_change = max(self.largest_change, fraction)
@@ -202,21 +202,6 @@ class SensorMonitor:
         window = count if not 1 <= samples <= count else samples
         return max(itertools.islice(reversed(self._speeds), window))
 
-    def _continues_a_level(self, forces: list[float]) -> bool:
-        """Whether this implausible sample (``forces``) is plausible from the sample before
-        it, and such samples have lasted the recovery time: a level that stays is the
-        contact's (a spike does not last)."""
-        assert self._change is not None
-        previous = self._previous
-        speed = self._top_speed(2)
-        if previous is not None and math.dist(forces, previous) <= self._change.allowed(
-            previous, 1, speed
-        ):
-            self._level_run += 1
-        else:
-            self._level_run = 0
-        return self._level_run >= self._recovery
-
     def check(
         self, t: float, measurement: WrenchMeasurement, speed: float | None = None
     ) -> WrenchMeasurement:
@@ -225,15 +210,10 @@ class SensorMonitor:
         is the probe's speed at this sample [m/s] (the force-change check needs it)."""
         if speed is not None:
             self._speeds.append(speed)
+            self._travels.append((self._travels[-1] if self._travels else 0.0) + speed * self.dt)
         self._count += 1
         valid = self._valid(measurement)
-        plausible = valid and self._plausible(measurement)
-        if valid:
-            forces = measurement.wrench.tolist()[:3]
-            if not plausible and self._continues_a_level(forces):
-                plausible = True  # a level that stays: the contact's
-            self._previous = forces
-        if plausible:
+        if valid and self._plausible(measurement):
             self._accept(measurement)
         else:
             self.bad_samples += 1
@@ -256,7 +236,10 @@ class SensorMonitor:
         self._last_stamp = measurement.stamp
         self._good_forces = measurement.wrench.tolist()[:3]
         self._since_good = 1
-        self._level_run = 0
+        if self._travels:  # the path a sample before its data (it is older by its lag)
+            lag = 0 if measurement.stamp is None else self._count - measurement.stamp
+            back = min(max(lag, 0) + 2, len(self._travels))
+            self._good_travel = self._travels[-back] if back < len(self._travels) else 0.0
         self._bad_run = 0
         if self.state == FaultState.FALLBACK:
             self._good_run += 1
