@@ -3,7 +3,7 @@ the false alarms of the force-change check.
 
 For the hybrid (n = 0.5) and for admittance on a 3e3 N/m table (where it is stable), a fault
 of each kind starts at 5 s, in steady contact, and lasts 0.3 s (a 2 ms NaN too, a 200 N
-spike for 10 ms on the 10 N contact, and a 5 N bias step for 1 s); the first table gives the
+spike on the 10 N contact for 10 ms and for 0.3 s, and a 5 N bias step for 1 s); the first table gives the
 verdict, the bad samples seen (those bad for their force change alone), those held over
 before the fallback, the time run by the impedance fallback, the largest torque step of the
 run and its mean contact force, next to the run without a fault.
@@ -31,6 +31,7 @@ FAULTS = {
     "dropout 0.3 s": '{kind="dropout", start=5.0, duration=0.3}',
     "spike 5e4 N, 0.3 s": '{kind="spike", start=5.0, duration=0.3, magnitude=5e4}',
     "spike 200 N, 10 ms": '{kind="spike", start=5.0, duration=0.01, magnitude=200}',
+    "spike 200 N, 0.3 s": '{kind="spike", start=5.0, duration=0.3, magnitude=200}',
     "delay +20 ms, 0.3 s": '{kind="delay_spike", start=5.0, duration=0.3, magnitude=0.02}',
     "bias +5 N, 1 s": '{kind="bias_step", start=5.0, duration=1.0, magnitude=5.0}',
 }
