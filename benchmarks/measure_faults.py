@@ -3,10 +3,10 @@ the false alarms of the force-change check.
 
 For the hybrid (n = 0.5) and for admittance on a 3e3 N/m table (where it is stable), a fault
 of each kind starts at 5 s, in steady contact, and lasts 0.3 s (a 2 ms NaN too, a 200 N
-spike on the 10 N contact for 10 ms and for 0.3 s, and a 5 N bias step for 1 s); the first table gives the
-verdict, the bad samples seen (those bad for their force change alone), those held over
-before the fallback, the time run by the impedance fallback, the largest torque step of the
-run and its mean contact force, next to the run without a fault.
+spike on the 10 N contact for 10 ms and for 0.3 s, and a 5 N bias step for 1 s); the first
+table gives the verdict, the bad samples seen (those bad for their force change alone),
+those held over before the fallback, the time run by the impedance fallback, the largest
+torque step of the run and its mean contact force, next to the run without a fault.
 
 The second table runs every shipped scenario as it is (its controller, its sensor noise),
 without noise, and table_press on every shipped robot, with no fault: the samples the

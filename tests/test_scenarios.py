@@ -287,3 +287,15 @@ def test_a_patch_off_the_table_or_on_another_is_named_by_its_key_as_the_scenario
         "world.table.patches[1] (q) = (0.15, 0.0) is not allowed: expected no overlap with "
         "patch p (world.table.frame = 'start': offsets from the probe's start)"
     )
+
+
+def test_two_patches_may_not_share_a_name():
+    """The table's errors and the viewer name a patch by its name: two of one name were
+    accepted, and an error about the second named the first's index."""
+    same = ('world.table.patches=[{name="p", center=[0.0, 0], size=[0.1, 0.1], stiffness=1e3},'
+            ' {name="p", center=[0.2, 0], size=[0.1, 0.1], stiffness=1e3}]')  # fmt: skip
+    with pytest.raises(InvalidParameterError) as info:
+        load_scenario("table_press", [same])
+    assert str(info.value) == (
+        "world.table.patches[1].name = 'p' is not allowed: expected a name no other patch has"
+    )

@@ -229,9 +229,12 @@ def _patches(value: Any, where: str) -> tuple[PatchSpec, ...]:
     patches = []
     required = ("name", "center", "size", "stiffness")
     for name, item in _tables(value, where, _PATCH_KEYS, required):
+        label = _check("str", f"{name}.name", item["name"])
+        if label in [patch.name for patch in patches]:  # errors and views name patches so
+            raise InvalidParameterError(f"{name}.name", label, "a name no other patch has")
         patches.append(
             PatchSpec(
-                name=_check("str", f"{name}.name", item["name"]),
+                name=label,
                 center=_check("vec2", f"{name}.center", item["center"], PLACE_M),
                 size=_check("vec2", f"{name}.size", item["size"], SIZE_M),
                 stiffness=_check("positive", f"{name}.stiffness", item["stiffness"]),
