@@ -226,7 +226,7 @@ def _tables(
 
 
 def _patches(value: Any, where: str) -> tuple[PatchSpec, ...]:
-    patches = []
+    patches: list[PatchSpec] = []
     required = ("name", "center", "size", "stiffness")
     for name, item in _tables(value, where, _PATCH_KEYS, required):
         label = _check("str", f"{name}.name", item["name"])
