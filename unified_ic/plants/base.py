@@ -277,6 +277,13 @@ class ArmWorld(Plant):
         assert self.table is not None
         return max(0.0, self.table.height + self.settings.tool.radius - center_height)
 
+    def _resting_wrench(self) -> FloatArray:
+        """What the wrist sensor reads before the first step (no reaction is computed yet):
+        the arm at rest, so the untared payload's weight alone, as after a step at rest."""
+        wrench = np.zeros(6)
+        wrench[2] = self.payload_mass * GRAVITY
+        return wrench
+
     def _sense(self, wrench: FloatArray) -> None:
         """The wrist sensor's sample of the tared ``wrench`` (world frame, at the probe
         centre) through the sensor model."""

@@ -24,6 +24,7 @@ from unified_ic.plants import SurfacePatch, Table, WrenchSensor
 from unified_ic.plants.base import ArmWorld, table_placement
 from unified_ic.plants.engines import arm_world
 from unified_ic.plants.sensors import SensorFault
+from unified_ic.plants.table import default_damping
 from unified_ic.robots import robot_settings
 from unified_ic.scenarios.kinds import LawParts, controller_kind
 from unified_ic.scenarios.motion import Waypoint, WaypointMotion
@@ -68,10 +69,31 @@ def scenario_table(spec: ScenarioSpec, model: RobotModel) -> Table:
     """The scenario's table in world coordinates: with ``world.table.frame = "start"`` its
     height, centre and patches are placed relative to the probe centre at the robot's home
     (so one scenario fits every robot), with ``"world"`` as given."""
+    _placed_table(spec, 0.0, 0.0, 0.0)  # the patches checked where the scenario gives them
     if spec.table_frame == "start":
         x, y, z = (float(value) for value in model.frame_pose(model.home).translation)
     else:
         x = y = z = 0.0
+    return _placed_table(spec, x, y, z)
+
+
+def _placed_table(spec: ScenarioSpec, x: float, y: float, z: float) -> Table:
+    """The scenario's table moved by (x, y, z) [m]; a patch off the table or on another is
+    named by its scenario key and the values as the scenario gives them (no move)."""
+    try:
+        return _table(spec, x, y, z)
+    except InvalidParameterError as error:
+        if (x, y, z) != (0.0, 0.0, 0.0) or not error.name.startswith("patch "):
+            raise
+        index = [p.name for p in spec.patches].index(error.name.removeprefix("patch "))
+        where = "offsets from the probe's start" if spec.table_frame == "start" else "world"
+        raise InvalidParameterError(
+            f"world.table.patches[{index}] ({spec.patches[index].name})", error.value,
+            f"{error.allowed} (world.table.frame = {spec.table_frame!r}: {where})",
+        ) from None  # fmt: skip
+
+
+def _table(spec: ScenarioSpec, x: float, y: float, z: float) -> Table:
     return Table(
         height=z + spec.table_height, center=(x + spec.table_center[0], y + spec.table_center[1]),
         size=spec.table_size, thickness=spec.table_thickness, stiffness=spec.table_stiffness,
@@ -176,6 +198,19 @@ def _new_world(
     )  # fmt: skip
 
 
+def _rate_check_contact(spec: ScenarioSpec, table: Table) -> tuple[float | None, float]:
+    """The contact stiffness [N/m] and damping [N s/m] of the sensor's force-change check:
+    ``sensor.rate_check_stiffness`` or the world's stiffest surface, and the largest damping
+    of its surfaces (no stiffness: the check is off)."""
+    surfaces = [(table.stiffness, table.damping)]
+    surfaces += [(patch.stiffness, patch.damping) for patch in table.patches]
+    damping = max(default_damping(k) if c is None else c for k, c in surfaces)
+    if not spec.sensor_rate_check:
+        return None, damping
+    stiffness = spec.sensor_rate_check_stiffness
+    return (max(k for k, _ in surfaces) if stiffness is None else stiffness), damping
+
+
 def build_scenario(
     spec: ScenarioSpec, *, gui: bool = False, cache: WorldCache | None = None
 ) -> ScenarioSetup:
@@ -210,7 +245,8 @@ def build_scenario(
     nullspace = NullspacePosture(model.home, c.nullspace_stiffness, c.nullspace_damping)
     checks = SensorChecks(
         spec.sensor_force_range, spec.sensor_torque_range, c.fallback_hold_time,
-        c.fallback_recovery_time,
+        c.fallback_recovery_time, *_rate_check_contact(spec, table),
+        noise_std=float(sensor.noise_std[:3].max()),
     )  # fmt: skip
     safety = spec.safety
     controller = ArmController(

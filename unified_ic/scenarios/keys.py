@@ -64,6 +64,12 @@ _BASE_SCHEMA: dict[str, Any] = {
         # beyond them is bad (see controller.fallback)
         "force_range": ("positive", 1e4, (0.0, 1e7)),
         "torque_range": ("positive", 1e3, (0.0, 1e6)),
+        # a sample whose force changed from the last good one's faster than the contact can
+        # make it change (see unified_ic.controllers.faults.SensorChecks) is bad too
+        "rate_check": ("bool", True),
+        # the stiffest contact that check allows [N/m] (default: the world's stiffest surface,
+        # with its damping)
+        "rate_check_stiffness": ("positive_or_none", None, (0.0, 1e9)),
         # injected faults: [[sensor.faults]] kind = "nan" | "dropout" | "spike" |
         # "bias_step" | "delay_spike", start [s], duration [s], magnitude [N, or s]
         "faults": ("faults", ()),
@@ -94,9 +100,9 @@ _BASE_SCHEMA: dict[str, Any] = {
             "torque": ("bool", True),
             "torque_rate": ("bool", True),
         },
-        # a bad wrench sample (not finite, not fresh, out of range) is replaced by the last
-        # good one for hold_time [s]; then impedance control (no force sensor) takes over
-        # until the sensor has been good for recovery_time [s]
+        # a bad wrench sample (not finite, not fresh, out of range, implausible) is replaced
+        # by the last good one for hold_time [s]; then impedance control (no force sensor)
+        # takes over until the sensor has been good for recovery_time [s]
         "fallback": {
             "hold_time": ("nonneg", 0.005, (0.0, 10.0)),
             "recovery_time": ("nonneg", 0.05, (0.0, 100.0)),
@@ -106,9 +112,10 @@ _BASE_SCHEMA: dict[str, Any] = {
     # impedance hold where it is, the torque rate limited) held for stop_duration [s], and
     # the run ends there
     "safety": {
-        "max_contact_force": ("nonneg_or_none", None, (0.0, 1e6)),  # measured |f| [N]
-        "joint_velocity_scale": ("nonneg_or_none", None, (0.0, 10.0)),  # x velocity limits
-        "torque_rate_scale": ("nonneg_or_none", None, (0.0, 1e3)),  # x torque-rate limits
+        # (a limit of 0 would trip at the first sample: the sensor's noise, the first move)
+        "max_contact_force": ("positive_or_none", None, (0.0, 1e6)),  # measured |f| [N]
+        "joint_velocity_scale": ("positive_or_none", None, (0.0, 10.0)),  # x velocity limits
+        "torque_rate_scale": ("positive_or_none", None, (0.0, 1e3)),  # x torque-rate limits
         # [[x, y, z]_min, [x, y, z]_max] of the probe centre, offsets from its start [m]
         "workspace": ("box_or_none", None, PLACE_M),
         "stop_duration": ("nonneg", 0.5, (0.0, 10.0)),

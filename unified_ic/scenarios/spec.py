@@ -19,9 +19,17 @@ from unified_ic.exceptions import InvalidParameterError, UnknownNameError
 from unified_ic.plants.engines import DEFAULT_ENGINE, engine_names
 from unified_ic.robots import robot_reference
 from unified_ic.robots.settings import SettingsFileError
+from unified_ic.scenarios.checks import (
+    DT_RANGE,
+    MAX_SAMPLES,
+    check_timing,
+    check_window,
+    check_windows,
+)
+from unified_ic.scenarios.fault_keys import FaultSpec
 from unified_ic.scenarios.keys import apply_overrides, scenario_schema
 from unified_ic.scenarios.kinds import controller_kind, controller_kinds
-from unified_ic.scenarios.schema import FaultSpec, PatchSpec, section
+from unified_ic.scenarios.schema import PatchSpec, section
 
 __all__ = [
     "DT_RANGE",
@@ -33,14 +41,11 @@ __all__ = [
     "SafetySpec",
     "ScenarioSpec",
     "apply_overrides",
+    "check_window",
     "parse_scenario",
     "read_scenario_table",
 ]
 
-#: Allowed sampling periods ``world.dt`` [s] (PyBullet steps at the control period).
-DT_RANGE = (1e-5, 0.01)
-#: Most samples (duration / world.dt) of a run: the log holds about 100 numbers a sample.
-MAX_SAMPLES = 2_000_000
 #: The table's height and centre [m] when a scenario does not give them, by its frame: 9 cm
 #: below the probe centre at home and 20 cm beyond it, or the world's 0.3 m and (0.5, 0).
 TABLE_DEFAULTS: dict[str, tuple[float, tuple[float, float]]] = {
@@ -133,6 +138,10 @@ class ScenarioSpec:
     #: the physics engine (unified_ic.plants.engines) and its own settings [world.<engine>]
     engine: str = DEFAULT_ENGINE
     engine_settings: Mapping[str, Any] = field(default_factory=dict)
+    #: the force-change check of the sensor's samples, and the stiffest contact it allows
+    #: [N/m] (``None``: the world's stiffest surface)
+    sensor_rate_check: bool = True
+    sensor_rate_check_stiffness: float | None = None
 
 
 def read_scenario_table(path: Path) -> dict[str, Any]:
@@ -151,36 +160,6 @@ def _wrench_axes(force: float, torque: float | None) -> tuple[float, ...]:
     """Per-axis values of the six wrench axes: ``force`` on the forces, ``torque`` (default
     the same number) on the moments."""
     return (force,) * 3 + ((force if torque is None else torque),) * 3
-
-
-def _check_timing(
-    duration: float, dt: float, delay: float, controller: dict[str, Any], faults: Any = ()
-) -> None:
-    """``world.dt`` and ``duration`` in range; the delay and the switching period whole
-    numbers of samples of ``world.dt`` (named in the message: it may be the one to change)."""
-    low, high = DT_RANGE
-    if not low <= dt <= high:
-        raise InvalidParameterError("world.dt", dt, f"{low:g} <= world.dt <= {high:g} s")
-    if duration / dt > MAX_SAMPLES:
-        raise InvalidParameterError(
-            "duration", duration,
-            f"at most {MAX_SAMPLES:g} samples of world.dt = {dt:g} s "
-            f"(duration <= {MAX_SAMPLES * dt:g} s)",
-        )  # fmt: skip
-    periods = [("sensor.delay", delay)] if delay > 0.0 else []
-    if controller_kind(controller["kind"]).switches:
-        periods.append(("controller.delta", controller["delta"]))
-    periods += [
-        (f"sensor.faults[{index}].magnitude", fault.magnitude)
-        for index, fault in enumerate(faults)
-        if fault.kind == "delay_spike"  # an extra delay: whole samples too
-    ]
-    for key, value in periods:
-        count = round(value / dt)
-        if count < 1 or abs(count * dt - value) > 1e-9 * max(value, dt):
-            raise InvalidParameterError(
-                key, value, f"a whole number of samples of world.dt = {dt:g} s"
-            )
 
 
 def _engine(world: dict[str, Any], raw: Any) -> tuple[str, dict[str, Any]]:
@@ -222,16 +201,8 @@ def parse_scenario(table: Mapping[str, Any], source: str = "") -> ScenarioSpec:
             kind.check(settings[kind.name])
     engine, engine_settings = _engine(world, table.get("world"))
     duration, dt = v["duration"], world["dt"]
-    _check_timing(duration, dt, sensor["delay"], controller, sensor["faults"])
-    for key in ("free_window", "contact_window"):
-        if metrics[key][1] > duration + 1e-12:
-            raise InvalidParameterError(
-                f"metrics.{key}", list(metrics[key]), f"within the duration {duration:g} s"
-            )
-        if metrics[key][1] - metrics[key][0] < world["dt"] * (1.0 - 1e-9):
-            raise InvalidParameterError(
-                f"metrics.{key}", list(metrics[key]), f"at least world.dt = {world['dt']:g} s long"
-            )
+    check_timing(duration, dt, sensor["delay"], controller, sensor["faults"])
+    check_windows(v)
     height, center = TABLE_DEFAULTS[table_values["frame"]]
     table_height = height if table_values["height"] is None else table_values["height"]
     table_center = center if table_values["center"] is None else table_values["center"]
@@ -273,6 +244,8 @@ def parse_scenario(table: Mapping[str, Any], source: str = "") -> ScenarioSpec:
         sensor_force_range=sensor["force_range"],
         sensor_torque_range=sensor["torque_range"],
         sensor_faults=sensor["faults"],
+        sensor_rate_check=sensor["rate_check"],
+        sensor_rate_check_stiffness=sensor["rate_check_stiffness"],
         controller=ControllerSpec(
             kind=controller["kind"],
             n=controller["n"],
