@@ -276,7 +276,7 @@ def test_the_rate_check_keys_are_typed():
 def test_a_patch_off_the_table_or_on_another_is_named_by_its_key_as_the_scenario_gives_it():
     """The table checked its patches in world coordinates: the message named "patch q" at a
     place the scenario never wrote (its offset from the probe's start, moved)."""
-    from unified_ic.robots import load_robot
+    from unified_ic.models import load_robot
     from unified_ic.scenarios.build import scenario_table
 
     patches = ('world.table.patches=[{name="p", center=[0.1, 0], size=[0.1, 0.1], stiffness=1e3}'
