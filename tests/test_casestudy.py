@@ -144,12 +144,16 @@ def test_stiff_contact_admittance_oscillates_impedance_and_small_n_do_not():
 
 
 def test_adaptive_duty_cycle_beats_fixed_laws_on_varying_stiffness():
+    estimated = {"adaptive": {"stiffness": "estimated"}}
     rms = {
         kind: run_step_response(
             kind, varying_stiffness, n=0.5, duration=VARYING_DURATION
         ).metrics()["rms_error_m"]
-        for kind in ("impedance", "admittance", "hybrid", "adaptive", "adaptive-estimated")
+        for kind in ("impedance", "admittance", "hybrid", "adaptive")
     }
+    rms["adaptive-estimated"] = run_step_response(
+        "adaptive", varying_stiffness, duration=VARYING_DURATION, settings=estimated
+    ).metrics()["rms_error_m"]
     assert rms["adaptive"] < min(rms["impedance"], rms["admittance"], rms["hybrid"])
     assert rms["adaptive-estimated"] < 1.1 * rms["adaptive"]
     assert rms["impedance"] > rms["hybrid"] > rms["admittance"]

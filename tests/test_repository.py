@@ -165,7 +165,7 @@ def test_the_extending_guide_s_law_registers_and_runs(tmp_path):
 
 LIGHT_SCENARIO_MODULES = (
     "kinds", "keys", "schema", "spec", "library", "metrics", "motion", "checks", "fault_keys",
-    "ringing",
+    "ringing", "controller_section", "builtin_kinds", "values",
 )  # fmt: skip
 
 

@@ -212,7 +212,7 @@ def simulate(
 
 def _empty_log(samples: int, dimension: int) -> dict[str, np.ndarray]:
     """The arrays of :class:`SimulationLog` for ``samples`` samples, unwritten (nan)."""
-    log = {
+    log: dict[str, np.ndarray] = {
         name: np.full((samples, dimension), np.nan)
         for name in ("position", "velocity", "reference", "force", "wrench_true", "wrench_measured")
     }

@@ -39,8 +39,11 @@ __all__ = [
 class SampleMaps(Protocol):
     """The sample maps of a sampled system (:class:`~unified_ic.analysis.SampledHybridSystem`)."""
 
-    dt: float
-    handover_samples: int
+    @property
+    def dt(self) -> float: ...
+
+    @property
+    def handover_samples(self) -> int: ...
 
     @property
     def dimension(self) -> int: ...

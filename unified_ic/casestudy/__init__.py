@@ -10,12 +10,11 @@ from typing import TYPE_CHECKING
 from unified_ic._lazy import lazy_attributes
 
 if TYPE_CHECKING:
+    from unified_ic.casestudy.controllers import build_controller
     from unified_ic.casestudy.parameters import NOMINAL, CaseStudyParameters
     from unified_ic.casestudy.profiles import ENVIRONMENTS, varying_stiffness
     from unified_ic.casestudy.runs import (
-        CONTROLLER_KINDS,
         CaseStudyRun,
-        build_controller,
         build_plant,
         ideal_response,
         run_step_response,
@@ -37,9 +36,8 @@ _LAZY = {
     "CaseStudyParameters": "unified_ic.casestudy.parameters",
     "ENVIRONMENTS": "unified_ic.casestudy.profiles",
     "varying_stiffness": "unified_ic.casestudy.profiles",
-    "CONTROLLER_KINDS": "unified_ic.casestudy.runs",
     "CaseStudyRun": "unified_ic.casestudy.runs",
-    "build_controller": "unified_ic.casestudy.runs",
+    "build_controller": "unified_ic.casestudy.controllers",
     "build_plant": "unified_ic.casestudy.runs",
     "ideal_response": "unified_ic.casestudy.runs",
     "run_step_response": "unified_ic.casestudy.runs",
@@ -53,7 +51,6 @@ _LAZY = {
 }
 
 __all__ = [
-    "CONTROLLER_KINDS",
     "ENVIRONMENTS",
     "NOMINAL",
     "PAPER_TRIPLE",

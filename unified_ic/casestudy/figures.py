@@ -6,7 +6,7 @@ backend selection). The metrics files are written by :mod:`unified_ic.casestudy.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -66,6 +66,8 @@ class RunSpec:
     environment: str
     n: float = 0.5
     delta: float = 0.02
+    #: the kinds' own settings over the case study's, e.g. the adaptive law's estimate
+    settings: Mapping[str, Mapping[str, Any]] | None = None
 
 
 def _period_label(delta: float) -> str:
@@ -92,7 +94,13 @@ def _specs() -> list[RunSpec]:
         RunSpec("fig14", "admittance", "admittance", "varying"),
         RunSpec("fig14", "hybrid n = 0.5", "hybrid", "varying", n=0.5),
         RunSpec("fig15", "adaptive n = 1 - k_e/2500 (known k_e)", "adaptive", "varying"),
-        RunSpec("fig15", "adaptive, estimated k_e", "adaptive-estimated", "varying"),
+        RunSpec(
+            "fig15",
+            "adaptive, estimated k_e",
+            "adaptive",
+            "varying",
+            settings={"adaptive": {"stiffness": "estimated"}},
+        ),  # fmt: skip
     ]
     return specs
 
@@ -104,8 +112,9 @@ def _run(spec: RunSpec, params: CaseStudyParameters, seed: int) -> CaseStudyRun:
     else:
         stiffness, duration = ENVIRONMENTS[spec.environment], _STEP_DURATION
     return run_step_response(
-        spec.kind, stiffness, params, n=spec.n, delta=spec.delta, duration=duration, seed=seed
-    )
+        spec.kind, stiffness, params, n=spec.n, delta=spec.delta, duration=duration, seed=seed,
+        settings=spec.settings,
+    )  # fmt: skip
 
 
 def _deviation_axes(ax: Axes, title: str, ylabel: str) -> None:
@@ -128,8 +137,8 @@ def _plot_group(
             style = {"color": "red", "linestyle": "--"}
         elif spec.kind == "admittance":
             style = {"color": "blue", "linestyle": ":", "linewidth": 1.8}
-        elif spec.kind.startswith("adaptive"):
-            style = {"color": "black"} if spec.kind == "adaptive" else {"color": "orange"}
+        elif spec.kind == "adaptive":
+            style = {"color": "orange"} if spec.settings else {"color": "black"}
         else:
             style = {"color": _HYBRID_COLORS[hybrid_index % 4]}
             if spec.figure == "fig14":

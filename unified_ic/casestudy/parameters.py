@@ -8,11 +8,7 @@ from dataclasses import dataclass, fields, replace
 from unified_ic.exceptions import InvalidParameterError
 from unified_ic.validation import check_nonnegative, check_positive, samples_in
 
-__all__ = ["CONTROLLER_KINDS", "NOMINAL", "SETTLE_TOLERANCE", "CaseStudyParameters"]
-
-#: Controllers of the case study. ``adaptive`` is the hybrid with n = 1 - k_e / 2500
-#: (known k_e, Fig. 15); ``adaptive-estimated`` uses the online stiffness estimate instead.
-CONTROLLER_KINDS = ("impedance", "admittance", "hybrid", "adaptive", "adaptive-estimated")
+__all__ = ["NOMINAL", "SETTLE_TOLERANCE", "CaseStudyParameters"]
 
 #: A run counts as settled when its normalized deviation varies by at most this much
 #: (peak to peak) over the last 0.5 s.

@@ -2,98 +2,30 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from unified_ic.casestudy.parameters import (
-    CONTROLLER_KINDS,
-    NOMINAL,
-    SETTLE_TOLERANCE,
-    CaseStudyParameters,
-)
-from unified_ic.controllers import (
-    AdmittanceController,
-    DutyCycleSchedule,
-    HybridController,
-    ImpedanceController,
-    InteractionController,
-    KnownStiffness,
-    RecursiveStiffnessEstimator,
-    StiffnessAdaptiveDutyCycle,
-)
-from unified_ic.exceptions import UnknownNameError
-from unified_ic.gains import PositionLoopGains, TargetImpedance
+from unified_ic.casestudy.controllers import Stiffness, build_controller
+from unified_ic.casestudy.parameters import NOMINAL, SETTLE_TOLERANCE, CaseStudyParameters
+from unified_ic.controllers import DutyCycleSchedule
 from unified_ic.plants import MassSpringPlant, WrenchSensor, propagate_linear
 from unified_ic.references import StepReference
+from unified_ic.scenarios.kinds import controller_kind
 from unified_ic.simulation import SimulationLog, simulate
-from unified_ic.validation import FloatArray, check_fraction, check_positive
+from unified_ic.validation import FloatArray, check_positive
 
 __all__ = [
-    "CONTROLLER_KINDS",
     "SETTLE_TOLERANCE",
     "CaseStudyRun",
-    "build_controller",
     "build_plant",
     "ideal_response",
     "run_step_response",
 ]
 
 _SETTLE_WINDOW = 0.5
-
-Stiffness = float | Callable[[float], float]
-
-
-def target_impedance(params: CaseStudyParameters) -> TargetImpedance:
-    """:math:`M_d, D_d, K_d` of the case study."""
-    return TargetImpedance(params.desired_inertia, params.desired_damping, params.K_d)
-
-
-def build_controller(
-    kind: str,
-    params: CaseStudyParameters = NOMINAL,
-    *,
-    n: float = 0.5,
-    delta: float = 0.02,
-    stiffness: Stiffness | None = None,
-    schedule: DutyCycleSchedule | None = None,
-) -> InteractionController:
-    """A case-study controller.
-
-    Args:
-        kind: One of :data:`CONTROLLER_KINDS`.
-        params: Case-study parameters.
-        n: Duty cycle of ``hybrid``.
-        delta: Switching period [s] of the hybrid kinds.
-        stiffness: Environment stiffness [N/m] known to ``adaptive`` (constant or profile).
-        schedule: Overrides the duty-cycle schedule of the hybrid kinds.
-    """
-    if kind not in CONTROLLER_KINDS:
-        raise UnknownNameError("controller", kind, CONTROLLER_KINDS)
-    target = target_impedance(params)
-    impedance = ImpedanceController(target, params.dt)
-    if kind == "impedance":
-        return impedance
-    admittance = AdmittanceController(
-        target, PositionLoopGains(params.k_p, params.position_damping), params.dt
-    )
-    if kind == "admittance":
-        return admittance
-    if schedule is None:
-        if kind == "hybrid":
-            schedule_or_n: DutyCycleSchedule | float = check_fraction("n", n)
-        elif kind == "adaptive":
-            known = KnownStiffness(stiffness if stiffness is not None else 0.0)
-            schedule_or_n = StiffnessAdaptiveDutyCycle(known, 2500.0)
-        else:
-            estimator = RecursiveStiffnessEstimator(params.dt, prior=2500.0)
-            schedule_or_n = StiffnessAdaptiveDutyCycle(estimator, 2500.0)
-    else:
-        schedule_or_n = schedule
-    return HybridController(
-        impedance, admittance, delta, schedule_or_n, handover_time=params.handover_time
-    )
 
 
 def build_plant(
@@ -218,13 +150,15 @@ def run_step_response(
     substeps: int = 1,
     x0: float = 1.0,
     ideal_sensor: bool = False,
+    settings: Mapping[str, Mapping[str, Any]] | None = None,
     schedule: DutyCycleSchedule | None = None,
     progress: Callable[[int], object] | None = None,
 ) -> CaseStudyRun:
     """The case-study experiment: :math:`x_0` steps from 0 to ``x0`` [m] at t = 0.
 
     Args:
-        kind: One of :data:`CONTROLLER_KINDS`.
+        kind: A registered controller kind
+            (:func:`~unified_ic.scenarios.kinds.controller_kinds`).
         stiffness: :math:`k_e` [N/m], constant or a function of time.
         params: Case-study parameters (Section IV-A by default).
         n: Duty cycle of the hybrid.
@@ -234,13 +168,15 @@ def run_step_response(
         substeps: Plant integration pieces per sample (see :class:`MassSpringPlant`).
         x0: Final virtual equilibrium [m].
         ideal_sensor: No delay and no noise (and the exact force rate).
+        settings: The kinds' own settings, e.g. ``{"adaptive": {"stiffness": "estimated"}}``
+            (:func:`~unified_ic.casestudy.controllers.build_controller`).
         schedule: Overrides the hybrid's schedule.
         progress: Told the number of samples simulated since its last call, now and then
             (e.g. a progress bar's ``update``).
     """
     check_positive("duration", duration)
     controller = build_controller(
-        kind, params, n=n, delta=delta, stiffness=stiffness, schedule=schedule
+        kind, params, n=n, delta=delta, stiffness=stiffness, settings=settings, schedule=schedule
     )
     plant = build_plant(params, stiffness, seed=seed, substeps=substeps, ideal_sensor=ideal_sensor)
     log = simulate(
@@ -256,13 +192,12 @@ def run_step_response(
     x_ref_full = ideal_response(params, stiffness, full_times, x0)
     final_stiffness = stiffness(duration) if callable(stiffness) else float(stiffness)
     x_ref_final = params.K_d * x0 / (params.K_d + final_stiffness)
-    settings: dict[str, object] = {
+    registered = controller_kind(kind)
+    record: dict[str, object] = {
         "ke_N_per_m": None if callable(stiffness) else float(stiffness),
-        "n": None
-        if kind in ("impedance", "admittance")
-        else (n if kind == "hybrid" else "adaptive"),
-        "delta_s": None if kind in ("impedance", "admittance") else delta,
+        "n": (n if registered.fixed_duty_cycle else "adaptive") if registered.switches else None,
+        "delta_s": delta if registered.switches else None,
         "duration": float(duration),
         "seed": seed,
     }
-    return CaseStudyRun(kind, log, x_ref_full[: len(log.t)], x_ref_final, settings)
+    return CaseStudyRun(kind, log, x_ref_full[: len(log.t)], x_ref_final, record)

@@ -110,7 +110,7 @@ def time_domain_decay(
     10, to the power 1 / (periods - 10); taking maxima over windows keeps the oscillation of
     complex eigenvalue pairs out of the estimate.
     """
-    from unified_ic.casestudy.runs import build_controller
+    from unified_ic.casestudy.controllers import build_controller
     from unified_ic.plants import MassSpringPlant, WrenchSensor
     from unified_ic.references import ConstantReference
     from unified_ic.simulation import simulate

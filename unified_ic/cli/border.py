@@ -89,8 +89,8 @@ def _arm_border(args: argparse.Namespace) -> int:
         "analysis": "sampled",
         "scenario": spec.name,
         "controller": c.kind,
-        "n": c.n if c.kind == "hybrid" else None,
-        "delta_s": c.delta if c.kind == "hybrid" else None,
+        "n": model.duty_cycle,
+        "delta_s": model.period,
         "stiffness_key": "world.table.stiffness",
         **borders.to_dict(),
         "posture_rad": model.posture.tolist(),
@@ -101,7 +101,9 @@ def _arm_border(args: argparse.Namespace) -> int:
     if args.json:
         print_json(result)
         return 0
-    law = c.kind if c.kind != "hybrid" else f"hybrid n = {c.n:g}, delta = {c.delta:g} s"
+    law = c.kind
+    if model.duty_cycle is not None and model.period is not None:
+        law = f"{c.kind} n = {model.duty_cycle:g}, delta = {model.period:g} s"
     _print_borders(f"{spec.name}, {law} (sampled, linearized in contact)", borders)
     return 0
 
@@ -177,9 +179,12 @@ def add_arm_options(parser: argparse.ArgumentParser, *, controller: bool) -> Non
         help="a scenario name (see 'unified-ic list') or a .toml file",
     )  # fmt: skip
     if controller:
+        from unified_ic.scenarios.kinds import linearized_kinds
+
         arm.add_argument(
-            "--controller", choices=("impedance", "admittance", "hybrid"), default=None,
-            help="the law analysed (default the scenario's)",
+            "--controller", choices=linearized_kinds(), default=None,
+            help="the law analysed (default the scenario's): a registered kind with a "
+            "linearization",
         )  # fmt: skip
     arm.add_argument(
         "--set", action="append", metavar="KEY=VALUE", default=[],

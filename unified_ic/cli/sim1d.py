@@ -28,25 +28,53 @@ from unified_ic.validation import format_number
 __all__ = ["register"]
 
 SIM_PARAMETERS = (*ANALYSIS_PARAMETERS, "c_v", "F_c", "delay", "noise_power", "handover_time")
-_SWITCHING = ("hybrid", "adaptive", "adaptive-estimated")
 _DEFAULT_N, _DEFAULT_DELTA, _DEFAULT_DURATION = 0.5, 0.02, 3.0
+
+
+def _kinds(switches: bool = False, fixed: bool = False) -> list[str]:
+    """The registered kinds (that switch, or that take a fixed duty cycle)."""
+    from unified_ic.scenarios.kinds import controller_kind, controller_kinds
+
+    kinds = [controller_kind(name) for name in controller_kinds()]
+    return [
+        k.name for k in kinds if (k.switches or not switches) and (k.fixed_duty_cycle or not fixed)
+    ]
+
+
+def _settings(args: argparse.Namespace) -> dict[str, dict[str, Any]]:
+    """The kinds' own settings of ``--set controller.KIND.KEY=VALUE`` (checked by the
+    case study's controller table as a scenario's)."""
+    from unified_ic.scenarios.schema import parse_value
+
+    settings: dict[str, dict[str, Any]] = {}
+    for item in args.set:
+        key, sep, text = item.partition("=")
+        parts = key.strip().split(".")
+        if not sep or len(parts) != 3 or parts[0] != "controller" or not text.strip():
+            fail(
+                args.prog,
+                f"argument --set: {item!r} is not allowed: expected controller.KIND.KEY=VALUE, "
+                "a setting of a controller kind (e.g. controller.adaptive.stiffness=estimated)",
+            )
+        settings.setdefault(parts[1], {})[parts[2]] = parse_value(text.strip())
+    return settings
 
 
 def _check(args: argparse.Namespace, params: CaseStudyParameters) -> tuple[float, int]:
     """Cross-option checks; returns the duration and its number of samples."""
-    if args.n is not None and args.controller != "hybrid":
+    if args.n is not None and args.controller not in _kinds(fixed=True):
         fail(
             args.prog,
             f"argument --n: {format_number(args.n)} is not allowed: --n applies only to "
-            f"--controller hybrid (not {args.controller})",
+            f"--controller {', '.join(_kinds(fixed=True))} (not {args.controller})",
         )
-    if args.delta is not None and args.controller not in _SWITCHING:
+    if args.delta is not None and args.controller not in _kinds(switches=True):
         fail(
             args.prog,
             f"argument --delta: {format_number(args.delta)} is not allowed: --delta applies "
-            f"only to --controller {', '.join(_SWITCHING)} (not {args.controller})",
+            f"only to --controller {', '.join(_kinds(switches=True))} (not {args.controller})",
         )
-    if args.controller in _SWITCHING:
+    if args.controller in _kinds(switches=True):
         delta = _DEFAULT_DELTA if args.delta is None else args.delta
         check_whole_samples(args, "delta", delta, params.dt, given=args.delta is not None)
     duration = _DEFAULT_DURATION if args.duration is None else args.duration
@@ -82,6 +110,7 @@ def _sim1d(args: argparse.Namespace) -> int:
                 delta=_DEFAULT_DELTA if args.delta is None else args.delta,
                 duration=duration,
                 seed=args.seed,
+                settings=_settings(args),
                 progress=bar.update,
             )
         summary = run.metrics() | {
@@ -118,7 +147,7 @@ def _sim1d(args: argparse.Namespace) -> int:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``sim1d``."""
-    from unified_ic.casestudy.parameters import CONTROLLER_KINDS, SETTLE_TOLERANCE
+    from unified_ic.casestudy.parameters import SETTLE_TOLERANCE
 
     p = subparsers.add_parser(
         "sim1d",
@@ -130,9 +159,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--controller",
-        choices=CONTROLLER_KINDS,
+        choices=_kinds(),
         required=True,
-        help="controller (adaptive: n = 1 - k_e/2500)",
+        help="a controller kind of the registry (adaptive: n = 1 - k_e/2500 with k_e known; "
+        "--set controller.adaptive.stiffness=estimated estimates it online)",
+    )
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="controller.KIND.KEY=VALUE",
+        help="a setting of a controller kind's own table, as in a scenario (repeatable)",
     )
     p.add_argument(
         "--ke",

@@ -19,6 +19,12 @@ from enum import IntEnum
 
 import numpy as np
 
+from unified_ic.controllers.defaults import (
+    DEFAULT_FORCE_RANGE,
+    DEFAULT_HOLD_TIME,
+    DEFAULT_RECOVERY_TIME,
+    DEFAULT_TORQUE_RANGE,
+)
 from unified_ic.plants.table import default_damping
 from unified_ic.task import WrenchMeasurement
 from unified_ic.validation import check_nonnegative, check_positive
@@ -80,10 +86,10 @@ class SensorChecks:
             largest).
     """
 
-    force_range: float = 1e4
-    torque_range: float = 1e3
-    hold_time: float = 0.005
-    recovery_time: float = 0.05
+    force_range: float = DEFAULT_FORCE_RANGE
+    torque_range: float = DEFAULT_TORQUE_RANGE
+    hold_time: float = DEFAULT_HOLD_TIME
+    recovery_time: float = DEFAULT_RECOVERY_TIME
     contact_stiffness: float | None = None
     contact_damping: float | None = None
     noise_std: float = 0.0

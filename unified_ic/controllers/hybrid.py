@@ -15,6 +15,7 @@ from unified_ic.controllers.clock import (
     handover_weight,
     impedance_samples,
 )
+from unified_ic.controllers.defaults import DEFAULT_HANDOVER_TIME
 from unified_ic.controllers.impedance import ImpedanceController
 from unified_ic.controllers.schedules import ConstantDutyCycle, DutyCycleSchedule
 from unified_ic.exceptions import InvalidParameterError, UnknownNameError
@@ -23,7 +24,6 @@ from unified_ic.task import TaskReference, TaskState, WrenchMeasurement
 from unified_ic.validation import FloatArray, samples_in
 
 __all__ = [
-    "DEFAULT_HANDOVER_TIME",
     "RESET_MAPS",
     "HybridController",
     "handover_samples",
@@ -36,10 +36,6 @@ __all__ = [
 #: :math:`S_{ai}` (force and its derivative continuous); ``"position"`` is the naive
 #: :math:`x_d = x, \dot x_d = \dot x` kept for comparison.
 RESET_MAPS = ("continuous", "position")
-
-#: The handover's default duration [s] (the scenarios' ``controller.handover_time``): under
-#: the Panda's 1 N m a sample at every n (docs/arm.md); 0 is the paper's switch back.
-DEFAULT_HANDOVER_TIME = 0.015
 
 
 class HybridController(InteractionController):

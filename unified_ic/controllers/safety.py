@@ -12,13 +12,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from unified_ic.controllers.defaults import DEFAULT_STOP_DURATION
 from unified_ic.exceptions import InvalidParameterError
 from unified_ic.validation import FloatArray, check_nonnegative
 
-__all__ = ["DEFAULT_STOP_DURATION", "SafetyLimits", "SafetyMonitor"]
-
-#: How long a safe stop holds before the loop ends the motion [s] (``safety.stop_duration``).
-DEFAULT_STOP_DURATION = 0.5
+__all__ = ["SafetyLimits", "SafetyMonitor"]
 
 
 @dataclass(frozen=True)

@@ -8,21 +8,12 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from unified_ic.controllers.defaults import DEFAULT_NULLSPACE_DAMPING, DEFAULT_NULLSPACE_STIFFNESS
 from unified_ic.exceptions import DimensionError, InvalidParameterError
 from unified_ic.kernels import saturate as _saturate
 from unified_ic.validation import FloatArray, as_vector
 
-__all__ = [
-    "DEFAULT_NULLSPACE_DAMPING",
-    "DEFAULT_NULLSPACE_STIFFNESS",
-    "NullspacePosture",
-    "TorqueLimits",
-]
-
-#: The null-space posture's default stiffness [N m/rad] and damping [N m s/rad] per joint
-#: (the scenarios' ``controller.nullspace``).
-DEFAULT_NULLSPACE_STIFFNESS = 10.0
-DEFAULT_NULLSPACE_DAMPING = 1.0
+__all__ = ["NullspacePosture", "TorqueLimits"]
 
 
 @dataclass(frozen=True, eq=False, init=False)

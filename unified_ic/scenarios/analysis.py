@@ -42,16 +42,16 @@ from unified_ic.analysis import stability_borders as _stability_borders
 from unified_ic.analysis.period_maps import sampled_stability_map
 from unified_ic.analysis.sampled_plants import ImplicitContactPlant
 from unified_ic.analysis.sampled_system import MAX_DELAY_SAMPLES
-from unified_ic.controllers.hybrid import handover_samples
 from unified_ic.exceptions import InvalidParameterError
 from unified_ic.gains import InertiaShapedGains, PositionLoopGains, TargetImpedance
 from unified_ic.plants.table import default_damping
+from unified_ic.scenarios.builtin_kinds import linear_laws
+from unified_ic.scenarios.kinds import controller_kind, linearized_kinds
 from unified_ic.scenarios.posture import contact_posture
 from unified_ic.scenarios.spec import ScenarioSpec
 from unified_ic.validation import FloatArray
 
 __all__ = [
-    "ANALYSED_KINDS",
     "ArmContactModel",
     "arm_contact_model",
     "contact_posture",
@@ -59,8 +59,6 @@ __all__ = [
     "simulated_contact",
 ]
 
-#: The controller kinds with a fixed law, which a linear analysis can decide.
-ANALYSED_KINDS = ("impedance", "admittance", "hybrid")
 #: The contact normal in task coordinates (world z, the table's).
 _NORMAL = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
 #: An eigenvalue this close to 1 is the sticking contact's invariant place (see
@@ -80,6 +78,11 @@ class ArmContactModel:
         position_gains: :math:`K_p, K_v` at :math:`\\Lambda(q^*)`.
         delay_samples: The wrist sensor's delay [samples].
         probe_radius: The probe's radius [m] (the contact point's offset).
+        linearization: How the kind is linearized (:data:`~unified_ic.scenarios.kinds.
+            LINEARIZATIONS`): its laws above are read from the controller the kind builds.
+        duty_cycle: The hybrid's fixed n (``None`` for a plain law).
+        period: The hybrid's switching period [s] (``None`` for a plain law).
+        handover_samples: The hybrid's handover [samples].
     """
 
     spec: ScenarioSpec
@@ -89,6 +92,10 @@ class ArmContactModel:
     position_gains: PositionLoopGains
     delay_samples: int
     probe_radius: float
+    linearization: str = "hybrid"
+    duty_cycle: float | None = None
+    period: float | None = None
+    handover_samples: int = 0
 
     def damping(self, stiffness: float) -> float:
         """The table's contact damping [N s/m] at ``stiffness``: the scenario's, or the
@@ -112,8 +119,9 @@ class ArmContactModel:
             position_gains=self.position_gains,
             environment_stiffness=np.zeros((6, 6)),  # the plant carries the environment
         )
-        handover = handover_samples(self.spec.controller.handover_time, self.spec.dt)
-        return SampledHybridSystem(laws, self.spec.dt, self.delay_samples, plant, handover)
+        return SampledHybridSystem(
+            laws, self.spec.dt, self.delay_samples, plant, self.handover_samples
+        )
 
     @property
     def sticking(self) -> bool:
@@ -127,12 +135,14 @@ class ArmContactModel:
         A sticking contact point keeps its tangential place: every place is an equilibrium,
         so the loop has two eigenvalues 1 that are no instability (the contact point stays
         where it stuck). They are left out."""
-        c = self.spec.controller
         system = self.system(stiffness)
-        if c.kind == "hybrid":
-            matrix = system.monodromy(c.n, c.delta)
+        if self.linearization == "hybrid":
+            assert self.duty_cycle is not None and self.period is not None
+            matrix = system.monodromy(self.duty_cycle, self.period)
+        elif self.linearization == "impedance":
+            matrix = system.impedance_step
         else:
-            matrix = system.impedance_step if c.kind == "impedance" else system.admittance_step
+            matrix = system.admittance_step
         return self.radius_of(matrix)
 
     def radius_of(self, matrix: FloatArray) -> float:
@@ -180,15 +190,17 @@ class ArmContactModel:
 
 
 def arm_contact_model(spec: ScenarioSpec, *, posture: FloatArray | None = None) -> ArmContactModel:
-    """The linearized arm in contact of ``spec`` (its kind must be one of
-    :data:`ANALYSED_KINDS`), at ``posture`` (default :func:`contact_posture`)."""
+    """The linearized arm in contact of ``spec``, at ``posture`` (default
+    :func:`contact_posture`): the controller its kind builds (a kind with a linearization,
+    :func:`~unified_ic.scenarios.kinds.linearized_kinds`), read as that linearization says."""
     from unified_ic.models import load_robot
     from unified_ic.scenarios.build import law_parts
 
-    if spec.controller.kind not in ANALYSED_KINDS:
+    kind = controller_kind(spec.controller.kind)
+    if kind.linearization is None:
         raise InvalidParameterError(
-            "controller", spec.controller.kind,
-            f"one of {', '.join(ANALYSED_KINDS)} (a linear analysis needs a fixed law)",
+            "controller", kind.name,
+            f"one of {', '.join(linearized_kinds())} (a linear analysis needs a fixed law)",
         )  # fmt: skip
     delay = round(spec.sensor_delay / spec.dt)
     if delay > MAX_DELAY_SAMPLES:
@@ -206,12 +218,14 @@ def arm_contact_model(spec: ScenarioSpec, *, posture: FloatArray | None = None) 
     q = contact_posture(spec) if posture is None else np.asarray(posture, dtype=float)
     inertia = model.compute(q, np.zeros(model.nv)).task_inertia
     parts = law_parts(spec, model)
-    gains = parts.admittance.position_gains
+    law, _ = kind.build(spec.controller, parts)
+    target, gains, timing = linear_laws(kind.linearization, law, parts.admittance)
     if isinstance(gains, InertiaShapedGains):
         gains = PositionLoopGains(*gains.matrices(inertia))
     return ArmContactModel(
-        spec, q, inertia, parts.impedance.target, gains, delay, model.settings.tool.radius
-    )
+        spec, q, inertia, target, gains, delay, model.settings.tool.radius, kind.linearization,
+        *timing,
+    )  # fmt: skip
 
 
 def held_contact(spec: ScenarioSpec, *, approach: float = 10.0, hold: float = 7.0) -> ScenarioSpec:

@@ -8,9 +8,9 @@ import numpy as np
 
 from unified_ic.controllers import (
     AdmittanceController,
-    ContactStiffnessEstimator,
     ImpedanceController,
     InteractionController,
+    StiffnessSource,
 )
 from unified_ic.controllers.arm import ArmController
 from unified_ic.controllers.faults import SensorChecks, SensorMonitor
@@ -62,7 +62,7 @@ class ScenarioSetup:
     model: RobotModel
     controller: ArmController
     motion: WaypointMotion
-    estimator: ContactStiffnessEstimator | None
+    estimator: StiffnessSource | None
 
 
 def scenario_table(spec: ScenarioSpec, model: RobotModel) -> Table:
@@ -130,7 +130,7 @@ def law_parts(spec: ScenarioSpec, model: RobotModel) -> LawParts:
 
 def _interaction_controller(
     spec: ScenarioSpec, model: RobotModel
-) -> tuple[InteractionController, ContactStiffnessEstimator | None]:
+) -> tuple[InteractionController, StiffnessSource | None]:
     """The registered kind built from the scenario's laws (:mod:`unified_ic.scenarios.kinds`)."""
     return controller_kind(spec.controller.kind).build(spec.controller, law_parts(spec, model))
 

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from unified_ic.exceptions import InvalidParameterError, UnknownNameError
-from unified_ic.scenarios.schema import TIME_S, _check, _tables
+from unified_ic.scenarios.values import TIME_S, check_value, tables
 from unified_ic.task import FAULT_KINDS, FAULT_MAGNITUDES
 
 __all__ = ["FaultSpec", "parse_faults"]
@@ -29,15 +29,15 @@ _FAULT_KEYS = ("kind", "start", "duration", "magnitude")
 
 def parse_faults(value: Any, where: str) -> tuple[FaultSpec, ...]:
     faults = []
-    for name, item in _tables(value, where, _FAULT_KEYS, ("kind", "start", "duration")):
-        kind = _check("str", f"{name}.kind", item["kind"])
+    for name, item in tables(value, where, _FAULT_KEYS, ("kind", "start", "duration")):
+        kind = check_value("str", f"{name}.kind", item["kind"])
         if kind not in FAULT_KINDS:
             raise UnknownNameError(f"{name}.kind", kind, FAULT_KINDS)
         faults.append(
             FaultSpec(
                 kind=kind,
-                start=_check("nonneg", f"{name}.start", item["start"], TIME_S),
-                duration=_check("positive", f"{name}.duration", item["duration"], TIME_S),
+                start=check_value("nonneg", f"{name}.start", item["start"], TIME_S),
+                duration=check_value("positive", f"{name}.duration", item["duration"], TIME_S),
                 magnitude=_fault_magnitude(name, kind, item),
             )
         )
@@ -62,7 +62,7 @@ def _fault_magnitude(name: str, kind: str, item: dict[str, Any]) -> float:
     allowed = f"{FAULT_MAGNITUDES[kind]} other than 0 for a {kind} fault"
     if "magnitude" not in item:
         raise InvalidParameterError(where, "(missing)", allowed)
-    magnitude = _check("float", where, item["magnitude"], _MAGNITUDE_RANGES[kind])
+    magnitude = check_value("float", where, item["magnitude"], _MAGNITUDE_RANGES[kind])
     if magnitude == 0.0:
         raise InvalidParameterError(where, item["magnitude"], allowed)
     return float(magnitude)

@@ -7,8 +7,15 @@ import copy
 from collections.abc import Iterable, Mapping
 from typing import Any
 
+from unified_ic.controllers.defaults import (
+    DEFAULT_FORCE_RANGE,
+    DEFAULT_STOP_DURATION,
+    DEFAULT_TORQUE_RANGE,
+)
 from unified_ic.exceptions import InvalidParameterError, UnknownNameError
 from unified_ic.plants.engines import DEFAULT_ENGINE, engine, engine_names
+from unified_ic.scenarios.controller_section import controller_schema
+from unified_ic.scenarios.kinds import controller_kind, controller_kinds
 from unified_ic.scenarios.schema import (
     DAMPING_N_S_PER_M,
     FRICTION_COEFFICIENT,
@@ -18,10 +25,10 @@ from unified_ic.scenarios.schema import (
     parse_value,
 )
 
-__all__ = ["apply_overrides", "controller_keys", "scenario_schema"]
+__all__ = ["apply_overrides", "scenario_schema"]
 
-# key -> (type, default), the types of unified_ic.scenarios.schema; each registered controller
-# kind with settings adds its table [controller.<kind>] (see _schema)
+# key -> (type, default[, range]), the types of unified_ic.scenarios.schema; [controller] is
+# unified_ic.scenarios.controller_section's (scenario_schema adds it)
 _BASE_SCHEMA: dict[str, Any] = {
     "name": ("str", ""),
     "description": ("str", ""),
@@ -62,8 +69,8 @@ _BASE_SCHEMA: dict[str, Any] = {
         "seed": ("seed", 0),
         # the largest |force| and |moment| on an axis the sensor reports [N, N m]: a sample
         # beyond them is bad (see controller.fallback)
-        "force_range": ("positive", 1e4, (0.0, 1e7)),
-        "torque_range": ("positive", 1e3, (0.0, 1e6)),
+        "force_range": ("positive", DEFAULT_FORCE_RANGE, (0.0, 1e7)),
+        "torque_range": ("positive", DEFAULT_TORQUE_RANGE, (0.0, 1e6)),
         # a sample whose force changed from the last good one's faster than the contact can
         # make it change (see unified_ic.controllers.faults.SensorChecks) is bad too
         "rate_check": ("bool", True),
@@ -73,40 +80,6 @@ _BASE_SCHEMA: dict[str, Any] = {
         # injected faults: [[sensor.faults]] kind = "nan" | "dropout" | "spike" |
         # "bias_step" | "delay_spike", start [s], duration [s], magnitude [N, or s]
         "faults": ("faults", ()),
-    },
-    "controller": {
-        "kind": ("str", "hybrid"),
-        "n": ("fraction", 0.5),
-        "delta": ("positive", 0.02, (0.0, 100.0)),  # [s], as --delta
-        "reset_map": ("str", "continuous"),
-        # the switch back to impedance: the force moves from the admittance law to the
-        # impedance law over this time [s], centred on the switch (0: the paper's S_ia, a jump)
-        "handover_time": ("nonneg", 0.015, (0.0, 10.0)),
-        "impedance": {
-            # [N/m, N m/rad]
-            "stiffness": ("vec6_nonneg", (800.0, 800.0, 800.0, 30.0, 30.0, 30.0), (0.0, 1e7)),
-            "damping_ratio": ("positive", 0.7, (0.0, 100.0)),
-            "inertia": ("inertia", "model", (0.0, 1e6)),  # [kg, kg m^2]
-        },
-        "position_loop": {
-            "bandwidth": ("positive", 100.0, (0.0, 1e5)),  # [rad/s]
-            "damping_ratio": ("positive", 0.7, (0.0, 100.0)),
-        },
-        "nullspace": {
-            "stiffness": ("nonneg", 10.0, (0.0, 1e6)),  # [N m/rad]
-            "damping": ("nonneg", 1.0, (0.0, 1e5)),  # [N m s/rad]
-        },
-        "limits": {
-            "torque": ("bool", True),
-            "torque_rate": ("bool", True),
-        },
-        # a bad wrench sample (not finite, not fresh, out of range, implausible) is replaced
-        # by the last good one for hold_time [s]; then impedance control (no force sensor)
-        # takes over until the sensor has been good for recovery_time [s]
-        "fallback": {
-            "hold_time": ("nonneg", 0.005, (0.0, 10.0)),
-            "recovery_time": ("nonneg", 0.05, (0.0, 100.0)),
-        },
     },
     # safety stops (each off when not given): a trip brings the arm to a safe stop (an
     # impedance hold where it is, the torque rate limited) held for stop_duration [s], and
@@ -118,7 +91,7 @@ _BASE_SCHEMA: dict[str, Any] = {
         "torque_rate_scale": ("positive_or_none", None, (0.0, 1e3)),  # x torque-rate limits
         # [[x, y, z]_min, [x, y, z]_max] of the probe centre, offsets from its start [m]
         "workspace": ("box_or_none", None, PLACE_M),
-        "stop_duration": ("nonneg", 0.5, (0.0, 10.0)),
+        "stop_duration": ("nonneg", DEFAULT_STOP_DURATION, (0.0, 10.0)),
     },
     "motion": {
         "frame": ("str", "start"),
@@ -131,27 +104,12 @@ _BASE_SCHEMA: dict[str, Any] = {
 }
 
 
-def controller_keys() -> tuple[str, ...]:
-    """The keys of ``[controller]`` that every kind shares (a kind's own table may not take
-    one of these names)."""
-    return tuple(_BASE_SCHEMA["controller"])
-
-
 def scenario_schema() -> dict[str, Any]:
-    """The scenario schema with the table of every registered kind that has settings."""
-    from unified_ic.scenarios.kinds import controller_kind, controller_kinds  # they use ours
-
+    """The scenario schema: the sections of this module, and ``[controller]``
+    (:func:`~unified_ic.scenarios.controller_section.controller_schema`) with the table of
+    every registered kind that has settings."""
     schema = dict(_BASE_SCHEMA)
-    controller = dict(schema["controller"])
-    for name in controller_kinds():
-        kind = controller_kind(name)
-        if kind.settings:
-            if name in controller:
-                raise InvalidParameterError(
-                    "controller kind", name, "a name that no controller setting has"
-                )
-            controller[name] = dict(kind.settings)
-    schema["controller"] = controller
+    schema["controller"] = controller_schema(controller_kind(n) for n in controller_kinds())
     world = dict(schema["world"])
     for name in engine_names():  # each engine's own table [world.<engine>]
         if engine(name).settings:

@@ -1,11 +1,14 @@
-"""The registry of controller kinds a scenario can run on the arm.
+"""The registry of controller kinds: every command's controllers, on the arm and on the
+paper's 1-DoF mass.
 
 A kind is a name, a builder and what the rest of the stack needs to know of it: whether it
 switches (takes ``controller.delta``), whether it takes a fixed duty cycle (``controller.n``),
-and the schema of its own settings table ``[controller.<name>]``. The scenario schema, the
-command line's choices, ``compare``'s list and the summary's metrics all derive from this
-registry, so adding a law is its controller module plus one :func:`register_controller_kind`
-(see "Extending" in the README).
+the schema of its own settings table ``[controller.<name>]``, and whether and how the sampled
+analysis linearizes it (:data:`LINEARIZATIONS`). The scenario schema, the command line's
+choices (``run``, ``compare``, ``sweep``, ``border`` and ``stability-map --scenario``,
+``sim1d``, ``paper``), and the summary's metrics all derive from this registry, so adding a
+law is its controller module plus one :func:`register_controller_kind`
+(docs/extending.md).
 
 A package of one's own adds kinds to the command line through the entry-point group
 ``unified_ic.controller_kinds``: each entry point names a :class:`ControllerKind`, which is
@@ -26,41 +29,66 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 from unified_ic.exceptions import InvalidParameterError, UnifiedICError, UnknownNameError
+from unified_ic.scenarios.controller_section import CONTROLLER_KEYS
 
 if TYPE_CHECKING:
     from unified_ic.controllers import (
         AdmittanceController,
-        ContactStiffnessEstimator,
         ImpedanceController,
         InteractionController,
+        StiffnessSource,
     )
-    from unified_ic.scenarios.spec import ControllerSpec
+    from unified_ic.scenarios.controller_section import ControllerSpec
 
 __all__ = [
     "ENTRY_POINT_GROUP",
+    "LINEARIZATIONS",
     "ControllerKind",
     "LawParts",
     "controller_kind",
     "controller_kinds",
+    "linearized_kinds",
     "register_controller_kind",
 ]
+
+#: How the sampled analysis (:mod:`unified_ic.analysis`) linearizes a kind: the structure of
+#: the controller the kind builds, whose laws (targets, gains, period) it reads from that
+#: controller: an :class:`~unified_ic.controllers.ImpedanceController` (``"impedance"``), an
+#: :class:`~unified_ic.controllers.AdmittanceController` (``"admittance"``) or a
+#: :class:`~unified_ic.controllers.HybridController` with a fixed duty cycle (``"hybrid"``).
+LINEARIZATIONS = ("impedance", "admittance", "hybrid")
 
 
 @dataclass(frozen=True)
 class LawParts:
-    """What every kind is built from: the scenario's impedance and admittance controllers
-    on the pose space (the target impedance, the inner position loop and ``dt`` as the
-    scenario gives them), and the contact normal into the table."""
+    """What every kind is built from: the impedance and admittance controllers of the task
+    (the target impedance, the inner position loop and ``dt`` as the scenario or the case
+    study gives them), the contact normal into the environment, and the stiffness estimates
+    the loop owner can offer an adaptive law.
+
+    Attributes:
+        impedance: The impedance law.
+        admittance: The admittance law (same target).
+        dt: The sampling period [s].
+        contact_normal: The direction into the environment, in task coordinates.
+        estimator: Makes the online stiffness estimate of the task from a kind's settings
+            (the arm's: along the contact normal; the 1-DoF's: recursive least squares);
+            ``None``: none is offered.
+        known_stiffness: The environment's true stiffness [N/m] as a function of time, where
+            the loop owner knows it (a simulation of the case study); ``None`` elsewhere.
+    """
 
     impedance: ImpedanceController
     admittance: AdmittanceController
     dt: float
-    contact_normal: tuple[float, float, float]
+    contact_normal: tuple[float, ...]
+    estimator: Callable[[Mapping[str, Any]], StiffnessSource] | None = None
+    known_stiffness: Callable[[float], float] | None = None
 
 
 #: ``build(controller_spec, parts) -> (controller, stiffness estimator or None)``
 Builder = Callable[
-    ["ControllerSpec", LawParts], "tuple[InteractionController, ContactStiffnessEstimator | None]"
+    ["ControllerSpec", LawParts], "tuple[InteractionController, StiffnessSource | None]"
 ]
 
 
@@ -79,6 +107,9 @@ class ControllerKind:
         settings: Schema of its own table ``[controller.<name>]``: key -> (type, default),
             the types of :mod:`unified_ic.scenarios.schema`.
         check: Validates that table once parsed (for relations between its keys).
+        linearization: One of :data:`LINEARIZATIONS`, how the sampled analysis linearizes
+            the controller it builds (``border`` and ``stability-map --scenario`` offer the
+            kind); ``None``: not a linear law (the adaptive schedule's n moves).
     """
 
     name: str
@@ -88,6 +119,7 @@ class ControllerKind:
     fixed_duty_cycle: bool = False
     settings: Mapping[str, tuple[Any, ...]] = field(default_factory=dict)
     check: Callable[[Mapping[str, Any]], None] | None = None
+    linearization: str | None = None
 
 
 _KINDS: dict[str, ControllerKind] = {}
@@ -98,11 +130,14 @@ ENTRY_POINT_GROUP = "unified_ic.controller_kinds"
 
 
 def _load_plugins() -> None:
-    """Register the kinds that installed packages name in :data:`ENTRY_POINT_GROUP` (once)."""
+    """Register the built-in kinds (:mod:`unified_ic.scenarios.builtin_kinds`), then the
+    kinds that installed packages name in :data:`ENTRY_POINT_GROUP` (once)."""
     global _plugins_loaded
     if _plugins_loaded:
         return
     _plugins_loaded = True
+    import unified_ic.scenarios.builtin_kinds  # noqa: F401 - registers them
+
     for entry in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
         try:
             kind = entry.load()
@@ -122,17 +157,22 @@ def _load_plugins() -> None:
 
 def register_controller_kind(kind: ControllerKind) -> ControllerKind:
     """Add ``kind`` to the registry (a name may be registered once)."""
-    from unified_ic.scenarios.keys import controller_keys
-    from unified_ic.scenarios.schema import VALUE_TYPES
+    _load_plugins()  # the built-in kinds first: a name of theirs is taken
+    from unified_ic.scenarios.values import VALUE_TYPES
 
     if not kind.name.isidentifier() or kind.name in _KINDS:
         raise InvalidParameterError(
             "controller kind", kind.name, f"a new identifier, not one of {sorted(_KINDS)}"
         )
-    if kind.settings and kind.name in controller_keys():  # its table would shadow a key
+    if kind.settings and kind.name in CONTROLLER_KEYS:  # its table would shadow a key
         raise InvalidParameterError(
-            "controller kind", kind.name, f"a name that is none of {sorted(controller_keys())}"
+            "controller kind", kind.name, f"a name that is none of {sorted(CONTROLLER_KEYS)}"
         )
+    if kind.linearization is not None and kind.linearization not in LINEARIZATIONS:
+        raise InvalidParameterError(
+            f"linearization of the controller kind {kind.name!r}", kind.linearization,
+            f"one of {', '.join(LINEARIZATIONS)}, or None",
+        )  # fmt: skip
     for key, entry in kind.settings.items():
         if not (
             isinstance(entry, tuple) and len(entry) in (2, 3) and entry[0] in VALUE_TYPES
@@ -161,83 +201,6 @@ def controller_kinds() -> tuple[str, ...]:
     return tuple(_KINDS)
 
 
-# -- the built-in kinds ----------------------------------------------------------------------
-def _impedance(spec: ControllerSpec, parts: LawParts) -> tuple[Any, None]:
-    return parts.impedance, None
-
-
-def _admittance(spec: ControllerSpec, parts: LawParts) -> tuple[Any, None]:
-    return parts.admittance, None
-
-
-def _hybrid(spec: ControllerSpec, parts: LawParts) -> tuple[Any, None]:
-    from unified_ic.controllers import HybridController
-
-    hybrid = HybridController(
-        parts.impedance, parts.admittance, spec.delta, spec.n, reset_map=spec.reset_map,
-        handover_time=spec.handover_time,
-    )  # fmt: skip
-    return hybrid, None
-
-
-def _adaptive(spec: ControllerSpec, parts: LawParts) -> tuple[Any, Any]:
-    from unified_ic.controllers import (
-        ContactStiffnessEstimator,
-        HybridController,
-        StiffnessAdaptiveDutyCycle,
-    )
-
-    s = spec.settings["adaptive"]
-    estimator = ContactStiffnessEstimator(
-        parts.dt, parts.contact_normal, time_constant=s["time_constant"], prior=s["prior"],
-        contact_force=s["contact_force"], space=parts.impedance.space,
-    )  # fmt: skip
-    schedule = StiffnessAdaptiveDutyCycle(
-        estimator, s["reference_stiffness"], n_min=s["n_min"], n_max=s["n_max"]
-    )
-    hybrid = HybridController(
-        parts.impedance, parts.admittance, spec.delta, schedule, reset_map=spec.reset_map,
-        handover_time=spec.handover_time,
-    )  # fmt: skip
-    return hybrid, estimator
-
-
-def _check_adaptive(settings: Mapping[str, Any]) -> None:
-    if settings["n_min"] > settings["n_max"]:
-        raise InvalidParameterError(
-            "controller.adaptive.n_min", settings["n_min"], f"<= n_max = {settings['n_max']:g}"
-        )
-
-
-register_controller_kind(
-    ControllerKind("impedance", "impedance control, eq. (3): no force feedback", _impedance)
-)
-register_controller_kind(
-    ControllerKind("admittance", "admittance control, eqs. (4) and (6)", _admittance)
-)
-register_controller_kind(
-    ControllerKind(
-        "hybrid",
-        "the unified controller, eq. (7): period delta, fixed duty cycle n",
-        _hybrid,
-        switches=True,
-        fixed_duty_cycle=True,
-    )
-)
-register_controller_kind(
-    ControllerKind(
-        "adaptive",
-        "the unified controller with n adapted to the contact stiffness estimated online",
-        _adaptive,
-        switches=True,
-        settings={
-            "reference_stiffness": ("positive", 1.5e5),  # [N/m]
-            "n_min": ("fraction", 0.0),
-            "n_max": ("fraction", 1.0),
-            "time_constant": ("positive", 0.05, (0.0, 1e3)),  # [s]
-            "prior": ("nonneg", 5e4),  # [N/m]
-            "contact_force": ("positive", 2.0, (0.0, 1e6)),  # [N]
-        },
-        check=_check_adaptive,
-    )
-)
+def linearized_kinds() -> tuple[str, ...]:
+    """The registered kinds the sampled analysis can decide (a linearization declared)."""
+    return tuple(name for name in controller_kinds() if _KINDS[name].linearization is not None)

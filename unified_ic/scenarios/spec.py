@@ -26,6 +26,7 @@ from unified_ic.scenarios.checks import (
     check_window,
     check_windows,
 )
+from unified_ic.scenarios.controller_section import ControllerSpec, parse_controller
 from unified_ic.scenarios.fault_keys import FaultSpec
 from unified_ic.scenarios.keys import apply_overrides, scenario_schema
 from unified_ic.scenarios.kinds import controller_kind, controller_kinds
@@ -52,30 +53,6 @@ TABLE_DEFAULTS: dict[str, tuple[float, tuple[float, float]]] = {
     "start": (-0.09, (0.2, 0.0)),
     "world": (0.3, (0.5, 0.0)),
 }
-
-
-@dataclass(frozen=True)
-class ControllerSpec:
-    """The controller of a scenario (gains in SI units; see the schema in this module)."""
-
-    kind: str
-    n: float
-    delta: float
-    reset_map: str
-    handover_time: float
-    impedance_stiffness: tuple[float, ...]
-    impedance_damping_ratio: float
-    impedance_inertia: str | tuple[float, ...]
-    position_bandwidth: float
-    position_damping_ratio: float
-    nullspace_stiffness: float
-    nullspace_damping: float
-    torque_limits: bool
-    torque_rate_limits: bool
-    fallback_hold_time: float
-    fallback_recovery_time: float
-    #: each registered kind's own table ``[controller.<kind>]`` (for the kinds that have one)
-    settings: Mapping[str, Mapping[str, Any]]
 
 
 @dataclass(frozen=True)
@@ -194,11 +171,9 @@ def parse_scenario(table: Mapping[str, Any], source: str = "") -> ScenarioSpec:
     ):
         if value not in ("start", "world"):
             raise UnknownNameError(key, value, ("start", "world"))
-    kinds = [controller_kind(name) for name in controller_kinds()]
-    settings = {kind.name: controller[kind.name] for kind in kinds if kind.settings}
-    for kind in kinds:
-        if kind.check is not None and kind.name in settings:
-            kind.check(settings[kind.name])
+    controller_spec = parse_controller(
+        controller, [controller_kind(name) for name in controller_kinds()]
+    )
     engine, engine_settings = _engine(world, table.get("world"))
     duration, dt = v["duration"], world["dt"]
     check_timing(duration, dt, sensor["delay"], controller, sensor["faults"])
@@ -210,8 +185,6 @@ def parse_scenario(table: Mapping[str, Any], source: str = "") -> ScenarioSpec:
         raise InvalidParameterError(
             "robot.name", "", "a robot name (see 'unified-ic robots') or a robot file"
         )
-    impedance, loop = controller["impedance"], controller["position_loop"]
-    nullspace, limits = controller["nullspace"], controller["limits"]
     name = v["name"] or Path(source).stem
     if "/" in name or "\\" in name or name in (".", "..") or any(ord(c) < 32 for c in name):
         raise InvalidParameterError(
@@ -246,25 +219,7 @@ def parse_scenario(table: Mapping[str, Any], source: str = "") -> ScenarioSpec:
         sensor_faults=sensor["faults"],
         sensor_rate_check=sensor["rate_check"],
         sensor_rate_check_stiffness=sensor["rate_check_stiffness"],
-        controller=ControllerSpec(
-            kind=controller["kind"],
-            n=controller["n"],
-            delta=controller["delta"],
-            reset_map=controller["reset_map"],
-            handover_time=controller["handover_time"],
-            impedance_stiffness=impedance["stiffness"],
-            impedance_damping_ratio=impedance["damping_ratio"],
-            impedance_inertia=impedance["inertia"],
-            position_bandwidth=loop["bandwidth"],
-            position_damping_ratio=loop["damping_ratio"],
-            nullspace_stiffness=nullspace["stiffness"],
-            nullspace_damping=nullspace["damping"],
-            torque_limits=limits["torque"],
-            torque_rate_limits=limits["torque_rate"],
-            fallback_hold_time=controller["fallback"]["hold_time"],
-            fallback_recovery_time=controller["fallback"]["recovery_time"],
-            settings=settings,
-        ),
+        controller=controller_spec,
         motion_frame=motion["frame"],
         waypoints=motion["waypoints"],
         metrics=MetricsSpec(metrics["free_window"], metrics["contact_window"]),
