@@ -35,6 +35,7 @@ def damped():
             "impedance with scaled damping",
             _damped_impedance,
             settings={"damping_scale": ("positive", 2.0)},
+            linearization="impedance",
         )
     )
     try:
@@ -52,6 +53,38 @@ def test_the_built_in_kinds_and_their_flags():
         UnknownNameError, match="available are adaptive, admittance, hybrid, impedance"
     ):
         controller_kind("pid")
+
+
+def test_the_built_in_kinds_declare_their_linearization():
+    assert kinds.linearized_kinds() == ("impedance", "admittance", "hybrid")
+    assert controller_kind("adaptive").linearization is None
+    with pytest.raises(InvalidParameterError, match="linearization"):
+        register_controller_kind(
+            ControllerKind("spline", "", _damped_impedance, linearization="spline")
+        )
+
+
+def test_a_registered_linear_law_is_analysed_with_its_own_gains(damped):
+    """The analysis reads the laws from the controller the kind builds: the new kind's target
+    damping is 1.5 x impedance's, and the arm's impedance step at the same posture differs,
+    the stiffness and the table the same."""
+    import numpy as np
+
+    from unified_ic.scenarios.analysis import arm_contact_model
+
+    assert "damped" in kinds.linearized_kinds()
+    plain = load_scenario("table_press", ["controller.kind=impedance"])
+    new = load_scenario(
+        "table_press", ["controller.kind=damped", "controller.damped.damping_scale=1.5"]
+    )
+    from unified_ic.models import load_robot
+
+    posture = load_robot("panda").home
+    ours, theirs = (arm_contact_model(spec, posture=posture) for spec in (new, plain))
+    np.testing.assert_allclose(ours.target.damping, 1.5 * theirs.target.damping, rtol=1e-12)
+    np.testing.assert_array_equal(ours.target.stiffness, theirs.target.stiffness)
+    assert ours.linearization == theirs.linearization == "impedance"
+    assert ours.spectral_radius(5e4) != theirs.spectral_radius(5e4)
 
 
 def test_a_name_is_registered_once_and_must_be_an_identifier():

@@ -149,7 +149,8 @@ def test_the_readme_python_example_runs_and_presses_with_the_force_hookes_law_pr
 
 def test_the_extending_guide_s_law_registers_and_runs(tmp_path):
     """docs/extending.md's example, run as pasted: a new kind from one registration, its own
-    setting parsed from the override, run stable on table_press and named in the summary."""
+    setting parsed from the override, run stable on table_press (named in the summary) and on
+    the case study's 1-DoF mass, and offered to the linear analysis."""
     import subprocess
     import sys
 
@@ -160,7 +161,8 @@ def test_the_extending_guide_s_law_registers_and_runs(tmp_path):
         timeout=300,
     )  # fmt: skip
     assert result.returncode == 0, result.stderr
-    assert result.stdout.split() == ["damped", "True"]
+    # stable on the arm and on the 1-DoF mass, and offered to the analysis
+    assert result.stdout.split() == ["damped", "True", "True", "True"]
 
 
 LIGHT_SCENARIO_MODULES = (
