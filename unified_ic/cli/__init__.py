@@ -6,7 +6,7 @@ import sys
 from collections.abc import Sequence
 
 from unified_ic import __version__
-from unified_ic.cli import casestudy_commands, compare, scenario_commands, sweep, viewing
+from unified_ic.cli import casestudy_commands, compare, robots, scenario_commands, sweep, viewing
 from unified_ic.cli.arguments import OneLineParser
 from unified_ic.exceptions import UnifiedICError
 from unified_ic.interrupts import HungUp, Terminated, handling_stops, raise_if_requested
@@ -28,6 +28,7 @@ def build_parser() -> OneLineParser:
     )
     subparsers.required = True
     scenario_commands.register(subparsers)
+    robots.register(subparsers)
     compare.register(subparsers)
     sweep.register(subparsers)
     viewing.register(subparsers)

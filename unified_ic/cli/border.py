@@ -6,15 +6,9 @@ import argparse
 import sys
 from typing import TYPE_CHECKING
 
-from unified_ic.cli.arguments import (
-    OPTION_NAMES,
-    bounded,
-    check_whole_samples,
-    fail,
-    flag_help,
-    parameter_summary,
-)
+from unified_ic.cli.arguments import bounded, fail, flag_help
 from unified_ic.cli.output import print_json
+from unified_ic.cli.parameters import OPTION_NAMES, check_whole_samples, parameter_summary
 from unified_ic.cli.scenario_commands import add_robot_option
 from unified_ic.cli.stability import (
     SAMPLED_PARAMETERS,

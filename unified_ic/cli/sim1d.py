@@ -9,19 +9,15 @@ from typing import Any
 import numpy as np
 
 from unified_ic.casestudy.parameters import CaseStudyParameters
-from unified_ic.cli.arguments import (
+from unified_ic.cli.arguments import MAX_SAMPLES, bounded, fail, flag_help, seed
+from unified_ic.cli.output import output_target, print_json
+from unified_ic.cli.parameters import (
     ANALYSIS_PARAMETERS,
-    MAX_SAMPLES,
     add_parameter_options,
-    bounded,
     case_parameters,
     check_whole_samples,
-    fail,
-    flag_help,
     parameter_summary,
-    seed,
 )
-from unified_ic.cli.output import output_target, print_json
 from unified_ic.outputs import json_text
 from unified_ic.validation import format_number
 

@@ -13,18 +13,16 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from unified_ic.cli.arguments import (
+from unified_ic.cli.arguments import bounded, fail, flag_help
+from unified_ic.cli.output import print_json
+from unified_ic.cli.parameters import (
     ANALYSIS_PARAMETERS,
     OPTION_NAMES,
     add_parameter_options,
-    bounded,
     case_parameters,
     check_whole_samples,
-    fail,
-    flag_help,
     parameter_summary,
 )
-from unified_ic.cli.output import print_json
 from unified_ic.validation import format_number
 
 if TYPE_CHECKING:

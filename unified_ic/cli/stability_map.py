@@ -10,16 +10,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from unified_ic.casestudy.parameters import CaseStudyParameters
-from unified_ic.cli.arguments import (
-    MAX_AXIS_POINTS,
-    MAX_GRID_POINTS,
-    bounded,
-    check_whole_samples,
-    fail,
-    flag_help,
-)
+from unified_ic.cli.arguments import MAX_AXIS_POINTS, MAX_GRID_POINTS, bounded, fail, flag_help
 from unified_ic.cli.border import add_arm_options, arm_model, refuse_arm_options
 from unified_ic.cli.output import output_target, print_json
+from unified_ic.cli.parameters import check_whole_samples
 from unified_ic.cli.stability import add_analysis_options, analysis_parameters, quiet_floating_point
 from unified_ic.validation import format_number
 

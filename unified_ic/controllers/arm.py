@@ -6,8 +6,8 @@ limits, the wrench sensor's monitor with its hold and impedance fallback, the sa
 with the safe stop, and the stiffness estimate of an adaptive law. Whoever owns the clock (a
 scenario run, a user's loop, a robot's 1 kHz cycle) calls :meth:`ArmController.sample` once
 per sample and gets one :class:`ArmSample` record; none of them holds controller logic. Its
-defaults are the scenarios' (:mod:`unified_ic.controllers.settings`), so a controller built
-by hand and one built from a scenario are the same object with the same numbers.
+defaults are the scenarios' (:mod:`unified_ic.controllers.defaults`): built by hand or from a
+scenario, it is the same object with the same numbers.
 
 The task is the pose of the robot's task frame (:class:`~unified_ic.spaces.PoseSpace`). With
 the model's :class:`~unified_ic.models.TaskSpaceDynamics` at :math:`(q, \dot q)` and the task
@@ -19,28 +19,23 @@ force :math:`F` of the interaction law, the joint torque is
 
 so that (for a model equal to the arm) the task obeys :math:`\Lambda \ddot x = F + F_{ext}`,
 the dynamics every law of :mod:`unified_ic.kernels.laws` is written for, and the posture
-torque :math:`\tau_0` acts in the dynamically consistent null space only. The torque is then
-saturated to the limits, first its rate (:math:`|\Delta\tau| \le \dot\tau_{max} \Delta t`),
-then its magnitude.
+torque :math:`\tau_0` acts in the dynamically consistent null space only. The limits clip the
+torque's rate (:math:`|\Delta\tau| \le \dot\tau_{max} \Delta t`), then its magnitude.
 
-Near a singularity the model caps :math:`\Lambda` (:class:`~unified_ic.models.TaskInertiaBound`),
-which bounds every torque of the form :math:`J^T \Lambda y`. Along the capped directions the
-arm is then heavier than the model says; elsewhere the relations above are exact.
+Near a singularity the model caps :math:`\Lambda` (:class:`~unified_ic.models.TaskInertiaBound`):
+along the capped directions the arm is heavier than the model says; elsewhere the relations
+above are exact.
 """
 
 from __future__ import annotations
 
-import enum
 import math
-from typing import NamedTuple
 
 import numpy as np
 
-from unified_ic.controllers.admittance import AdmittanceController
-from unified_ic.controllers.base import ControlMode, InteractionController
+from unified_ic.controllers.base import InteractionController
 from unified_ic.controllers.faults import FaultState, SensorChecks, SensorMonitor
-from unified_ic.controllers.hybrid import HybridController
-from unified_ic.controllers.impedance import ImpedanceController
+from unified_ic.controllers.record import AUTO, ArmSample, Auto, fallback_law
 from unified_ic.controllers.safety import SafetyLimits, SafetyMonitor
 from unified_ic.controllers.stiffness import StiffnessSource
 from unified_ic.controllers.torque import NullspacePosture, TorqueLimits
@@ -53,69 +48,6 @@ from unified_ic.task import TaskReference, TaskState, WrenchMeasurement
 from unified_ic.validation import FloatArray
 
 __all__ = ["AUTO", "ArmController", "ArmSample", "fallback_law"]
-
-
-class _Auto(enum.Enum):
-    AUTO = "auto"
-
-
-#: A part of :class:`ArmController` made as the scenarios make it (the default).
-AUTO = _Auto.AUTO
-
-
-class ArmSample(NamedTuple):
-    """What one sample of :class:`ArmController` produced (:meth:`ArmController.sample`).
-
-    Attributes:
-        torque: The commanded joint torques [N m], after the limits.
-        raw_torque: The torques before the limits.
-        task_force: The interaction law's task force [N, N m].
-        dynamics: The model's terms at this sample (pose, J, Lambda, ...).
-        saturated: Whether a limit changed the torques.
-        mode: The causality of the law that ran (impedance 0, admittance 1).
-        duty_cycle: Its admittance fraction n of the current period.
-        switched: Whether the scheduled law reset its admittance filter at this sample.
-        fault: What the sensor monitor made of the sample
-            (:class:`~unified_ic.controllers.faults.FaultState`; 0 without a monitor).
-        wrench: The wrench the law was given, as the monitor passed it (the sample, or the
-            last good one) [N, N m].
-        stiffness: The adaptive law's contact-stiffness estimate [N/m] (nan without one).
-        reference: The reference the law tracked (the held pose during a safe stop).
-        trip: Why a safe stop holds the arm (one line, from the sample that tripped on),
-            else ``None``.
-        stopped_at: The time of the trip [s], else ``None``.
-        stop_over: The stop has held for the safety limits' ``stop_duration``: the loop ends
-            the motion after this sample.
-    """
-
-    torque: FloatArray
-    raw_torque: FloatArray
-    task_force: FloatArray
-    dynamics: TaskSpaceDynamics
-    saturated: bool
-    mode: ControlMode
-    duty_cycle: float
-    switched: bool
-    fault: int
-    wrench: FloatArray
-    stiffness: float
-    reference: TaskReference
-    trip: str | None
-    stopped_at: float | None
-    stop_over: bool
-
-
-def fallback_law(law: InteractionController) -> ImpedanceController | None:
-    """The impedance law that stands in for ``law`` when its force sensor fails or a safe stop
-    holds the arm: its own impedance law (the hybrid's, or the impedance controller itself),
-    the impedance law of an admittance controller's target, else ``None``."""
-    if isinstance(law, ImpedanceController):
-        return law
-    if isinstance(law, HybridController):
-        return law.impedance
-    if isinstance(law, AdmittanceController):
-        return ImpedanceController(law.target, law.dt, law.space)
-    return None
 
 
 def _no_force(measurement: WrenchMeasurement) -> WrenchMeasurement:
@@ -150,10 +82,10 @@ class ArmController:
         model: RobotModel,
         controller: InteractionController,
         *,
-        nullspace: NullspacePosture | _Auto | None = AUTO,
-        limits: TorqueLimits | _Auto | None = AUTO,
-        monitor: SensorMonitor | _Auto | None = AUTO,
-        fallback: InteractionController | _Auto | None = AUTO,
+        nullspace: NullspacePosture | Auto | None = AUTO,
+        limits: TorqueLimits | Auto | None = AUTO,
+        monitor: SensorMonitor | Auto | None = AUTO,
+        fallback: InteractionController | Auto | None = AUTO,
         safety: SafetyLimits | None = None,
         estimator: StiffnessSource | None = None,
     ) -> None:
