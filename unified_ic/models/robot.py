@@ -17,7 +17,7 @@ from unified_ic.models.base import (
     symmetrize_upper,
 )
 from unified_ic.models.coordinates import JointCoordinates
-from unified_ic.robots.settings import SettingsFileError
+from unified_ic.models.robot_checks import check_home, check_joints
 from unified_ic.validation import FloatArray, check_positive
 
 if TYPE_CHECKING:  # the robots package imports this module
@@ -100,25 +100,9 @@ class RobotModel(TaskModel):
         self.coordinates = JointCoordinates(model)
         self._configuration = self.coordinates.configuration
         self.nq, self.nv, self.dimension = model.nv, model.nv, 6
-        names = [model.names[i] for i in range(1, model.njoints)]
-        given = list(settings.arm_joints)
-        if names != given:  # name the first that differs: a long list is cut in the message
-            index = next(
-                (i for i, (a, b) in enumerate(zip(given, names, strict=False)) if a != b),
-                min(len(given), len(names)),
-            )
-            wanted = repr(names[index]) if index < len(names) else "no more joints"
-            raise InvalidParameterError(
-                f"joints.arm[{index}]", given[index] if index < len(given) else None,
-                f"{wanted}: the movable joints the model keeps are {names}",
-            )  # fmt: skip
         where = Path(settings.source).name or settings.name
-        if self.nv < self.dimension:
-            raise SettingsFileError(
-                where, f"the pose task needs {self.dimension} joints, this arm has {self.nv} "
-                f"(joints.arm: {', '.join(given)})",
-            )  # fmt: skip
-        self._check_home(where)
+        check_joints(model, settings, where, self.dimension)
+        check_home(settings, self.lower_limits, self.upper_limits, where)
         self.task_frame = settings.task_frame
         self.task_frame_id = self.frame_id(settings.task_frame)
         self._zero = np.zeros(self.nv)
@@ -144,17 +128,6 @@ class RobotModel(TaskModel):
         self._bounded_task_inertia = self.task_inertia_bound.task_inertia
         self._inverse_bound = self.task_inertia_bound.inverse_diagonal
         self._joint_terms = self.joint_terms
-
-    def _check_home(self, where: str) -> None:
-        """The home posture inside the joint limits (a continuous joint has none)."""
-        low, high = self.lower_limits, self.upper_limits
-        for index, angle in enumerate(self.settings.home):
-            if not low[index] <= angle <= high[index]:
-                raise InvalidParameterError(
-                    f"joints.home[{index}] of {where}", angle,
-                    f"a position within the limits of {self.settings.arm_joints[index]}, "
-                    f"{low[index]:.6g} to {high[index]:.6g}",
-                )  # fmt: skip
 
     def _home_task_inertia(self, where: str) -> FloatArray:
         """:math:`\\Lambda` at home, unbounded; a home where the task frame cannot move in
