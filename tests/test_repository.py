@@ -167,7 +167,7 @@ def test_the_extending_guide_s_law_registers_and_runs(tmp_path):
 
 LIGHT_SCENARIO_MODULES = (
     "kinds", "keys", "schema", "spec", "library", "metrics", "motion", "checks", "fault_keys",
-    "ringing", "controller_section", "builtin_kinds", "values",
+    "ringing", "controller_section", "builtin_kinds", "values", "torque_metrics",
 )  # fmt: skip
 
 

@@ -286,14 +286,10 @@ def paper_figures(
     }
     for figure, (title, normalized) in titles.items():
         group = [(s, r) for s, r in results if s.figure == figure]
-        if figure == "fig09":
-            group = [
-                (s, r) for s, r in results if s.figure == "fig08" and s.kind != "hybrid"
-            ] + group
-        if figure == "fig15":
-            group = [
-                (s, r) for s, r in results if s.figure == "fig14" and s.kind != "hybrid"
-            ] + group
+        borrowed = {"fig09": "fig08", "fig15": "fig14"}.get(figure)  # their plain laws
+        if borrowed is not None:
+            group = [(s, r) for s, r in results if s.figure == borrowed and s.kind != "hybrid"]
+            group += [(s, r) for s, r in results if s.figure == figure]
         _plot_group(group, title, out_dir / FIGURE_FILES[figure], normalized=normalized)
         metrics[figure] = [{"label": s.label, **r.metrics()} for s, r in group]
     metrics["files"] = FIGURE_FILES

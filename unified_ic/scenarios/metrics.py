@@ -1,4 +1,69 @@
-"""Summary metrics of a scenario run."""
+"""Summary metrics of a scenario run: the keys of its ``summary.json`` (:func:`summarize`).
+
+- ``free_steady_state_error_m``: mean distance of the probe centre from x_0 over the
+  free-motion window;
+- ``contact_force_mean_N`` / ``contact_force_std_N``: of the true normal contact force over
+  the contact window;
+- ``contact_force_oscillation_N``: RMS of the true normal force minus its 50 ms moving
+  average over the contact window: oscillation, not slow changes (as when wiping);
+- ``contact_force_ptp_N``: peak to peak of the true normal force over the contact window;
+  ``contact_ringing_ptp_N`` that of its oscillatory part (the force minus its 0.5 s
+  moving average: ringing, not slow changes), ``contact_ringing_end_ptp_N`` the same over
+  the window's last 0.5 s, and ``contact_decay_rate_per_s`` the decay rate of the
+  ringing's envelope, negative when it dies out (see :func:`ringing`);
+- ``impedance_error_rms_N``: RMS over the contact window of
+  :math:`F_z - K_{d,z} (z - z_0)`, the residual of the target impedance (2) at rest along
+  the contact normal: 0 for an ideal impedance, friction and oscillation make it grow;
+- ``max_contact_force_N``: largest true normal contact force of the run;
+- ``max_torque_jump_at_switch_Nm``: largest ``max_i |tau_i(k) - tau_i(k-1)|`` of the
+  controller's torque before saturation at the impedance -> admittance switches (the
+  samples where the reset map acts after an impedance sample);
+  ``max_torque_jump_back_Nm`` the same at the admittance -> impedance switches and at the
+  resets of n = 1 periods (after an admittance sample), where the admittance force hands
+  over to the impedance law: the paper's :math:`S_{ia}` does not make those continuous
+  (``controller.handover_time`` does); these count the scheduled law's own switches
+  (both samples run it: not the sensor fallback, not a safe stop);
+  ``max_torque_step_Nm`` is the largest step of the run, wherever it is (an impact, a
+  handover, a reset, the fallback, a stop);
+  ``max_torque_step_after_switch_Nm`` is the largest step one sample later
+  (``tau(k+1) - tau(k)`` at the impedance -> admittance switches): the reset makes the
+  torque continuous at the switch by construction, this shows how far its rate is;
+  ``median_torque_jump_at_switch_Nm`` and ``median_torque_step_after_switch_Nm`` are
+  the medians of those two; ``median_torque_step_Nm`` is the median step of the applied
+  torque over the run, and ``median_torque_step_in_contact_Nm`` /
+  ``p99_torque_step_in_contact_Nm`` the median and 99th percentile of the step before
+  saturation over the samples in contact (normal force of at least
+  ``CONTACT_FORCE_MIN_N``) away from any switch: the ordinary sample-to-sample change,
+  for scale;
+- ``in_contact``: the mean normal contact force over the contact window is at least
+  ``CONTACT_FORCE_MIN_N``;
+- ``stable``: the run did not diverge, is in contact, and its contact force neither
+  chatters (``contact_force_oscillation_N``) nor still rings at the end of the contact
+  window (``contact_ringing_end_ptp_N``), each at most ``OSCILLATION_FRACTION`` of the
+  mean force, or 0.5 N (``contact_force_chatter`` says whether the first failed); not
+  stable, it is ``settling`` or ``oscillating`` (see :func:`verdict`);
+- ``other_contacts``: the robot links other than the probe that touched the table at the
+  samples where those links together pressed on it with at least ``CONTACT_FORCE_MIN_N``
+  (``other_contacts`` of the runner); ``max_other_contact_force_N`` the largest total
+  normal force on them, and
+  ``other_contact_in_window`` whether they carried at least ``CONTACT_FORCE_MIN_N`` in
+  the contact window: such a run is not ``stable`` (its verdict is ``other contact``);
+- ``sensor_bad_samples``: the wrench samples the monitor found bad (not finite, not
+  fresh, out of range, or a force change the contact cannot make), in the fallback too;
+  ``sensor_implausible_samples`` those of them bad for their change alone (see
+  :class:`~unified_ic.controllers.faults.SensorChecks`); ``sensor_held_samples`` those
+  replaced by the last good one before the fallback; ``sensor_fallback_time_s`` the time run
+  by the impedance fallback (a sensor bad for longer than ``controller.fallback.
+  hold_time``, until good for ``recovery_time``); ``first_sensor_fault_s`` when the
+  first of either happened (see :mod:`unified_ic.controllers.faults`);
+- ``failure``: why the run stopped on an error inside it (a controller given a state it
+  cannot handle), else ``None``; such a run is not ``stable`` and its log is kept;
+- ``stopped_by``: the safety limit that stopped the run (one line), ``stopped_at_s``
+  when; the run then held a safe stop for ``safety.stop_duration`` and ended: its
+  verdict is ``stopped``, not ``stable``;
+- ``realtime_factor``: simulated time / wall-clock time of the loop;
+- ``verdict``: the run's :func:`verdict` (what ``unified-ic run`` prints).
+"""
 
 from __future__ import annotations
 
@@ -7,9 +72,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from unified_ic.controllers.faults import FaultState
 from unified_ic.scenarios.kinds import controller_kind
 from unified_ic.scenarios.ringing import moving_average, ringing, within
 from unified_ic.scenarios.spec import ScenarioSpec
+from unified_ic.scenarios.torque_metrics import torque_steps
 
 __all__ = [
     "CONTACT_FORCE_MIN_N",
@@ -83,77 +150,59 @@ def summarize(
     bad_samples: int = 0,
     implausible_samples: int = 0,
 ) -> dict[str, object]:
-    """The run's metrics; non-finite values (empty windows) become ``None``.
-
-    - ``free_steady_state_error_m``: mean distance of the probe centre from x_0 over the
-      free-motion window;
-    - ``contact_force_mean_N`` / ``contact_force_std_N``: of the true normal contact force over
-      the contact window;
-    - ``contact_force_oscillation_N``: RMS of the true normal force minus its 50 ms moving
-      average over the contact window: oscillation, not slow changes (as when wiping);
-    - ``contact_force_ptp_N``: peak to peak of the true normal force over the contact window;
-      ``contact_ringing_ptp_N`` that of its oscillatory part (the force minus its 0.5 s
-      moving average: ringing, not slow changes), ``contact_ringing_end_ptp_N`` the same over
-      the window's last 0.5 s, and ``contact_decay_rate_per_s`` the decay rate of the
-      ringing's envelope, negative when it dies out (see :func:`ringing`);
-    - ``impedance_error_rms_N``: RMS over the contact window of
-      :math:`F_z - K_{d,z} (z - z_0)`, the residual of the target impedance (2) at rest along
-      the contact normal: 0 for an ideal impedance, friction and oscillation make it grow;
-    - ``max_contact_force_N``: largest true normal contact force of the run;
-    - ``max_torque_jump_at_switch_Nm``: largest ``max_i |tau_i(k) - tau_i(k-1)|`` of the
-      controller's torque before saturation at the impedance -> admittance switches (the
-      samples where the reset map acts after an impedance sample);
-      ``max_torque_jump_back_Nm`` the same at the admittance -> impedance switches and at the
-      resets of n = 1 periods (after an admittance sample), where the admittance force hands
-      over to the impedance law: the paper's :math:`S_{ia}` does not make those continuous
-      (``controller.handover_time`` does); these count the scheduled law's own switches
-      (both samples run it: not the sensor fallback, not a safe stop);
-      ``max_torque_step_Nm`` is the largest step of the run, wherever it is (an impact, a
-      handover, a reset, the fallback, a stop);
-      ``max_torque_step_after_switch_Nm`` is the largest step one sample later
-      (``tau(k+1) - tau(k)`` at the impedance -> admittance switches): the reset makes the
-      torque continuous at the switch by construction, this shows how far its rate is;
-      ``median_torque_jump_at_switch_Nm`` and ``median_torque_step_after_switch_Nm`` are
-      the medians of those two; ``median_torque_step_Nm`` is the median step of the applied
-      torque over the run, and ``median_torque_step_in_contact_Nm`` /
-      ``p99_torque_step_in_contact_Nm`` the median and 99th percentile of the step before
-      saturation over the samples in contact (normal force of at least
-      ``CONTACT_FORCE_MIN_N``) away from any switch: the ordinary sample-to-sample change,
-      for scale;
-    - ``in_contact``: the mean normal contact force over the contact window is at least
-      ``CONTACT_FORCE_MIN_N``;
-    - ``stable``: the run did not diverge, is in contact, and its contact force neither
-      chatters (``contact_force_oscillation_N``) nor still rings at the end of the contact
-      window (``contact_ringing_end_ptp_N``), each at most ``OSCILLATION_FRACTION`` of the
-      mean force, or 0.5 N (``contact_force_chatter`` says whether the first failed); not
-      stable, it is ``settling`` or ``oscillating`` (see :func:`verdict`);
-    - ``other_contacts``: the robot links other than the probe that touched the table at the
-      samples where those links together pressed on it with at least ``CONTACT_FORCE_MIN_N``
-      (``other_contacts`` of the runner); ``max_other_contact_force_N`` the largest total
-      normal force on them, and
-      ``other_contact_in_window`` whether they carried at least ``CONTACT_FORCE_MIN_N`` in
-      the contact window: such a run is not ``stable`` (its verdict is ``other contact``);
-    - ``sensor_bad_samples``: the wrench samples the monitor found bad (not finite, not
-      fresh, out of range, or a force change the contact cannot make), in the fallback too;
-      ``sensor_implausible_samples`` those of them bad for their change alone (see
-      :class:`~unified_ic.controllers.faults.SensorChecks`); ``sensor_held_samples`` those
-      replaced by the last good one before the fallback; ``sensor_fallback_time_s`` the time run
-      by the impedance fallback (a sensor bad for longer than ``controller.fallback.
-      hold_time``, until good for ``recovery_time``); ``first_sensor_fault_s`` when the
-      first of either happened (see :mod:`unified_ic.controllers.faults`);
-    - ``failure``: why the run stopped on an error inside it (a controller given a state it
-      cannot handle), else ``None``; such a run is not ``stable`` and its log is kept;
-    - ``stopped_by``: the safety limit that stopped the run (one line), ``stopped_at_s``
-      when; the run then held a safe stop for ``safety.stop_duration`` and ended: its
-      verdict is ``stopped``, not ``stable``;
-    - ``realtime_factor``: simulated time / wall-clock time of the loop;
-    - ``verdict``: the run's :func:`verdict` (what ``unified-ic run`` prints).
-    """
+    """The run's metrics (the keys of the module's docstring); non-finite values (empty
+    windows) become ``None``."""
     t = log["t"]
-    free, contact = within(t, spec.metrics.free_window), within(t, spec.metrics.contact_window)
+    free = within(t, spec.metrics.free_window)
     error = np.linalg.norm(log["x_ee"] - log["x0"], axis=1)
-    normal = log["f_contact_true"][:, 2]
     free_error = float(error[free].mean()) if free.any() else math.nan
+    contact = _contact_metrics(spec, log)
+    complete = bool(free.any() and contact["in_contact"]) and not diverged
+    simulated = float(t[-1]) if len(t) else 0.0
+    kind = controller_kind(spec.controller.kind)
+    other = log["f_other"]
+    summary: dict[str, object] = {
+        "scenario": spec.name,
+        "controller": spec.controller.kind,
+        "n": spec.controller.n if kind.fixed_duty_cycle else None,
+        "delta_s": spec.controller.delta if kind.switches else None,
+        "stable": bool(
+            complete
+            and not contact.pop("oscillating")
+            and not contact["other_contact_in_window"]
+            and not failure
+            and safety_stop is None
+        ),
+        "in_contact": contact.pop("in_contact"),
+        "diverged": bool(diverged),
+        "diverged_at_s": simulated if diverged else None,
+        "failure": failure,
+        "stopped_by": None if safety_stop is None else safety_stop[0],
+        "stopped_at_s": None if safety_stop is None else safety_stop[1],
+        "free_steady_state_error_m": _finite(free_error),
+        **{key: value for key, value in contact.items() if key != "other_contact_in_window"},
+        "max_contact_force_N": float(log["f_contact_true"][:, 2].max()) if len(t) else None,
+        **torque_steps(log, CONTACT_FORCE_MIN_N, safety_stop),
+        "saturated_fraction": float(np.mean(log["saturated"])) if len(t) else None,
+        "mean_duty_cycle": float(np.nanmean(log["n"])) if len(t) else None,
+        **_sensor_counts(log, spec.dt, bad_samples, implausible_samples),
+        "other_contacts": list(other_contacts),
+        "max_other_contact_force_N": float(other.max()) if len(t) else None,
+        "other_contact_in_window": contact["other_contact_in_window"],
+        "simulated_time_s": simulated,
+        "wall_time_s": wall_time,
+        "realtime_factor": simulated / wall_time if wall_time > 0 else None,
+    }
+    summary["verdict"] = verdict(summary)
+    return summary
+
+
+def _contact_metrics(spec: ScenarioSpec, log: dict[str, np.ndarray]) -> dict[str, object]:
+    """The contact window's metrics (with ``oscillating`` and ``in_contact`` for the
+    verdict)."""
+    t = log["t"]
+    contact = within(t, spec.metrics.contact_window)
+    normal = log["f_contact_true"][:, 2]
     force_mean = float(normal[contact].mean()) if contact.any() else math.nan
     force_std = float(normal[contact].std()) if contact.any() else math.nan
     # the ends padded with the end values, as the ringing's trend: zeros past a run's last
@@ -165,35 +214,13 @@ def summarize(
     stiffness_z = spec.controller.impedance_stiffness[2]
     residual = normal - stiffness_z * (log["x_ee"][:, 2] - log["x0"][:, 2])
     impedance_error = float(np.sqrt(np.mean(residual[contact] ** 2))) if contact.any() else math.nan
-    in_contact = math.isfinite(force_mean) and force_mean >= CONTACT_FORCE_MIN_N
-    complete = bool(free.any() and in_contact) and not diverged
     ringing_end, ringing_all, decay_rate = ringing(t, normal, spec.metrics.contact_window, spec.dt)
     limit = max(0.5, OSCILLATION_FRACTION * abs(force_mean))
     chatter = not math.isfinite(oscillation) or oscillation > limit
-    oscillating = chatter or not math.isfinite(ringing_end) or ringing_end > limit
     other = log["f_other"]
-    other_in_window = bool(contact.any() and other[contact].max() >= CONTACT_FORCE_MIN_N)
-    simulated = float(t[-1]) if len(t) else 0.0
-    kind = controller_kind(spec.controller.kind)
-    summary: dict[str, object] = {
-        "scenario": spec.name,
-        "controller": spec.controller.kind,
-        "n": spec.controller.n if kind.fixed_duty_cycle else None,
-        "delta_s": spec.controller.delta if kind.switches else None,
-        "stable": bool(
-            complete
-            and not oscillating
-            and not other_in_window
-            and not failure
-            and safety_stop is None
-        ),
-        "in_contact": bool(in_contact),
-        "diverged": bool(diverged),
-        "diverged_at_s": simulated if diverged else None,
-        "failure": failure,
-        "stopped_by": None if safety_stop is None else safety_stop[0],
-        "stopped_at_s": None if safety_stop is None else safety_stop[1],
-        "free_steady_state_error_m": _finite(free_error),
+    return {
+        "in_contact": bool(math.isfinite(force_mean) and force_mean >= CONTACT_FORCE_MIN_N),
+        "oscillating": chatter or not math.isfinite(ringing_end) or ringing_end > limit,
         "contact_force_mean_N": _finite(force_mean),
         "contact_force_std_N": _finite(force_std),
         "contact_force_oscillation_N": _finite(oscillation),
@@ -205,76 +232,9 @@ def summarize(
         "contact_decay_rate_per_s": _finite(decay_rate),
         "contact_force_chatter": bool(chatter),
         "impedance_error_rms_N": _finite(impedance_error),
-        "max_contact_force_N": float(normal.max()) if len(t) else None,
-        **_torque_steps(log, normal, safety_stop),
-        "saturated_fraction": float(np.mean(log["saturated"])) if len(t) else None,
-        "mean_duty_cycle": float(np.nanmean(log["n"])) if len(t) else None,
-        **_sensor_counts(log, spec.dt, bad_samples, implausible_samples),
-        "other_contacts": list(other_contacts),
-        "max_other_contact_force_N": float(other.max()) if len(t) else None,
-        "other_contact_in_window": other_in_window,
-        "simulated_time_s": simulated,
-        "wall_time_s": wall_time,
-        "realtime_factor": simulated / wall_time if wall_time > 0 else None,
-    }
-    summary["verdict"] = verdict(summary)
-    return summary
-
-
-def _law_switches(
-    log: dict[str, np.ndarray], safety_stop: tuple[str, float] | None
-) -> tuple[np.ndarray, np.ndarray]:
-    """The samples of the scheduled law's own switches (both samples run it: not the sensor
-    fallback, not a safe stop): impedance -> admittance (a reset right after an impedance
-    sample), and admittance -> impedance with the resets of n = 1 periods (right after an
-    admittance sample), where the admittance force hands over to the impedance law's."""
-    t, mode, reset = log["t"], log["mode"], log["switched"].astype(bool)
-    if len(t) < 2:
-        return np.zeros(0, int), np.zeros(0, int)
-    law = log["fault"] != 2
-    if safety_stop is not None:
-        law &= t < safety_stop[1]
-    both = law[1:] & law[:-1]
-    after_impedance = mode[:-1] == 0
-    switches = np.flatnonzero(reset[1:] & after_impedance & both) + 1
-    backs = np.flatnonzero((reset[1:] | (mode[1:] == 0)) & ~after_impedance & both) + 1
-    return switches, backs
-
-
-def _torque_steps(
-    log: dict[str, np.ndarray], normal: np.ndarray, safety_stop: tuple[str, float] | None
-) -> dict[str, float | None]:
-    """The torque metrics of :func:`summarize` (``max_torque_jump_at_switch_Nm`` ...
-    ``p99_torque_step_in_contact_Nm``)."""
-    t = log["t"]
-    steps = np.abs(np.diff(log["tau"], axis=0)).max(axis=1) if len(t) > 1 else np.zeros(0)
-    raw_steps = np.abs(np.diff(log["tau_raw"], axis=0)).max(axis=1) if len(t) > 1 else steps
-    switches, backs = _law_switches(log, safety_stop)
-    after = switches[switches < len(raw_steps)]  # tau(k+1) - tau(k) for a switch at k
-    # the ordinary steps: into a sample in contact, away from the switches and the sample
-    # after an impedance -> admittance reset
-    ordinary = normal[1:] >= CONTACT_FORCE_MIN_N
-    ordinary[np.concatenate([switches - 1, after, backs - 1])] = False
-    touching = raw_steps[ordinary]
-
-    def largest(values: np.ndarray) -> float | None:
-        return float(values.max()) if values.size else None
-
-    def median(values: np.ndarray) -> float | None:
-        return float(np.median(values)) if values.size else None
-
-    return {
-        "max_torque_jump_at_switch_Nm": largest(raw_steps[switches - 1]),
-        "max_torque_step_after_switch_Nm": largest(raw_steps[after]),
-        "max_torque_jump_back_Nm": largest(raw_steps[backs - 1]),
-        "max_torque_step_Nm": largest(raw_steps),
-        "median_torque_jump_at_switch_Nm": median(raw_steps[switches - 1]),
-        "median_torque_step_after_switch_Nm": median(raw_steps[after]),
-        "median_torque_step_Nm": median(steps),
-        "median_torque_step_in_contact_Nm": median(touching),
-        "p99_torque_step_in_contact_Nm": float(np.percentile(touching, 99))
-        if touching.size
-        else None,
+        "other_contact_in_window": bool(
+            contact.any() and other[contact].max() >= CONTACT_FORCE_MIN_N
+        ),
     }
 
 
@@ -286,7 +246,9 @@ def _sensor_counts(
     return {
         "sensor_bad_samples": int(bad_samples),
         "sensor_implausible_samples": int(implausible_samples),
-        "sensor_held_samples": int(np.count_nonzero(fault == 1)),
-        "sensor_fallback_time_s": float(np.count_nonzero(fault == 2) * dt),
-        "first_sensor_fault_s": float(t[np.argmax(fault > 0)]) if np.any(fault > 0) else None,
+        "sensor_held_samples": int(np.count_nonzero(fault == FaultState.HOLD)),
+        "sensor_fallback_time_s": float(np.count_nonzero(fault == FaultState.FALLBACK) * dt),
+        "first_sensor_fault_s": float(t[np.argmax(fault > FaultState.OK)])
+        if np.any(fault > FaultState.OK)
+        else None,
     }
