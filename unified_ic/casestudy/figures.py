@@ -100,7 +100,7 @@ def _specs() -> list[RunSpec]:
             "adaptive",
             "varying",
             settings={"adaptive": {"stiffness": "estimated"}},
-        ),  # fmt: skip
+        ),
     ]
     return specs
 
