@@ -464,3 +464,31 @@ def test_paper_command_writes_every_figure_and_metrics(tmp_path):
         soft["impedance"]["steady_state_error"]
     )
     assert sorted(p.name for p in tmp_path.iterdir()) == ["new"]
+
+
+def test_a_stability_map_without_a_figure_imports_no_matplotlib():
+    """``stability-map --json`` (no ``--out``) draws nothing: matplotlib, a large part of
+    the command's time, is not imported; with ``--out`` it is, and the figure is written."""
+    code = (
+        "import contextlib, io, json, sys\n"
+        "from unified_ic.cli import main\n"
+        "argv = ['stability-map', '--delta', '0.02', '--n-points', '3', '--ke-points', '3',\n"
+        "        '--json', '--quiet'] + sys.argv[1:]\n"
+        "with contextlib.redirect_stdout(io.StringIO()) as out:\n"
+        "    main(argv)\n"
+        "assert json.loads(out.getvalue())['spectral_radius']\n"
+        "print('matplotlib' in sys.modules)\n"
+    )
+    plain = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert plain.returncode == 0, plain.stderr
+    assert plain.stdout.split()[-1] == "False"
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as folder:
+        figure = f"{folder}/map.png"
+        drawn = subprocess.run(
+            [sys.executable, "-c", code, "--out", figure], capture_output=True, text=True
+        )
+        assert drawn.returncode == 0, drawn.stderr
+        assert drawn.stdout.split()[-1] == "True"
+        assert Path(figure).stat().st_size > 1000

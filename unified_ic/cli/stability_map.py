@@ -74,8 +74,6 @@ def _check_grid(args: argparse.Namespace) -> None:
 
 
 def _stability_map(args: argparse.Namespace) -> int:
-    from unified_ic.casestudy.plots import plot_stability_map
-
     args.delta = list(dict.fromkeys(args.delta))  # a repeated delta is computed once
     _check_grid(args)
     arm = None
@@ -116,7 +114,9 @@ def _stability_map(args: argparse.Namespace) -> int:
                 )  # fmt: skip
                 admittance = _admittance_verdict(smap, params, args.analysis)
                 title = f"stability borders ρ(Φ) = 1 ({args.analysis} analysis)"
-        if temporary is not None:
+        if temporary is not None:  # matplotlib is imported only to draw (1.9 s of 3.8 s)
+            from unified_ic.casestudy.plots import plot_stability_map
+
             plot_stability_map(smap, temporary, title, log_stiffness=args.ke_scale == "log")
     if args.json:
         where = {"scenario": arm.spec.name} if arm is not None else {}
