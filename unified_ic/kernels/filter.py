@@ -10,6 +10,7 @@ import math
 import numpy as np
 
 from unified_ic.kernels._compile import compiled as _compile
+from unified_ic.kernels._compile import inlined as _inline
 from unified_ic.kernels.linalg import _cholesky, _lu_solve, _square, _vectors
 from unified_ic.kernels.records import FilterGains
 from unified_ic.validation import FloatArray
@@ -158,7 +159,7 @@ def filter_step(
     return new_error, new_rate
 
 
-@_compile
+@_inline
 def anchor_drift(
     reference_velocity: FloatArray,
     reference_acceleration: FloatArray,

@@ -99,7 +99,7 @@ def impedance_force(
     return force
 
 
-@_compile
+@_inline
 def impedance_force_rate(
     error_rate: FloatArray,
     error_accel: FloatArray,
@@ -139,7 +139,7 @@ def impedance_force_rate(
     return rate
 
 
-@_compile
+@_inline
 def error_acceleration(
     force: FloatArray,
     wrench_ext: FloatArray,
@@ -182,7 +182,7 @@ def loop_stiffness_inverse(inverse_inertia: FloatArray, gains: LoopGains) -> Flo
     return gains.stiffness_inverse
 
 
-@_compile
+@_inline
 def position_loop_force(
     error: FloatArray,
     error_rate: FloatArray,
@@ -208,7 +208,7 @@ def position_loop_force(
     return force
 
 
-@_compile
+@_inline
 def reset_admittance_state(
     error: FloatArray,
     error_rate: FloatArray,

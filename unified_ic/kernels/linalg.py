@@ -55,7 +55,7 @@ def _cholesky_inverse(factor: FloatArray) -> FloatArray:
     return result
 
 
-@_compile
+@_inline
 def _matvec(matrix: FloatArray, vector: FloatArray) -> FloatArray:
     rows, cols = matrix.shape
     out = np.empty(rows)
@@ -67,7 +67,7 @@ def _matvec(matrix: FloatArray, vector: FloatArray) -> FloatArray:
     return out
 
 
-@_compile
+@_inline
 def _transposed_matvec(matrix: FloatArray, vector: FloatArray) -> FloatArray:
     rows, cols = matrix.shape
     out = np.zeros(cols)
@@ -115,7 +115,7 @@ def _copy_into(destination: FloatArray, source: FloatArray) -> None:
                 destination[i, j] = source[i, j]
 
 
-@_compile
+@_inline
 def _minus(a: FloatArray, b: FloatArray) -> FloatArray:
     """``a - b`` of two vectors."""
     size = a.size
@@ -127,7 +127,7 @@ def _minus(a: FloatArray, b: FloatArray) -> FloatArray:
     return out
 
 
-@_compile
+@_inline
 def _plus(a: FloatArray, b: FloatArray) -> FloatArray:
     """``a + b`` of two vectors."""
     size = a.size

@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from unified_ic.kernels._compile import compiled as _compile
+from unified_ic.kernels._compile import inlined as _inline
 from unified_ic.kernels.filter import filter_step
 from unified_ic.kernels.laws import (
     error_acceleration,
@@ -96,7 +97,7 @@ def switch_sample(
     )  # fmt: skip
 
 
-@_compile
+@_inline
 def blend(impedance_force: FloatArray, other_force: FloatArray, weight: float) -> FloatArray:
     r"""The handover's force :math:`\alpha F_i + (1 - \alpha) F` with :math:`\alpha` =
     ``weight`` (:func:`~unified_ic.controllers.clock.handover_weight`)."""
