@@ -12,6 +12,8 @@ from collections.abc import Iterable
 __all__ = [
     "DimensionError",
     "InvalidParameterError",
+    "MissingDependencyError",
+    "RobotConnectionError",
     "RunFailedError",
     "UnifiedICError",
     "UnknownNameError",
@@ -44,6 +46,16 @@ class InvalidParameterError(UnifiedICError, ValueError):
 class RunFailedError(UnifiedICError, RuntimeError):
     """A simulation a command needs failed or diverged inside (not the user's input: the
     command exits with status 1). The message says where and how."""
+
+
+class RobotConnectionError(UnifiedICError, ConnectionError):
+    """A robot cannot be used: not reachable, not the robot expected, another protocol
+    version (found before anything is sent to it: the command exits with status 2)."""
+
+
+class MissingDependencyError(UnifiedICError, ImportError):
+    """An optional dependency a command needs is not installed (the message says what to
+    install)."""
 
 
 class DimensionError(UnifiedICError, ValueError):

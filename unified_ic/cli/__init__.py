@@ -6,7 +6,14 @@ import sys
 from collections.abc import Sequence
 
 from unified_ic import __version__
-from unified_ic.cli import casestudy_commands, compare, scenario_commands, sweep, viewing
+from unified_ic.cli import (
+    casestudy_commands,
+    compare,
+    franka_commands,
+    scenario_commands,
+    sweep,
+    viewing,
+)
 from unified_ic.cli.arguments import OneLineParser
 from unified_ic.exceptions import UnifiedICError
 from unified_ic.interrupts import HungUp, Terminated, handling_stops, raise_if_requested
@@ -31,6 +38,7 @@ def build_parser() -> OneLineParser:
     compare.register(subparsers)
     sweep.register(subparsers)
     viewing.register(subparsers)
+    franka_commands.register(subparsers)
     casestudy_commands.register(subparsers)
     for name, subparser in subparsers.choices.items():
         subparser.set_defaults(prog=f"unified-ic {name}")

@@ -140,6 +140,8 @@ class ArmController:
             needs no force sensor); :data:`AUTO`: :func:`fallback_law` of ``controller``.
         safety: Safety limits with the safe stop (``None``: none, as the scenarios' default).
         estimator: The adaptive law's stiffness estimate, recorded every sample.
+        gravity: Add the model's gravity torque :math:`g` (``False``: the robot compensates
+            gravity itself and is sent :math:`\tau - g`, as a Franka is).
 
     Attributes:
         last_dynamics: Model quantities of the last sample.
@@ -156,6 +158,7 @@ class ArmController:
         fallback: InteractionController | _Auto | None = AUTO,
         safety: SafetyLimits | None = None,
         estimator: StiffnessSource | None = None,
+        gravity: bool = True,
     ) -> None:
         if controller.dimension != 6:
             raise DimensionError("controller", (controller.dimension,), "(6,): a pose task")
@@ -170,6 +173,7 @@ class ArmController:
         self.fallback = fallback_law(controller) if fallback is AUTO else fallback
         self.safety = None if safety is None or not safety.active else safety
         self.estimator = estimator
+        self.gravity = gravity
         self._check_parts()
         # the posture PD and the limits packed for the compiled torque kernel: zero gains
         # without posture control, infinite limits without saturation
@@ -342,13 +346,16 @@ class ArmController:
         previous = self._previous
         nv = self.model.nv
         raw, torque = np.empty(nv), np.empty(nv)
+        nonlinear = dynamics.nonlinear_effects
+        if not self.gravity:  # the robot adds its own g: C v alone
+            nonlinear = nonlinear - dynamics.gravity
         saturated = _arm_torque_into(
             force,
             dynamics.jacobian,
             dynamics.task_inertia,
             dynamics.jacobian_dot_v,
             dynamics.mass_matrix_inverse,
-            dynamics.nonlinear_effects,
+            nonlinear,
             q,
             v,
             self._posture,

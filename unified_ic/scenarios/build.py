@@ -35,6 +35,7 @@ __all__ = [
     "WorldCache",
     "build_scenario",
     "law_parts",
+    "scenario_controller",
     "scenario_table",
 ]
 
@@ -186,7 +187,6 @@ def build_scenario(
     robots = cache if cache is not None else WorldCache()
     true_model = robots.robot(spec.robot)
     model = robots.robot(spec.robot, spec.model_inertia_scale)
-    settings = model.settings
     table = scenario_table(spec, true_model)
     sensor = WrenchSensor(
         spec.dt, 6, delay=spec.sensor_delay, noise_power=spec.sensor_noise_power,
@@ -198,6 +198,18 @@ def build_scenario(
         cache.world(spec, table, sensor) if cache is not None
         else _new_world(spec, true_model, table, sensor, gui)
     )  # fmt: skip
+    controller, motion, estimator = scenario_controller(spec, model)
+    return ScenarioSetup(spec, world, model, controller, motion, estimator)
+
+
+def scenario_controller(
+    spec: ScenarioSpec, model: RobotModel, *, gravity: bool = True
+) -> tuple[ArmController, WaypointMotion, ContactStiffnessEstimator | None]:
+    """The controller of ``spec`` on ``model``, its motion (the virtual equilibrium) and the
+    adaptive law's stiffness estimate: what :func:`build_scenario` builds, without a world
+    (a robot's loop drives it). ``gravity=False``: for a robot that compensates gravity
+    itself (:class:`~unified_ic.controllers.arm.ArmController`'s ``gravity``)."""
+    settings = model.settings
     interaction, estimator = _interaction_controller(spec, model)
     c = spec.controller
     limits = None
@@ -217,9 +229,9 @@ def build_scenario(
         monitor=SensorMonitor(checks, spec.dt), safety=SafetyLimits(
             safety.max_contact_force, safety.joint_velocity_scale, safety.torque_rate_scale,
             safety.workspace, safety.stop_duration,
-        ), estimator=estimator,
+        ), estimator=estimator, gravity=gravity,
     )  # fmt: skip
     start = model.frame_pose(model.home)
     origin = start.translation if spec.motion_frame == "start" else np.zeros(3)
     motion = WaypointMotion([Waypoint(t, p) for t, p in spec.waypoints], origin, start.rotation)
-    return ScenarioSetup(spec, world, model, controller, motion, estimator)
+    return controller, motion, estimator
