@@ -34,6 +34,7 @@ _SIGNAL_STATUS = {"interrupted": 130, "terminated": 143}
 def _franka(args: argparse.Namespace) -> int:
     from unified_ic.franka.connection import FrankaConnection, check_robot_file, pylibfranka
     from unified_ic.franka.loop import run_on_robot, warm_up_controller
+    from unified_ic.franka.protocol import libfranka_server_version, probe_robot
     from unified_ic.franka.wrench import wrench_source
     from unified_ic.progress import progress_bar
     from unified_ic.scenarios.build import WorldCache, scenario_controller
@@ -44,9 +45,11 @@ def _franka(args: argparse.Namespace) -> int:
     if spec.dt != 1e-3:
         fail(args.prog, f"world.dt = {spec.dt:g} is not allowed: a Franka samples at 1 ms "
              "(world.dt = 0.001)")  # fmt: skip
-    pylibfranka()  # installed, or one line saying what to install
+    package = pylibfranka()  # installed, or one line saying what to install
     model = WorldCache().robot(spec.robot, spec.model_inertia_scale)
     check_robot_file(model)
+    # the host, before the controller is built and compiled (it is asked again on connecting)
+    probe_robot(args.host, libfranka_server_version(package.__version__))
     controller, motion, _ = scenario_controller(spec, model, gravity=False)
     warm_up_controller(controller, motion, model.home, spec.dt)  # compiled before connecting
     wrench = wrench_source(args.wrench, model, spec.dt)

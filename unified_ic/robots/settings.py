@@ -52,8 +52,9 @@ class RobotSettings:
         name: Robot name (the settings file's stem).
         description: One line for listings.
         urdf_package: Installed distribution that ships the URDF ("" for a URDF by path).
-        urdf_file: URDF path inside that distribution's ``share/<package>`` folder, or (without
-            a package) the URDF's path, absolute or relative to the settings file's folder.
+        urdf_file: URDF path inside that distribution's ``share/<package>`` folder (or, for a
+            distribution without one, among its installed files), or (without a package)
+            the URDF's path, absolute or relative to the settings file's folder.
         arm_joints: Actuated joints, in order.
         locked_joints: Joints welded at a fixed position [m or rad].
         home: Home posture of the arm joints [rad].

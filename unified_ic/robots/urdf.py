@@ -67,10 +67,25 @@ def source_urdf(settings: RobotSettings) -> Path:
         if not path.is_file():
             raise SettingsFileError(settings.source or settings.name, f"URDF not found: {path}")
         return path
-    path = package_share(settings.urdf_package) / settings.urdf_package / settings.urdf_file
+    path = _installed_file(settings.urdf_package, settings.urdf_file)
     if not path.is_file():
         raise SettingsFileError(settings.source or settings.name, f"URDF not found: {path}")
     return path
+
+
+def _installed_file(package: str, file: str) -> Path:
+    """``share/<package>/<file>`` of a cmeel distribution (example-robot-data), or ``file``
+    among the distribution's own files (one that ships its URDF inside its module, as
+    franky-sim does)."""
+    try:
+        return package_share(package) / package / file
+    except SettingsFileError as error:
+        if "no share/" not in error.problem:  # not installed
+            raise
+    for entry in importlib.metadata.files(package) or []:
+        if str(entry).replace(os.sep, "/") == file:
+            return Path(str(entry.locate()))
+    raise SettingsFileError(package, f"neither share/{package}/ nor {file} among its files")
 
 
 def _rotation(rpy: str | None) -> np.ndarray:
