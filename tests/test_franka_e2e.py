@@ -54,7 +54,7 @@ def test_table_press_holds_approaches_and_presses_through_the_protocol(tmp_path)
     assert done.returncode == 0, done.stderr
     result, arrays = summary(tmp_path / "run"), log(tmp_path / "run")
     with np.load(record) as sim:
-        truth, ticks = sim["contact_force"], int(sim["ticks"])
+        truth, ticks, depth = sim["contact_force"], int(sim["ticks"]), sim["penetration"]
     assert result["stable"] and result["ended_by"] == "end"
     t = arrays["t"]
     assert len(t) == 8001 and ticks == 8001  # one physics step per state, and one before
@@ -65,6 +65,8 @@ def test_table_press_holds_approaches_and_presses_through_the_protocol(tmp_path)
     window = (t >= 5.0) & (t <= 6.5)
     true_force = truth[window].mean()  # sample k read the state after k + 1 steps
     assert true_force == pytest.approx(_expected_force(), rel=0.10)
+    # the table's stiffness realised exactly in franky-sim's scene: the depth is F / k
+    assert depth[window].mean() == pytest.approx(true_force / TABLE, rel=0.01)
     observed = arrays["f_contact"][window, 2].mean()
     assert observed == pytest.approx(true_force, rel=0.10)
     assert result["loop_latency_median_us"] < 1000.0 and result["states_skipped"] == 0
@@ -136,6 +138,34 @@ def test_a_server_that_vanishes_gives_one_line_a_kept_log_and_exit_1(tmp_path):
     assert len([line for line in lines if "franka:" in line]) == 1, lines
     arrays = log(out)
     assert 0.5 < arrays["t"][-1] < 7.9 and summary(out)["ended_by"] == "failure"
+
+
+@pytest.mark.parametrize(("number", "status", "word"), [(signal.SIGINT, 130, "interrupted"),
+                                                        (signal.SIGTERM, 143, "terminated")])
+def test_ctrl_c_or_sigterm_ends_the_motion_and_keeps_the_log(tmp_path, number, status, word):
+    out = tmp_path / "run"
+    with simulated_robot() as (host, _):
+        command = [sys.executable, "-m", "unified_ic", "franka", "table_press", "--host", host,
+                   "--robot", "fr3", "--wrench", "observer", "--realtime-config", "ignore",
+                   "--out", str(out), "--quiet"]  # fmt: skip
+        client = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                  text=True)  # fmt: skip
+        try:
+            deadline = time.monotonic() + 120
+            while time.monotonic() < deadline and not any(tmp_path.iterdir()):
+                time.sleep(0.1)
+            time.sleep(2.0)
+            client.send_signal(number)
+            _, error = client.communicate(timeout=60)
+        finally:
+            if client.poll() is None:
+                client.kill()
+                client.wait(10)
+    assert client.returncode == status, error
+    line = [line for line in error.splitlines() if "franka:" in line]
+    assert len(line) == 1 and f"{word}: the motion was ended at t = " in line[0]
+    result = summary(out)
+    assert result["ended_by"] == word and 0.2 < log(out)["t"][-1] < 7.9
 
 
 def test_a_robot_away_from_its_home_is_refused_before_anything_is_sent(tmp_path):

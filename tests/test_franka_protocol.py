@@ -23,7 +23,8 @@ HEADER = struct.Struct("<III")
 
 def _connect_reply(status: int, version: int):
     def answer(connection: socket.socket) -> None:
-        connection.sendall(HEADER.pack(0, 0, HEADER.size + 8) + struct.pack("<HH4x", status, version))
+        reply = struct.pack("<HH4x", status, version)
+        connection.sendall(HEADER.pack(0, 0, HEADER.size + len(reply)) + reply)
         connection.recv(1)  # until the client closes
 
     return answer
@@ -44,11 +45,13 @@ def test_a_robot_of_another_version_is_named_with_both_versions():
     """As a real Franka does: status 1 (incompatible) with its own version, 5 (libfranka
     0.9's); and a server that accepts but says another version."""
     for status in (1, 0):
-        with fake_server(_connect_reply(status, 5)) as (host, _):
-            with pytest.raises(RobotConnectionError) as error:
-                probe_robot(host, ROBOT_SERVER_VERSION, timeout=2.0)
+        with (
+            fake_server(_connect_reply(status, 5)) as (host, _),
+            pytest.raises(RobotConnectionError) as error,
+        ):
+            probe_robot(host, ROBOT_SERVER_VERSION, timeout=2.0)
         message = str(error.value)
-        assert f"speaks robot server version 5" in message
+        assert "speaks robot server version 5" in message
         assert f"pylibfranka here speaks version {ROBOT_SERVER_VERSION}" in message
 
 
@@ -56,12 +59,17 @@ def test_a_host_that_is_no_franka_or_is_not_there_is_named_in_one_line():
     host = free_loopback()  # nothing listens there
     with pytest.raises(RobotConnectionError, match="connection refused"):
         probe_robot(host, ROBOT_SERVER_VERSION, timeout=1.0)
-    with fake_server(lambda c: c.recv(1)) as (host, _):  # accepts, never answers
-        with pytest.raises(RobotConnectionError, match=r"is no Franka: .* did not answer .* 0.5 s"):
-            probe_robot(host, ROBOT_SERVER_VERSION, timeout=0.5)
-    with fake_server(lambda c: c.sendall(b"HTTP/1.1 400 Bad Request\r\n\r\n")) as (host, _):
-        with pytest.raises(RobotConnectionError, match="is no Franka: its answer"):
-            probe_robot(host, ROBOT_SERVER_VERSION, timeout=1.0)
+    silent = r"is no Franka: .* did not answer .* 0.5 s"
+    with (
+        fake_server(lambda c: c.recv(1)) as (host, _),  # accepts, never answers
+        pytest.raises(RobotConnectionError, match=silent),
+    ):
+        probe_robot(host, ROBOT_SERVER_VERSION, timeout=0.5)
+    with (
+        fake_server(lambda c: c.sendall(b"HTTP/1.1 400 Bad Request\r\n\r\n")) as (host, _),
+        pytest.raises(RobotConnectionError, match="is no Franka: its answer"),
+    ):
+        probe_robot(host, ROBOT_SERVER_VERSION, timeout=1.0)
     with pytest.raises(RobotConnectionError, match="does not resolve"):
         probe_robot("no-such-robot.invalid", ROBOT_SERVER_VERSION, timeout=1.0)
 

@@ -203,7 +203,7 @@ def _franka_sim(args: argparse.Namespace) -> int:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``franka`` and ``franka-sim``."""
-    from unified_ic.franka.wrench import WRENCH_SOURCES
+    from unified_ic.franka import WRENCH_SOURCES
     from unified_ic.scenarios.kinds import controller_kinds
 
     p = subparsers.add_parser(

@@ -10,3 +10,8 @@ from the robot's estimate or a momentum observer (:mod:`~unified_ic.franka.wrenc
 serves a simulated Franka (franky-sim) with a scenario's table to test it against.
 pylibfranka and franky-sim are the optional extra ``unified-ic[franka]``.
 """
+
+__all__ = ["WRENCH_SOURCES"]
+
+#: The choices of ``unified-ic franka --wrench`` (:func:`unified_ic.franka.wrench.wrench_source`).
+WRENCH_SOURCES = ("robot", "observer")

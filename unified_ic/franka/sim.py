@@ -54,6 +54,7 @@ class SimulationRecord:
         contact_force: The table's normal force on the probe [N] (the truth a client's
             estimate is compared with).
         penetration: The probe's depth in the table [m].
+        torque_control: Whether the step was under a client's torque control.
         reused: Ticks (realtime) that stepped on a command already used, for lack of a new one.
         ticks: Physics steps in all.
     """
@@ -62,6 +63,7 @@ class SimulationRecord:
     q: list[np.ndarray] = field(default_factory=list)
     contact_force: list[float] = field(default_factory=list)
     penetration: list[float] = field(default_factory=list)
+    torque_control: list[bool] = field(default_factory=list)
     reused: int = 0
     ticks: int = 0
 
@@ -72,9 +74,20 @@ class SimulationRecord:
             "q": np.array(self.q).reshape(len(self.t), 7),
             "contact_force": np.array(self.contact_force),
             "penetration": np.array(self.penetration),
+            "torque_control": np.array(self.torque_control, dtype=bool),
             "reused": np.array(self.reused),
             "ticks": np.array(self.ticks),
         }
+
+
+def _version(package: Any) -> str:
+    """franky-sim's release (its distribution's version)."""
+    import importlib.metadata
+
+    try:
+        return importlib.metadata.version("franky-sim")
+    except importlib.metadata.PackageNotFoundError:
+        return str(getattr(package, "__version__", "?"))
 
 
 class SimulatedFranka:
@@ -143,7 +156,7 @@ class SimulatedFranka:
             handle(data)
 
         server._handle_udp_command = note
-        self.version = package.__version__ if hasattr(package, "__version__") else "?"
+        self.version = _version(package)
 
     def _update_surface(self) -> None:
         x, y = (float(v) for v in self.sim.data.xpos[self._probe][:2])
@@ -160,6 +173,7 @@ class SimulatedFranka:
         record.q.append(np.array(self.franka.inner_state.q))
         record.contact_force.append(force)
         record.penetration.append(depth)
+        record.torque_control.append(self._in_torque_motion())
 
     @property
     def _next_id(self) -> int:

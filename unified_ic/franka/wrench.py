@@ -13,6 +13,7 @@ from typing import Protocol
 
 import numpy as np
 
+from unified_ic.franka import WRENCH_SOURCES
 from unified_ic.franka.observer import MomentumObserver
 from unified_ic.models.robot import RobotModel
 from unified_ic.task import WrenchMeasurement
@@ -125,10 +126,6 @@ class ObserverWrench:
         q = np.asarray(state.q, dtype=float)
         self.observer.update(q, np.asarray(state.dq, dtype=float), np.asarray(state.tau_J))
         return WrenchMeasurement(self.observer.wrench(q), None, stamp)
-
-
-#: The choices of ``--wrench``.
-WRENCH_SOURCES = ("robot", "observer")
 
 
 def wrench_source(name: str, model: RobotModel, dt: float) -> WrenchSource:
