@@ -140,8 +140,10 @@ def test_a_server_that_vanishes_gives_one_line_a_kept_log_and_exit_1(tmp_path):
     assert 0.5 < arrays["t"][-1] < 7.9 and summary(out)["ended_by"] == "failure"
 
 
-@pytest.mark.parametrize(("number", "status", "word"), [(signal.SIGINT, 130, "interrupted"),
-                                                        (signal.SIGTERM, 143, "terminated")])
+@pytest.mark.parametrize(
+    ("number", "status", "word"),
+    [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")],
+)
 def test_ctrl_c_or_sigterm_ends_the_motion_and_keeps_the_log(tmp_path, number, status, word):
     out = tmp_path / "run"
     with simulated_robot() as (host, _):

@@ -45,7 +45,7 @@ class _State:
 def test_the_robot_source_reads_column_major_transforms_and_the_model_s_probe():
     robot = load_robot("panda")
     probe = robot.frame_pose(robot.home).translation
-    ee = _transform(np.eye(3), probe + [0.0, 0.0, 0.1])
+    ee = _transform(np.eye(3), probe + np.array([0.0, 0.0, 0.1]))
     state = _State(robot.home, [1.0, 2.0, 3.0, 0.0, 0.0, 0.0], ee, np.eye(4))
     measurement = RobotWrench(robot).measure(state, 42)
     np.testing.assert_allclose(measurement.wrench[:3], [-1.0, -2.0, -3.0])
@@ -55,5 +55,5 @@ def test_the_robot_source_reads_column_major_transforms_and_the_model_s_probe():
 
 
 def test_an_unknown_source_is_named():
-    with pytest.raises(UnknownNameError, match="robot, observer|observer, robot"):
+    with pytest.raises(UnknownNameError, match=r"available are observer, robot"):
         wrench_source("sensor", load_robot("panda"), 1e-3)
