@@ -59,6 +59,19 @@ class LoopTiming:
     latency: list[float] = field(default_factory=list)
     interval: list[float] = field(default_factory=list)
     skipped: int = 0
+    _start: int | None = None
+    _last: tuple[int, float] | None = None
+
+    def arrive(self, stamp: int, now: float) -> int:
+        """A state of the robot's time ``stamp`` [ms] arrived at ``now`` [s]: the robot's
+        milliseconds since the first state."""
+        if self._last is not None:
+            self.skipped += max(0, stamp - self._last[0] - 1)
+            self.interval.append(now - self._last[1])
+        if self._start is None:
+            self._start = stamp
+        self._last = (stamp, now)
+        return stamp - self._start
 
     def summary(self, period: float) -> dict[str, float | int | None]:
         """Median, p99 and p99.9 of the latency [us], the late commands (a latency over the
@@ -130,21 +143,13 @@ def run_on_robot(
     last: list[ArmSample] = []
     count, ended_by, failure, signal = 0, "end", None, None
     control = connection.start_torque_control()
-    start_time, previous, arrived = None, None, None
     finished = False
     try:
         while count < steps:
             state, _ = control.readOnce()
             now = time.perf_counter()
             stamp = round(state.time.to_sec() * 1e3)  # the robot's time [ms]
-            if start_time is None:
-                start_time = stamp
-            elif previous is not None:
-                timing.skipped += max(0, stamp - previous - 1)
-            if arrived is not None:
-                timing.interval.append(now - arrived)
-            previous, arrived = stamp, now
-            t = (stamp - start_time) * spec.dt
+            t = timing.arrive(stamp, now) * spec.dt
             if t > spec.duration + 0.5 * spec.dt:
                 break
             q, v = np.asarray(state.q, dtype=float), np.asarray(state.dq, dtype=float)
@@ -180,19 +185,34 @@ def run_on_robot(
     if not finished:
         _finish(connection, control)
     log = run_log.finish(count, motion.rotation)
+    result = _result(spec, log, last, timing, failure, ended_by, controller.bad_samples)
+    result.summary.update({"robot": connection.host, "wrench_source": wrench.name})
+    return RobotRun(result, ended_by, signal)
+
+
+def _result(
+    spec: ScenarioSpec,
+    log: dict[str, np.ndarray],
+    last: list[ArmSample],
+    timing: LoopTiming,
+    failure: str | None,
+    ended_by: str,
+    bad_samples: int,
+) -> ScenarioResult:
+    """The run's result: the runner's summary of the log, the loop's timing, how it ended."""
     diverged = ended_by == "diverged"
     final = last[0] if last else None
     trip = None
     if final is not None and final.trip is not None and final.stopped_at is not None:
         trip = (final.trip, final.stopped_at)
+    wall = float(sum(timing.interval))
     summary = summarize(
-        spec, log, diverged=diverged, wall_time=sum(timing.interval) or math.nan,
-        failure=failure, safety_stop=trip, bad_samples=controller.bad_samples,
+        spec, log, diverged=diverged, wall_time=wall or math.nan, failure=failure,
+        safety_stop=trip, bad_samples=bad_samples,
     )  # fmt: skip
     summary.update(timing.summary(spec.dt))
-    summary.update({"robot": connection.host, "wrench_source": wrench.name, "ended_by": ended_by})
-    result = ScenarioResult(spec, log, summary, diverged, float(sum(timing.interval)))
-    return RobotRun(result, ended_by, signal)
+    summary["ended_by"] = ended_by
+    return ScenarioResult(spec, log, summary, diverged, wall)
 
 
 def _ending(sample: ArmSample, velocity_limit: np.ndarray, v: np.ndarray, last: bool) -> str:
