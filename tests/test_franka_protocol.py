@@ -122,3 +122,14 @@ def test_without_pylibfranka_the_command_says_what_to_install(monkeypatch, capsy
     error = capsys.readouterr().err.strip().splitlines()
     assert status == 2 and len(error) == 1
     assert "pylibfranka is not installed" in error[0] and "unified-ic[franka]" in error[0]
+
+
+def test_the_torque_limits_cannot_be_turned_off_on_a_robot(capsys, tmp_path):
+    """writeOnce sends the torque unfiltered: the controller's limits are the only ones."""
+    with fake_server(_connect_reply(0, ROBOT_SERVER_VERSION)) as (host, received):
+        for key in ("torque", "torque_rate"):
+            status, lines = _franka(capsys, tmp_path, "table_press", "--robot", "fr3", "--host",
+                                    host, "--set", f"controller.limits.{key}=false")  # fmt: skip
+            assert status == 2 and len(lines) == 1
+            assert f"controller.limits.{key} = false is not allowed on a robot" in lines[0]
+    assert received == [] and list(tmp_path.iterdir()) == []

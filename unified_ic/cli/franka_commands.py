@@ -45,6 +45,12 @@ def _franka(args: argparse.Namespace) -> int:
     if spec.dt != 1e-3:
         fail(args.prog, f"world.dt = {spec.dt:g} is not allowed: a Franka samples at 1 ms "
              "(world.dt = 0.001)")  # fmt: skip
+    for key, on in (("torque", spec.controller.torque_limits),
+                    ("torque_rate", spec.controller.torque_rate_limits)):  # fmt: skip
+        if not on:  # writeOnce sends the torque as it is: these limits are the only ones
+            fail(args.prog, f"controller.limits.{key} = false is not allowed on a robot: "
+                 "expected true (the torque is sent unfiltered; the Franka aborts on "
+                 "discontinuities)")  # fmt: skip
     package = pylibfranka()  # installed, or one line saying what to install
     model = WorldCache().robot(spec.robot, spec.model_inertia_scale)
     check_robot_file(model)
