@@ -51,9 +51,9 @@ def _franka(args: argparse.Namespace) -> int:
             fail(args.prog, f"controller.limits.{key} = false is not allowed on a robot: "
                  "expected true (the torque is sent unfiltered; the Franka aborts on "
                  "discontinuities)")  # fmt: skip
-    package = pylibfranka()  # installed, or one line saying what to install
     model = WorldCache().robot(spec.robot, spec.model_inertia_scale)
     check_robot_file(model)
+    package = pylibfranka()  # installed, or one line saying what to install
     # the host, before the controller is built and compiled (it is asked again on connecting)
     probe_robot(args.host, libfranka_server_version(package.__version__))
     controller, motion, _ = scenario_controller(spec, model, gravity=False)

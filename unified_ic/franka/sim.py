@@ -218,8 +218,8 @@ class SimulatedFranka:
                 server.send_state()
                 self._answered, sent, stepped_in_motion = None, time.perf_counter(), True
                 continue
-            if not motion:
-                stepped_in_motion = False
+            if not motion:  # a command of an ended motion answers nothing any more
+                stepped_in_motion, self._answered = False, None
             if not stepped_in_motion and time.perf_counter() - sent >= _TICK:
                 server.send_state()  # the same state again: no step
                 sent = time.perf_counter()
