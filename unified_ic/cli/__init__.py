@@ -6,7 +6,15 @@ import sys
 from collections.abc import Sequence
 
 from unified_ic import __version__
-from unified_ic.cli import casestudy_commands, compare, robots, scenario_commands, sweep, viewing
+from unified_ic.cli import (
+    casestudy_commands,
+    compare,
+    franka_commands,
+    robots,
+    scenario_commands,
+    sweep,
+    viewing,
+)
 from unified_ic.cli.arguments import OneLineParser
 from unified_ic.exceptions import UnifiedICError
 from unified_ic.interrupts import HungUp, Terminated, handling_stops, raise_if_requested
@@ -32,6 +40,7 @@ def build_parser() -> OneLineParser:
     compare.register(subparsers)
     sweep.register(subparsers)
     viewing.register(subparsers)
+    franka_commands.register(subparsers)
     casestudy_commands.register(subparsers)
     for name, subparser in subparsers.choices.items():
         subparser.set_defaults(prog=f"unified-ic {name}")

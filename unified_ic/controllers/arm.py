@@ -38,7 +38,7 @@ from unified_ic.controllers.faults import FaultState, SensorChecks, SensorMonito
 from unified_ic.controllers.record import AUTO, ArmSample, Auto, fallback_law
 from unified_ic.controllers.safety import SafetyLimits, SafetyMonitor
 from unified_ic.controllers.stiffness import StiffnessSource
-from unified_ic.controllers.torque import NullspacePosture, TorqueLimits
+from unified_ic.controllers.torque import NullspacePosture, TorqueLimits, packed_torque_terms
 from unified_ic.exceptions import DimensionError, InvalidParameterError
 from unified_ic.kernels import arm_torque_into as _arm_torque_into
 from unified_ic.models.base import TaskSpaceDynamics
@@ -72,6 +72,8 @@ class ArmController:
             needs no force sensor); :data:`AUTO`: :func:`fallback_law` of ``controller``.
         safety: Safety limits with the safe stop (``None``: none, as the scenarios' default).
         estimator: The adaptive law's stiffness estimate, recorded every sample.
+        gravity: Add the model's gravity torque :math:`g` (``False``: the robot compensates
+            gravity itself and is sent :math:`\tau - g`, as a Franka is).
 
     Attributes:
         last_dynamics: Model quantities of the last sample.
@@ -88,6 +90,7 @@ class ArmController:
         fallback: InteractionController | Auto | None = AUTO,
         safety: SafetyLimits | None = None,
         estimator: StiffnessSource | None = None,
+        gravity: bool = True,
     ) -> None:
         if controller.dimension != 6:
             raise DimensionError("controller", (controller.dimension,), "(6,): a pose task")
@@ -102,22 +105,12 @@ class ArmController:
         self.fallback = fallback_law(controller) if fallback is AUTO else fallback
         self.safety = None if safety is None or not safety.active else safety
         self.estimator = estimator
+        self.gravity = gravity
         self._check_parts()
-        # the posture PD and the limits packed for the compiled torque kernel: zero gains
-        # without posture control, infinite limits without saturation
-        self._posture = np.zeros((3, model.nv))
-        if self.nullspace is not None:
-            posture = self.nullspace
-            self._posture[:] = (posture.posture, posture.stiffness, posture.damping)
-        self._run_limits = (
-            np.full((2, model.nv), np.inf) if self.limits is None else self.limits.packed(self.dt)
-        )
-        # a safe stop limits the torque rate to the robot's, whatever the run's limits
-        stop = TorqueLimits(
-            settings.torque_limit if self.limits is None else self.limits.torque,
-            settings.torque_rate_limit,
-        )
-        self._stop_limits = stop.packed(self.dt)
+        self._posture, self._run_limits, self._stop_limits = packed_torque_terms(
+            model.nv, self.nullspace, self.limits, settings.torque_limit,
+            settings.torque_rate_limit, self.dt,
+        )  # fmt: skip
         self._safety = (
             None if self.safety is None
             else SafetyMonitor(self.safety, settings.velocity_limit, settings.torque_rate_limit,
@@ -281,13 +274,16 @@ class ArmController:
         previous = self._previous
         nv = self.model.nv
         raw, torque = np.empty(nv), np.empty(nv)
+        nonlinear = dynamics.nonlinear_effects
+        if not self.gravity:  # the robot adds its own g: C v alone
+            nonlinear = nonlinear - dynamics.gravity
         saturated = _arm_torque_into(
             force,
             dynamics.jacobian,
             dynamics.task_inertia,
             dynamics.jacobian_dot_v,
             dynamics.mass_matrix_inverse,
-            dynamics.nonlinear_effects,
+            nonlinear,
             q,
             v,
             self._posture,

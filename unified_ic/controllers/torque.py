@@ -13,7 +13,7 @@ from unified_ic.exceptions import DimensionError, InvalidParameterError
 from unified_ic.kernels import saturate as _saturate
 from unified_ic.validation import FloatArray, as_vector
 
-__all__ = ["NullspacePosture", "TorqueLimits"]
+__all__ = ["NullspacePosture", "TorqueLimits", "packed_torque_terms"]
 
 
 @dataclass(frozen=True, eq=False, init=False)
@@ -108,3 +108,24 @@ class TorqueLimits:
             cache[0], cache[1] = dt, packed
         packed_limits: FloatArray = cache[1]
         return packed_limits
+
+
+def packed_torque_terms(
+    nv: int,
+    nullspace: NullspacePosture | None,
+    limits: TorqueLimits | None,
+    torque_limit: tuple[float, ...],
+    torque_rate_limit: tuple[float, ...],
+    dt: float,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The posture PD and the limits as the compiled torque mapping takes them
+    (:func:`~unified_ic.kernels.arm_torque_into`): ``(posture (3, nv), limits (2, nv), the safe
+    stop's limits (2, nv))``. Zero gains without posture control, infinite limits without
+    saturation; a safe stop limits the torque rate to the robot's (``torque_rate_limit``),
+    whatever the run's limits."""
+    posture = np.zeros((3, nv))
+    if nullspace is not None:
+        posture[:] = (nullspace.posture, nullspace.stiffness, nullspace.damping)
+    run = np.full((2, nv), np.inf) if limits is None else limits.packed(dt)
+    stop = TorqueLimits(torque_limit if limits is None else limits.torque, torque_rate_limit)
+    return posture, run, stop.packed(dt)

@@ -37,6 +37,8 @@ __all__ = [
     "WorldCache",
     "build_scenario",
     "law_parts",
+    "scenario_controller",
+    "scenario_sensor",
     "scenario_table",
 ]
 
@@ -222,19 +224,37 @@ def build_scenario(
     robots = cache if cache is not None else WorldCache()
     true_model = robots.robot(spec.robot)
     model = robots.robot(spec.robot, spec.model_inertia_scale)
-    settings = model.settings
     table = scenario_table(spec, true_model)
-    sensor = WrenchSensor(
+    sensor = scenario_sensor(spec)
+    world = (
+        cache.world(spec, table, sensor) if cache is not None
+        else _new_world(spec, true_model, table, sensor, gui)
+    )  # fmt: skip
+    controller, motion, estimator = scenario_controller(spec, model)
+    return ScenarioSetup(spec, world, model, controller, motion, estimator)
+
+
+def scenario_sensor(spec: ScenarioSpec) -> WrenchSensor:
+    """The scenario's wrist sensor model (delay, noise, bias, injected faults)."""
+    return WrenchSensor(
         spec.dt, 6, delay=spec.sensor_delay, noise_power=spec.sensor_noise_power,
         bias=spec.sensor_bias, seed=spec.sensor_seed,
         faults=tuple(SensorFault(f.kind, f.start, f.duration, f.magnitude)
                      for f in spec.sensor_faults),
     )  # fmt: skip
-    world = (
-        cache.world(spec, table, sensor) if cache is not None
-        else _new_world(spec, true_model, table, sensor, gui)
-    )  # fmt: skip
+
+
+def scenario_controller(
+    spec: ScenarioSpec, model: RobotModel, *, gravity: bool = True
+) -> tuple[ArmController, WaypointMotion, StiffnessSource | None]:
+    """The controller of ``spec`` on ``model``, its motion (the virtual equilibrium) and the
+    adaptive law's stiffness estimate: what :func:`build_scenario` builds, without a world
+    (a robot's loop drives it). ``gravity=False``: for a robot that compensates gravity
+    itself (:class:`~unified_ic.controllers.arm.ArmController`'s ``gravity``)."""
+    settings = model.settings
     interaction, estimator = _interaction_controller(spec, model)
+    # the force-change check's contact and noise: the scenario's table and sensor model
+    table, noise = scenario_table(spec, model), scenario_sensor(spec).noise_std
     c = spec.controller
     limits = None
     if c.torque_limits or c.torque_rate_limits:
@@ -246,7 +266,7 @@ def build_scenario(
     checks = SensorChecks(
         spec.sensor_force_range, spec.sensor_torque_range, c.fallback_hold_time,
         c.fallback_recovery_time, *_rate_check_contact(spec, table),
-        noise_std=float(sensor.noise_std[:3].max()),
+        noise_std=float(noise[:3].max()),
     )  # fmt: skip
     safety = spec.safety
     controller = ArmController(
@@ -254,9 +274,9 @@ def build_scenario(
         monitor=SensorMonitor(checks, spec.dt), safety=SafetyLimits(
             safety.max_contact_force, safety.joint_velocity_scale, safety.torque_rate_scale,
             safety.workspace, safety.stop_duration,
-        ), estimator=estimator,
+        ), estimator=estimator, gravity=gravity,
     )  # fmt: skip
     start = model.frame_pose(model.home)
     origin = start.translation if spec.motion_frame == "start" else np.zeros(3)
     motion = WaypointMotion([Waypoint(t, p) for t, p in spec.waypoints], origin, start.rotation)
-    return ScenarioSetup(spec, world, model, controller, motion, estimator)
+    return controller, motion, estimator
