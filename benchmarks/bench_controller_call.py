@@ -1,7 +1,10 @@
 """The controller step on a fixed state, in a tight loop, and what a compiled call costs.
 
 - ``ArmController.step`` for impedance, admittance and the hybrid (n = 0.5) of table_press,
-  called again and again on one state (best of 15 blocks of 5000 calls): the cost of the
+  called again and again on one state (best of 15 blocks of 5000 calls), the clock moving one
+  sample a call and each wrench sample fresh (so the hybrid runs its periods, its switches and
+  handovers, and the sensor monitor passes every sample: the same sample again would be a
+  stale one, and the monitor would send the controller to its fallback): the cost of the
   controller's code with warm caches, apart from the physics that evicts them in a run
   (``bench_arm.py`` times it inside the run);
 - with ``--ref REV``, the same in a worktree of revision ``REV``, in alternating processes
@@ -38,6 +41,20 @@ def _best(function: Callable[[], object]) -> float:
     return min(timeit.repeat(function, number=CALLS, repeat=BLOCKS)) / CALLS * 1e6
 
 
+class _Calls:
+    """``controller.step`` at the next sample's time with a fresh copy of ``measurement``."""
+
+    def __init__(self, controller, dt, q, v, reference, measurement) -> None:
+        from unified_ic.task import WrenchMeasurement
+
+        self.step, self.dt, self.args = controller.step, dt, (q, v, reference)
+        self.wrench, self.make, self.k = measurement.wrench, WrenchMeasurement, 0
+
+    def __call__(self) -> object:
+        self.k += 1
+        return self.step(self.k * self.dt, *self.args, self.make(self.wrench, None, self.k))
+
+
 def step_times() -> dict[str, float]:
     """ArmController.step [us] for each controller at one state of table_press."""
     from unified_ic.scenarios.build import build_scenario
@@ -53,9 +70,10 @@ def step_times() -> dict[str, float]:
         q, v = world.read_state()
         v = v + 0.1  # moving: every term of the dynamics is exercised
         reference, measurement = setup.motion(0.3), world.read_sensor()
-        for k in range(60):  # past the first switches and the kernels' compilation
-            controller.step(k * spec.dt, q, v, reference, measurement)
-        times[kind] = _best(partial(controller.step, 0.3, q, v, reference, measurement))
+        call = _Calls(controller, spec.dt, q, v, reference, measurement)
+        for _ in range(60):  # past the first switches and the kernels' compilation
+            call()
+        times[kind] = _best(call)
         world.close()
     return times
 

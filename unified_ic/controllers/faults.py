@@ -168,33 +168,34 @@ class SensorMonitor:
 
     def good(self, measurement: WrenchMeasurement) -> bool:
         """Whether ``measurement`` is finite, fresh, within range and plausible."""
-        return self._valid(measurement) and self._plausible(measurement)
-
-    def _valid(self, measurement: WrenchMeasurement) -> bool:
-        """Finite, fresh and within range."""
-        # on a list of floats: a fraction of numpy's cost on six values, every sample
         values = measurement.wrench.tolist()
+        return self._valid(values, measurement.stamp) and self._plausible(
+            values, measurement.stamp
+        )
+
+    def _valid(self, values: list[float], stamp: int | None) -> bool:
+        """The wrench ``values`` (a list: a fraction of numpy's cost on six values, every
+        sample) finite, fresh and within range."""
         if not math.isfinite(sum(values)):  # a nan or inf anywhere makes the sum non-finite
             return False
-        stamp, last = measurement.stamp, self._last_stamp
+        last = self._last_stamp
         if stamp is not None and last is not None and stamp <= last:
             return False
         return max(map(abs, values[:3])) <= self._force_range and (
             len(values) <= 3 or max(map(abs, values[3:])) <= self._torque_range
         )
 
-    def _plausible(self, measurement: WrenchMeasurement) -> bool:
+    def _plausible(self, values: list[float], stamp: int | None) -> bool:
         """The force changed from the last good sample's no more than the contact allows
         (always, without the check or a speed or a good sample before)."""
         reference = self._good_forces
         if self._change is None or reference is None or not self._speeds:
             return True
-        stamp, last = measurement.stamp, self._last_stamp
+        last = self._last_stamp
         # the speeds since the older data (all those kept when the stamps say nothing)
         window = self._count - last + 1 if stamp is not None and last is not None else 0
         distance = self._travels[-1] - self._good_travel
-        forces = measurement.wrench.tolist()[:3]
-        fraction = math.dist(forces, reference) / self._change.allowed(
+        fraction = math.dist(values[:3], reference) / self._change.allowed(
             reference, distance, self._top_speed(window or self._since_good + 1)
         )
         if fraction <= 1.0:
@@ -218,9 +219,10 @@ class SensorMonitor:
             self._speeds.append(speed)
             self._travels.append((self._travels[-1] if self._travels else 0.0) + speed * self.dt)
         self._count += 1
-        valid = self._valid(measurement)
-        if valid and self._plausible(measurement):
-            self._accept(measurement)
+        values, stamp = measurement.wrench.tolist(), measurement.stamp
+        valid = self._valid(values, stamp)
+        if valid and self._plausible(values, stamp):
+            self._accept(measurement, values)
         else:
             self.bad_samples += 1
             if valid:  # bad for its change alone
@@ -237,10 +239,10 @@ class SensorMonitor:
             self.fallback_samples += 1
         return measurement
 
-    def _accept(self, measurement: WrenchMeasurement) -> None:
+    def _accept(self, measurement: WrenchMeasurement, values: list[float]) -> None:
         self._last_good = measurement
         self._last_stamp = measurement.stamp
-        self._good_forces = measurement.wrench.tolist()[:3]
+        self._good_forces = values[:3]
         self._since_good = 1
         if self._travels:  # the path a sample before its data (it is older by its lag)
             lag = 0 if measurement.stamp is None else self._count - measurement.stamp
