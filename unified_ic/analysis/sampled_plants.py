@@ -15,6 +15,11 @@ A plant advances the task error :math:`z = (e, \dot e)` over one sample with the
   at the end of the step (PyBullet's soft contact acts as an implicit spring-damper, see
   ../shared/notes/measured-facts.md), and sticking friction as a constraint on the contact
   point's tangential velocity.
+- :class:`SoftContactPlant`: the same task dynamics as MuJoCo steps them: semi-implicit
+  Euler with the contact's forces computed from the state at the step's start (MuJoCo's
+  soft constraint: a spring, a damper and an added mass along the normal; sticking friction
+  as a damper with an added mass on the contact point's tangential velocity), see
+  :mod:`unified_ic.plants.mujoco_contact`.
 """
 
 from __future__ import annotations
@@ -27,7 +32,7 @@ import scipy.linalg
 
 from unified_ic.validation import FloatArray
 
-__all__ = ["ImplicitContactPlant", "SampledPlant", "SpringPlant"]
+__all__ = ["ImplicitContactPlant", "SampledPlant", "SoftContactPlant", "SpringPlant"]
 
 
 class SampledPlant(Protocol):
@@ -130,6 +135,77 @@ class ImplicitContactPlant:
         position_force = dt * rate_force
         wrench_state = -spring @ position_state - damper @ rate_state + g.T @ friction_state
         wrench_force = -spring @ position_force - damper @ rate_force + g.T @ friction_force
+        a = np.vstack([position_state, rate_state, wrench_state])
+        b = np.vstack([position_force, rate_force, wrench_force])
+        return a, b
+
+
+@dataclass(frozen=True, eq=False)
+class SoftContactPlant:
+    r""":math:`\Lambda \ddot e = F + w` stepped as MuJoCo does, in contact.
+
+    MuJoCo computes the constraint forces of a step from the state at its start, jointly
+    with the acceleration they produce (its soft constraint :math:`R f = a_{ref} - a`), and
+    then integrates by semi-implicit Euler. With the table realised as
+    :class:`~unified_ic.plants.mujoco_contact.ContactRealisation` does, the normal row is a
+    spring :math:`k`, a damper :math:`c` and an added mass :math:`m_a`; the friction rows of
+    a sticking contact have no spring, an added mass :math:`m_t` and a damper :math:`c_t`
+    on the contact point's tangential velocities :math:`G \dot e`. Over one sample, with
+    :math:`\ddot e` the step's acceleration:
+
+    .. math::
+        \Lambda \ddot e = F + w, \qquad
+        w = -K_c e - C_c \dot e - m_a n n^T \ddot e - G^T (m_t G \ddot e + c_t G \dot e),
+
+        \dot e^+ = \dot e + \Delta t\, \ddot e, \qquad e^+ = e + \Delta t\, \dot e^+,
+
+    :math:`K_c = k\, n n^T`, :math:`C_c = c\, n n^T`. The wrench after the sample is this
+    :math:`w`: MuJoCo's contact force (and the wrist sensor) of the step, of the state at its
+    start. (PyBullet's contact, :class:`ImplicitContactPlant`, is of the state at the end.)
+
+    Attributes:
+        inertia: :math:`\Lambda` (d x d) [kg, kg m^2].
+        stiffness: :math:`k` [N/m].
+        damping: :math:`c` [N s/m].
+        normal: The normal direction in task coordinates, shape (d,).
+        added_mass: :math:`m_a` [kg].
+        constraint: :math:`G`, shape (m, d), or ``None`` (frictionless).
+        friction_mass: :math:`m_t` [kg].
+        friction_damping: :math:`c_t` [N s/m] (a sticking contact creeps at the tangential
+            force over it).
+    """
+
+    inertia: FloatArray
+    stiffness: float
+    damping: float
+    normal: FloatArray
+    added_mass: float = 0.0
+    constraint: FloatArray | None = None
+    friction_mass: float = 0.0
+    friction_damping: float = 0.0
+
+    @property
+    def dimension(self) -> int:
+        return int(self.inertia.shape[0])
+
+    def step_matrices(self, dt: float) -> tuple[FloatArray, FloatArray]:
+        d = self.dimension
+        outer = np.outer(self.normal, self.normal)
+        g = np.zeros((0, d)) if self.constraint is None else np.asarray(self.constraint)
+        tangential = g.T @ g
+        inertia = self.inertia + self.added_mass * outer + self.friction_mass * tangential
+        # the acceleration from (e, de) and from F: Lambda_eff dde = F - K_c e - (C_c + c_t G'G) de
+        generator = np.hstack(
+            [-self.stiffness * outer, -(self.damping * outer + self.friction_damping * tangential)]
+        )
+        solved = np.linalg.solve(inertia, np.hstack([generator, np.eye(d)]))
+        acceleration_state, acceleration_force = solved[:, : 2 * d], solved[:, 2 * d :]
+        rate_state = np.hstack([np.zeros((d, d)), np.eye(d)]) + dt * acceleration_state
+        rate_force = dt * acceleration_force
+        position_state = np.hstack([np.eye(d), np.zeros((d, d))]) + dt * rate_state
+        position_force = dt * rate_force
+        wrench_state = self.inertia @ acceleration_state  # w = Lambda dde - F
+        wrench_force = self.inertia @ acceleration_force - np.eye(d)
         a = np.vstack([position_state, rate_state, wrench_state])
         b = np.vstack([position_force, rate_force, wrench_force])
         return a, b

@@ -15,7 +15,7 @@ from unified_ic.cli.arguments import (
     parameter_summary,
 )
 from unified_ic.cli.output import print_json
-from unified_ic.cli.scenario_commands import add_robot_option
+from unified_ic.cli.scenario_commands import add_engine_option, add_robot_option
 from unified_ic.cli.stability import (
     SAMPLED_PARAMETERS,
     add_analysis_options,
@@ -29,6 +29,7 @@ from unified_ic.validation import format_number
 if TYPE_CHECKING:
     from unified_ic.analysis import StabilityBorders
     from unified_ic.scenarios.analysis import ArmContactModel
+    from unified_ic.scenarios.spec import ScenarioSpec
 
 __all__ = ["add_arm_options", "arm_model", "register"]
 
@@ -88,6 +89,7 @@ def _arm_border(args: argparse.Namespace) -> int:
     result = {
         "analysis": "sampled",
         "scenario": spec.name,
+        "engine": spec.engine,
         "controller": c.kind,
         "n": c.n if c.kind == "hybrid" else None,
         "delta_s": c.delta if c.kind == "hybrid" else None,
@@ -102,8 +104,16 @@ def _arm_border(args: argparse.Namespace) -> int:
         print_json(result)
         return 0
     law = c.kind if c.kind != "hybrid" else f"hybrid n = {c.n:g}, delta = {c.delta:g} s"
-    _print_borders(f"{spec.name}, {law} (sampled, linearized in contact)", borders)
+    _print_borders(f"{spec.name}, {law} (sampled, linearized in contact{on_engine(spec)})", borders)
     return 0
+
+
+def on_engine(spec: ScenarioSpec) -> str:
+    """``", on MuJoCo"``: the engine whose contact the analysis models, named if it is not
+    the default."""
+    from unified_ic.plants.engines import DEFAULT_ENGINE, engine
+
+    return "" if spec.engine == DEFAULT_ENGINE else f", on {engine(spec.engine).title}"
 
 
 def _print_borders(title: str, borders: StabilityBorders) -> None:
@@ -156,9 +166,9 @@ def _border(args: argparse.Namespace) -> int:
 
 
 def refuse_arm_options(args: argparse.Namespace) -> None:
-    """The arm's options (``--controller``, ``--set``, ``--robot``) without ``--scenario``: a
-    one-line error (the 1-DoF system would silently ignore them)."""
-    for option in ("--controller", "--set", "--robot"):
+    """The arm's options (``--controller``, ``--set``, ``--robot``, ``--engine``) without
+    ``--scenario``: a one-line error (the 1-DoF system would silently ignore them)."""
+    for option in ("--controller", "--set", "--robot", "--engine"):
         value = getattr(args, option[2:], None)
         if value is not None and value != []:
             shown = value if isinstance(value, str) else value[0]
@@ -167,7 +177,8 @@ def refuse_arm_options(args: argparse.Namespace) -> None:
 
 
 def add_arm_options(parser: argparse.ArgumentParser, *, controller: bool) -> None:
-    """``--scenario``, ``--set`` (and ``--controller``): the arm instead of the 1-DoF mass."""
+    """``--scenario``, ``--set``, ``--robot``, ``--engine`` (and ``--controller``): the arm
+    instead of the 1-DoF mass."""
     arm = parser.add_argument_group(
         "the arm (with --scenario: the scenario's model, gains, sensor and table, linearized "
         "at its contact posture; k_e is world.table.stiffness)"
@@ -186,6 +197,10 @@ def add_arm_options(parser: argparse.ArgumentParser, *, controller: bool) -> Non
         help="override a scenario entry (repeatable)",
     )  # fmt: skip
     add_robot_option(arm)
+    add_engine_option(
+        arm, "the physics engine whose contact is analysed (default: the scenario's "
+        "world.engine, else pybullet)",
+    )  # fmt: skip
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

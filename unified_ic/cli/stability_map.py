@@ -18,7 +18,7 @@ from unified_ic.cli.arguments import (
     fail,
     flag_help,
 )
-from unified_ic.cli.border import add_arm_options, arm_model, refuse_arm_options
+from unified_ic.cli.border import add_arm_options, arm_model, on_engine, refuse_arm_options
 from unified_ic.cli.output import output_target, print_json
 from unified_ic.cli.stability import add_analysis_options, analysis_parameters, quiet_floating_point
 from unified_ic.validation import format_number
@@ -114,7 +114,10 @@ def _stability_map(args: argparse.Namespace) -> int:
                 admittance = _limit_line(smap.admittance_limit) or (
                     "plain admittance: no stable-to-unstable border on the grid"
                 )
-                title = f"{arm.spec.name}: predicted borders ρ(Φ) = 1 (arm, linearized in contact)"
+                title = (
+                    f"{arm.spec.name}: predicted borders ρ(Φ) = 1 (arm, linearized in contact"
+                    f"{on_engine(arm.spec)})"
+                )
             else:
                 smap = _chunked_map(
                     args.delta, ns, stiffnesses, params, progress=not args.quiet,
@@ -125,7 +128,7 @@ def _stability_map(args: argparse.Namespace) -> int:
         if temporary is not None:
             plot_stability_map(smap, temporary, title, log_stiffness=args.ke_scale == "log")
     if args.json:
-        where = {"scenario": arm.spec.name} if arm is not None else {}
+        where = {"scenario": arm.spec.name, "engine": arm.spec.engine} if arm is not None else {}
         print_json({"analysis": args.analysis, **where, **smap.to_dict()})
         return 0
     border = smap.first_unstable_stiffness()

@@ -21,6 +21,7 @@ from unified_ic.plants.mujoco_contact import (
 )
 
 if TYPE_CHECKING:
+    from unified_ic.analysis.contact_plants import ContactPlants
     from unified_ic.models.robot import RobotModel
     from unified_ic.plants.base import ArmWorld
     from unified_ic.plants.table import Table
@@ -48,6 +49,9 @@ class Engine:
         name: Its name (``world.engine``).
         title: Its name in reports (``MuJoCo``).
         world: ``module:Class`` of its :class:`~unified_ic.plants.base.ArmWorld`.
+        contact_plants: ``module:function`` of its contact's sampled plants
+            (:mod:`unified_ic.analysis.contact_plants`): what the analysis of an arm on this
+            engine linearizes (each engine names its own: no engine borrows another's).
         settings: Its own scenario keys, ``[world.<name>]``: key -> schema entry
             ``(type, default, (low, high))`` of :mod:`unified_ic.scenarios.schema`; each is
             a keyword argument of its world.
@@ -59,6 +63,7 @@ class Engine:
     name: str
     title: str
     world: str
+    contact_plants: str
     settings: Mapping[str, tuple[Any, ...]] = field(default_factory=dict)
     felt_stiffness: tuple[float, ...] = (5e4,)
     felt_stiffness_tolerance: float = 0.02
@@ -69,14 +74,33 @@ class Engine:
         world: type[ArmWorld] = getattr(importlib.import_module(module), name)
         return world
 
+    def sampled_contact(
+        self,
+        robot: RobotModel,
+        *,
+        dt: float,
+        payload_mass: float = 0.0,
+        settings: Mapping[str, Any] | None = None,
+    ) -> ContactPlants:
+        """The sampled plants of this engine's contact of ``robot``'s probe (carrying
+        ``payload_mass`` [kg]) with the table, at the time step ``dt`` [s] with the engine's
+        own ``settings`` (its scenario table ``[world.<name>]``)."""
+        module, _, name = self.contact_plants.partition(":")
+        plants: ContactPlants = getattr(importlib.import_module(module), name)(
+            robot, dt=dt, payload_mass=payload_mass, settings=dict(settings or {})
+        )
+        return plants
+
 
 _ENGINES = {
     "pybullet": Engine(
         "pybullet", "PyBullet", "unified_ic.plants.arm_world:ArmTableWorld",
+        contact_plants="unified_ic.analysis.contact_plants:implicit_contact",
         settings={"solver_residual": ("positive", DEFAULT_SOLVER_RESIDUAL, (1e-15, 1.0))},
     ),
     "mujoco": Engine(
         "mujoco", "MuJoCo", "unified_ic.plants.mujoco_world:MujocoArmWorld",
+        contact_plants="unified_ic.analysis.contact_plants:soft_contact",
         settings={
             # the table contacts' impedance d: their added mass is d / ((1 - d) A)
             "contact_impedance": ("positive", DEFAULT_CONTACT_IMPEDANCE, IMPEDANCE_RANGE),

@@ -6,9 +6,13 @@ task error coordinates of the probe centre:
 
 - the task dynamics :math:`\Lambda(q^*) \ddot e = F + w` with its couplings (the arm
   controller compensates the bias terms with its model; the null-space posture does not
-  reach the task), stepped as PyBullet steps them, with the table's normal spring and damper
-  evaluated at the end of the step and the contact point sticking on the table
-  (:class:`~unified_ic.analysis.sampled_plants.ImplicitContactPlant`): the probe is a sphere,
+  reach the task), stepped as the scenario's physics engine (``world.engine``) steps them,
+  with its contact (the engine's own sampled plant, :mod:`unified_ic.analysis.contact_plants`:
+  on PyBullet the table's normal spring and damper evaluated at the end of the step and the
+  contact point sticking on the table,
+  :class:`~unified_ic.analysis.sampled_plants.ImplicitContactPlant`; on MuJoCo its soft
+  contact of the step's start with its added mass and soft sticking friction,
+  :class:`~unified_ic.analysis.sampled_plants.SoftContactPlant`): the probe is a sphere,
   so the normal force acts through its centre, and the friction's moment about the centre
   comes from the contact point one radius below it;
 - the laws as the scenario builds them (:func:`~unified_ic.scenarios.build.law_parts`): the
@@ -39,8 +43,8 @@ from unified_ic.analysis import (
     StabilityMap,
 )
 from unified_ic.analysis import stability_borders as _stability_borders
+from unified_ic.analysis.contact_plants import ContactPlants
 from unified_ic.analysis.period_maps import sampled_stability_map
-from unified_ic.analysis.sampled_plants import ImplicitContactPlant
 from unified_ic.analysis.sampled_system import MAX_DELAY_SAMPLES
 from unified_ic.controllers.hybrid import handover_samples
 from unified_ic.exceptions import InvalidParameterError
@@ -80,6 +84,8 @@ class ArmContactModel:
         position_gains: :math:`K_p, K_v` at :math:`\\Lambda(q^*)`.
         delay_samples: The wrist sensor's delay [samples].
         probe_radius: The probe's radius [m] (the contact point's offset).
+        contact: The sampled plants of the contact on the scenario's engine
+            (:meth:`~unified_ic.plants.engines.Engine.sampled_contact`).
     """
 
     spec: ScenarioSpec
@@ -89,6 +95,7 @@ class ArmContactModel:
     position_gains: PositionLoopGains
     delay_samples: int
     probe_radius: float
+    contact: ContactPlants
 
     def damping(self, stiffness: float) -> float:
         """The table's contact damping [N s/m] at ``stiffness``: the scenario's, or the
@@ -102,9 +109,10 @@ class ArmContactModel:
         sticking = None
         if self.spec.table_friction > 0.0:  # the contact point's tangential velocity
             sticking = np.array([[1.0, 0, 0, 0, -r, 0], [0, 1.0, 0, r, 0, 0]])
-        plant = ImplicitContactPlant(
-            self.task_inertia, stiffness, self.damping(stiffness), _NORMAL, sticking
-        )
+        plant = self.contact(
+            self.task_inertia, stiffness, self.damping(stiffness), self.spec.table_friction,
+            _NORMAL, sticking,
+        )  # fmt: skip
         laws = LinearHybridSystem.create(
             plant_inertia=self.task_inertia,
             model_inertia=self.task_inertia,
@@ -181,7 +189,9 @@ class ArmContactModel:
 
 def arm_contact_model(spec: ScenarioSpec, *, posture: FloatArray | None = None) -> ArmContactModel:
     """The linearized arm in contact of ``spec`` (its kind must be one of
-    :data:`ANALYSED_KINDS`), at ``posture`` (default :func:`contact_posture`)."""
+    :data:`ANALYSED_KINDS`), at ``posture`` (default :func:`contact_posture`), with the
+    contact of its engine (``world.engine``)."""
+    from unified_ic.plants.engines import engine
     from unified_ic.robots import load_robot
     from unified_ic.scenarios.build import law_parts
 
@@ -209,9 +219,14 @@ def arm_contact_model(spec: ScenarioSpec, *, posture: FloatArray | None = None) 
     gains = parts.admittance.position_gains
     if isinstance(gains, InertiaShapedGains):
         gains = PositionLoopGains(*gains.matrices(inertia))
-    return ArmContactModel(
-        spec, q, inertia, parts.impedance.target, gains, delay, model.settings.tool.radius
+    true = model if spec.model_inertia_scale == 1.0 else load_robot(spec.robot)
+    contact = engine(spec.engine).sampled_contact(
+        true, dt=spec.dt, payload_mass=spec.payload_mass, settings=spec.engine_settings
     )
+    return ArmContactModel(
+        spec, q, inertia, parts.impedance.target, gains, delay, model.settings.tool.radius,
+        contact,
+    )  # fmt: skip
 
 
 def held_contact(spec: ScenarioSpec, *, approach: float = 10.0, hold: float = 7.0) -> ScenarioSpec:

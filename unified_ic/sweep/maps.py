@@ -1,6 +1,7 @@
 """``map.png`` of a sweep over the table's stiffness and the hybrid's n (or delta): the
 simulated verdicts, and over them the border the sampled analysis of the arm predicts
-(:mod:`unified_ic.scenarios.analysis`), where it applies (the hybrid with a fixed n)."""
+(:mod:`unified_ic.scenarios.analysis`) for the sweep's physics engine (its contact), where it
+applies (the hybrid with a fixed n)."""
 
 from __future__ import annotations
 
@@ -55,12 +56,14 @@ class PredictedMap:
         values: Its values, shape (S,).
         stiffnesses: The table's stiffnesses [N/m], shape (K,).
         radius: :math:`\\rho(\\Phi_s)`, shape (S, K), stable below 1.
+        engine: The physics engine whose contact the analysis modelled (the sweep's).
     """
 
     key: str
     values: np.ndarray
     stiffnesses: np.ndarray
     radius: np.ndarray
+    engine: str = "pybullet"
 
 
 def predicted_map(plan: SweepPlan, progress: Callable[[int], object] | None = None
@@ -68,7 +71,8 @@ def predicted_map(plan: SweepPlan, progress: Callable[[int], object] | None = No
     """The analysis' radius over the plane of the sweep's map, or why there is none.
 
     The arm is linearized at the contact posture of the scenario with the sweep's overrides
-    (not the grid's), as :func:`~unified_ic.scenarios.analysis.arm_contact_model` does;
+    (not the grid's), on the sweep's engine (``world.engine``: its contact plant), as
+    :func:`~unified_ic.scenarios.analysis.arm_contact_model` does;
     the duty cycles (or periods) are every whole number of samples within the grid's range.
     """
     from unified_ic.scenarios.analysis import arm_contact_model
@@ -99,7 +103,7 @@ def predicted_map(plan: SweepPlan, progress: Callable[[int], object] | None = No
     model = arm_contact_model(spec)
     smap = model.stability_map(ns, stiffnesses, deltas, progress=progress)
     radius = smap.spectral_radius[0] if key == "controller.n" else smap.spectral_radius[:, 0]
-    return PredictedMap(key, values, stiffnesses, radius)
+    return PredictedMap(key, values, stiffnesses, radius, spec.engine)
 
 
 def plot_sweep_map(
@@ -128,7 +132,10 @@ def plot_sweep_map(
                         colors=["tab:red"], alpha=0.12, zorder=1)  # fmt: skip
             ax.contour(plane, predicted.stiffnesses, radius, levels=[1.0], colors="k",
                        linewidths=1.5, zorder=2)  # fmt: skip
-            ax.plot([], [], "k-", label="predicted border (sampled analysis)")
+            from unified_ic.plants.engines import engine
+
+            title = engine(predicted.engine).title
+            ax.plot([], [], "k-", label=f"predicted border (sampled analysis, {title}'s contact)")
             ax.fill_between([], [], color="tab:red", alpha=0.12, label="predicted unstable")
         else:
             stable = bool(radius.count() and radius.max() < 1.0)
