@@ -16,9 +16,9 @@ import pytest
 from unified_ic.analysis.contact_plants import ContactPlants
 from unified_ic.analysis.sampled_plants import ImplicitContactPlant, SoftContactPlant
 from unified_ic.cli import main
+from unified_ic.models import load_robot
 from unified_ic.plants.engines import engine, engine_names
 from unified_ic.plants.mujoco_world import MujocoArmWorld
-from unified_ic.robots import load_robot
 from unified_ic.scenarios.analysis import arm_contact_model, held_contact
 from unified_ic.scenarios.build import build_scenario
 from unified_ic.scenarios.library import load_scenario

@@ -240,6 +240,11 @@ class ArmController:
         """The wrench samples the monitor found bad since the reset (0 without one)."""
         return 0 if self.monitor is None else self.monitor.bad_samples
 
+    @property
+    def implausible_samples(self) -> int:
+        """Of them, those whose force changed faster than a contact can change it."""
+        return 0 if self.monitor is None else self.monitor.implausible_samples
+
     def task_state(self, q: FloatArray, v: FloatArray) -> tuple[TaskState, TaskSpaceDynamics]:
         """The task state (pose ``[R | p]``, twist, Lambda and its inverse) and the model
         quantities."""
@@ -277,8 +282,10 @@ class ArmController:
         q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
         state, dynamics = self.task_state(q, v)
         fault = 0
-        if self.monitor is not None:  # a good sample, or the last good one
-            measurement = self.monitor.check(t, measurement)
+        if self.monitor is not None:  # a good sample, or the last good one (the probe's
+            # speed bounds how fast the contact force can change)
+            speed = math.hypot(*state.velocity[:3].tolist())
+            measurement = self.monitor.check(t, measurement, speed)
             fault = int(self.monitor.state)
         checked = measurement.wrench
         if self._requested_stop is not None and self._trip is None:

@@ -202,7 +202,10 @@ class ArmTableWorld(ArmWorld):
     def _read(self, *, stepped: bool = True) -> None:
         reaction, orientation = self._query(stepped=stepped)
         # PyBullet reports reactions only after a step: the sensor reads 0 before
-        wrench = wrist_wrench(reaction, orientation, self._tool_weight) if stepped else np.zeros(6)
+        wrench = (
+            wrist_wrench(reaction, orientation, self._tool_weight) if stepped
+            else self._resting_wrench()
+        )  # fmt: skip
         self._sense(wrench)
 
     def _query(self, *, stepped: bool = True) -> tuple[tuple[float, ...], tuple[float, ...]]:

@@ -273,7 +273,7 @@ class MujocoArmWorld(ArmWorld):
             self._velocity = self._qvel[self.scene.dofs]
         x, y, z = self._center.tolist()
         self._tool_center = (x, y, z)
-        self._sense(self._mount_wrench() if stepped else np.zeros(6))
+        self._sense(self._mount_wrench() if stepped else self._resting_wrench())
 
     def _mount_wrench(self) -> FloatArray:
         """The environment's wrench on the probe sensed at its mount: minus the mount's

@@ -206,6 +206,7 @@ def _run(
         spec, log, diverged=diverged, wall_time=wall, other_contacts=sorted(run_log.other_links),
         failure=failure, safety_stop=trip,
         bad_samples=controller.bad_samples,
+        implausible_samples=controller.implausible_samples,
     )  # fmt: skip
     result.summary["kernels_backend"] = KERNELS_BACKEND  # which backend ran (see kernels)
     result.summary["engine"] = spec.engine  # which physics engine ran (the log is the same)

@@ -3,8 +3,8 @@
 A schema is a nested dictionary: a key maps either to a sub-table (a dictionary) or to
 ``(type, default)`` or ``(type, default, (low, high))``, with the types ``float``,
 ``nonneg``, ``positive``, ``fraction``, ``bool``, ``str``, ``seed``, ``vec2``,
-``vec6_nonneg``, ``window``, ``inertia``, ``nonneg_or_none``, ``float_or_none``, ``patches``
-and ``waypoints``. A default of ``None``
+``vec6_nonneg``, ``window``, ``inertia``, ``nonneg_or_none``, ``positive_or_none``,
+``float_or_none``, ``box_or_none``, ``patches``, ``faults`` and ``waypoints``. A default of ``None``
 for ``positive``, ``waypoints`` and ``window`` makes the key required. Every number has a
 physical range: ``(low, high)`` of its entry (for each element of a vector), else
 ``|value| <= MAX_MAGNITUDE``. Every error names the dotted key, the value and what is
@@ -20,7 +20,6 @@ from dataclasses import dataclass
 from typing import Any
 
 from unified_ic.exceptions import InvalidParameterError, UnknownNameError
-from unified_ic.task import FAULT_KINDS
 
 __all__ = [
     "DAMPING_N_S_PER_M",
@@ -30,7 +29,6 @@ __all__ = [
     "SIZE_M",
     "TIME_S",
     "VALUE_TYPES",
-    "FaultSpec",
     "PatchSpec",
     "parse_value",
     "section",
@@ -50,8 +48,8 @@ FRICTION_COEFFICIENT = (0.0, 10.0)
 #: The value types a schema entry may name.
 VALUE_TYPES = (
     "str", "bool", "seed", "float", "positive", "nonneg", "fraction", "nonneg_or_none",
-    "float_or_none", "vec2", "vec6_nonneg", "inertia", "window", "patches", "waypoints",
-    "faults", "box_or_none",
+    "positive_or_none", "float_or_none", "vec2", "vec6_nonneg", "inertia", "window",
+    "patches", "waypoints", "faults", "box_or_none",
 )  # fmt: skip
 
 
@@ -138,8 +136,8 @@ def _typed(kind: str, where: str, value: Any) -> Any:
         if kind == "fraction" and not 0.0 <= number <= 1.0:
             raise InvalidParameterError(where, value, "0 <= value <= 1")
         return number
-    if kind == "nonneg_or_none":
-        return None if value is None else _typed("nonneg", where, value)
+    if kind in ("nonneg_or_none", "positive_or_none"):
+        return None if value is None else _typed(kind.removesuffix("_or_none"), where, value)
     if kind == "float_or_none":
         return None if value is None else _typed("float", where, value)
     if kind == "vec2":
@@ -197,7 +195,9 @@ def section(data: Any, schema: dict[str, Any], where: str) -> dict[str, Any]:
         elif kind == "waypoints":
             values[key] = _waypoints(data[key], name)
         elif kind == "faults":
-            values[key] = _faults(data[key], name)
+            from unified_ic.scenarios.fault_keys import parse_faults  # it uses ours
+
+            values[key] = parse_faults(data[key], name)
         else:
             values[key] = _check(kind, name, data[key], bounds)
     return values
@@ -226,12 +226,15 @@ def _tables(
 
 
 def _patches(value: Any, where: str) -> tuple[PatchSpec, ...]:
-    patches = []
+    patches: list[PatchSpec] = []
     required = ("name", "center", "size", "stiffness")
     for name, item in _tables(value, where, _PATCH_KEYS, required):
+        label = _check("str", f"{name}.name", item["name"])
+        if label in [patch.name for patch in patches]:  # errors and views name patches so
+            raise InvalidParameterError(f"{name}.name", label, "a name no other patch has")
         patches.append(
             PatchSpec(
-                name=_check("str", f"{name}.name", item["name"]),
+                name=label,
                 center=_check("vec2", f"{name}.center", item["center"], PLACE_M),
                 size=_check("vec2", f"{name}.size", item["size"], SIZE_M),
                 stiffness=_check("positive", f"{name}.stiffness", item["stiffness"]),
@@ -247,38 +250,6 @@ def _patches(value: Any, where: str) -> tuple[PatchSpec, ...]:
             )
         )
     return tuple(patches)
-
-
-@dataclass(frozen=True)
-class FaultSpec:
-    """An injected sensor fault (see :class:`~unified_ic.plants.sensors.SensorFault`)."""
-
-    kind: str
-    start: float
-    duration: float
-    magnitude: float
-
-
-_FAULT_KEYS = ("kind", "start", "duration", "magnitude")
-
-
-def _faults(value: Any, where: str) -> tuple[FaultSpec, ...]:
-    faults = []
-    for name, item in _tables(value, where, _FAULT_KEYS, ("kind", "start", "duration")):
-        kind = _check("str", f"{name}.kind", item["kind"])
-        if kind not in FAULT_KINDS:
-            raise UnknownNameError(f"{name}.kind", kind, FAULT_KINDS)
-        magnitude = item.get("magnitude", 0.0)
-        bounds = (0.0, 1.0) if kind == "delay_spike" else (-1e6, 1e6)  # [s] or [N]
-        faults.append(
-            FaultSpec(
-                kind=kind,
-                start=_check("nonneg", f"{name}.start", item["start"], TIME_S),
-                duration=_check("positive", f"{name}.duration", item["duration"], TIME_S),
-                magnitude=_check("float", f"{name}.magnitude", magnitude, bounds),
-            )
-        )
-    return tuple(faults)
 
 
 def _waypoints(value: Any, where: str) -> tuple[tuple[float, tuple[float, float, float]], ...]:
