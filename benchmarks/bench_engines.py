@@ -12,9 +12,17 @@
    in, step, state out) beside them.
 2. The whole command, alternated: ``unified-ic run table_press --engine mujoco`` and
    ``unified-ic run table_press`` (``--quiet``, into a temporary folder) ``--runs`` times
-   each: the median wall time of each and their ratio (target <= 0.8).
+   each: the median wall time of each and their ratio (target <= 0.8), and where it goes:
+   the simulation loop's wall time (the summary's ``wall_time_s``: the controller's samples
+   and the world's steps) and the rest of the process (imports, the build, the plots and
+   the files), the same work on both engines but for the world's build.
+3. A 16-point sweep, alternated: ``unified-ic sweep table_press --grid
+   controller.n=lin:0.1:0.85:16 --jobs 2`` with ``--engine mujoco`` and without ``--runs``
+   times each: the median process wall time and its points' (from the first dispatch to the
+   last result), and the ratios.
 
-    python benchmarks/bench_engines.py [--steps N] [--rounds N] [--runs N] [--json]
+    python benchmarks/bench_engines.py [--steps N] [--rounds N] [--runs N] [--sweeps N]
+        [--json]
 """
 
 from __future__ import annotations
@@ -118,6 +126,7 @@ def world_steps(robot, patched: bool, steps: int, rounds: int) -> dict[str, obje
 
 def whole_runs(runs: int) -> dict[str, object]:
     walls: dict[str, list[float]] = {"pybullet": [], "mujoco": []}
+    loops: dict[str, list[float]] = {"pybullet": [], "mujoco": []}
     with tempfile.TemporaryDirectory() as folder:
         for index in range(runs):
             for engine in ("mujoco", "pybullet"):
@@ -127,12 +136,41 @@ def whole_runs(runs: int) -> dict[str, object]:
                 start = time.perf_counter()
                 subprocess.run(command, check=True, capture_output=True)
                 walls[engine].append(time.perf_counter() - start)
+                with open(os.path.join(out, "summary.json")) as stream:
+                    loops[engine].append(json.load(stream)["wall_time_s"])
     medians = {engine: float(np.median(values)) for engine, values in walls.items()}
+    loop = {engine: float(np.median(values)) for engine, values in loops.items()}
+    rest = {e: float(np.median(np.subtract(walls[e], loops[e]))) for e in walls}
     pairs = np.array(walls["mujoco"]) / np.array(walls["pybullet"])  # each run's pair
     return {
         "pybullet_s": medians["pybullet"], "mujoco_s": medians["mujoco"],
         "ratio": medians["mujoco"] / medians["pybullet"], "runs": runs,
         "ratio_range": [float(pairs.min()), float(pairs.max())], "walls_s": walls,
+        "loop_s": loop, "rest_s": rest, "loop_ratio": loop["mujoco"] / loop["pybullet"],
+    }  # fmt: skip
+
+
+def sweeps(runs: int, points: int = 16) -> dict[str, object]:
+    """``runs`` alternated pairs of the ``points``-point sweep on each engine."""
+    walls: dict[str, list[float]] = {"pybullet": [], "mujoco": []}
+    phases: dict[str, list[float]] = {"pybullet": [], "mujoco": []}
+    with tempfile.TemporaryDirectory() as folder:
+        for index in range(runs):
+            for engine in ("mujoco", "pybullet"):
+                command = [sys.executable, "-m", "unified_ic", "sweep", "table_press", "--quiet",
+                           "--json", "--grid", f"controller.n=lin:0.1:0.85:{points}",
+                           "--jobs", "2", "--engine", engine,
+                           "--out", os.path.join(folder, f"{engine}-{index}")]  # fmt: skip
+                start = time.perf_counter()
+                done = subprocess.run(command, check=True, capture_output=True, text=True)
+                walls[engine].append(time.perf_counter() - start)
+                phases[engine].append(json.loads(done.stdout)["wall_time_s"])
+    wall = {engine: float(np.median(values)) for engine, values in walls.items()}
+    phase = {engine: float(np.median(values)) for engine, values in phases.items()}
+    return {
+        "points": points, "runs": runs, "wall_s": wall, "points_s": phase,
+        "ratio": wall["mujoco"] / wall["pybullet"],
+        "points_ratio": phase["mujoco"] / phase["pybullet"], "walls_s": walls,
     }  # fmt: skip
 
 
@@ -141,11 +179,16 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=2000, help="steps per round (2000)")
     parser.add_argument("--rounds", type=int, default=7, help="alternated rounds (7)")
     parser.add_argument("--runs", type=int, default=3, help="whole runs of each engine (3)")
+    parser.add_argument("--sweeps", type=int, default=2, help="16-point sweeps of each (2)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     robot = load_robot("panda")
     steps = [world_steps(robot, patched, args.steps, args.rounds) for patched in (False, True)]
-    result = {"world_step": steps, "whole_run": whole_runs(args.runs) if args.runs else None}
+    result = {
+        "world_step": steps,
+        "whole_run": whole_runs(args.runs) if args.runs else None,
+        "sweep": sweeps(args.sweeps) if args.sweeps else None,
+    }
     if args.json:
         print(json.dumps(result, indent=2))
         return
@@ -162,7 +205,18 @@ def main() -> None:
         print(
             f"unified-ic run table_press: --engine mujoco {run['mujoco_s']:.2f} s, pybullet "
             f"{run['pybullet_s']:.2f} s (median of {run['runs']}): ratio {run['ratio']:.2f} "
-            f"(pairs {run['ratio_range'][0]:.2f}-{run['ratio_range'][1]:.2f})"
+            f"(pairs {run['ratio_range'][0]:.2f}-{run['ratio_range'][1]:.2f}); its loop "
+            f"{run['loop_s']['mujoco']:.2f} s and {run['loop_s']['pybullet']:.2f} s (ratio "
+            f"{run['loop_ratio']:.2f}), the rest {run['rest_s']['mujoco']:.2f} s and "
+            f"{run['rest_s']['pybullet']:.2f} s"
+        )
+    sweep = result["sweep"]
+    if sweep is not None:
+        print(
+            f"16-point sweep --jobs 2: --engine mujoco {sweep['wall_s']['mujoco']:.1f} s, "
+            f"pybullet {sweep['wall_s']['pybullet']:.1f} s: ratio {sweep['ratio']:.2f}; its "
+            f"points {sweep['points_s']['mujoco']:.1f} s and {sweep['points_s']['pybullet']:.1f}"
+            f" s: ratio {sweep['points_ratio']:.2f}"
         )
 
 

@@ -11,15 +11,18 @@ n = 0.9 (delta 20 ms):
   contact force still rings above 10 % of its mean at the end of the hold, or diverges
   (:func:`~unified_ic.scenarios.analysis.simulated_contact`);
 
-first without joint friction (``robot.friction_scale=0``, as the linear model), then with it.
+first without joint friction (``robot.friction_scale=0``, as the linear model), then with it,
+on one physics engine (``--engine``, PyBullet by default: the analysis models that engine's
+contact).
 Each case first scans the verdict at fixed fractions of the predicted border (with the
 predicted and simulated growth rates), then bisects between the last stable fraction below 1
 and the first unstable one above it; a run found oscillating below the predicted border is
 run again for the smallest contact force and the saturated fraction in its hold (is it a
-bounce off the table?). It also checks n = 0.5 (predicted stable to 1e7) at
-1e6 N/m. Run:
+bounce off the table?). It also checks n = 0.5 at 1e6 N/m (predicted stable to 1e7 on
+PyBullet) and, where a border of n = 0.5 is predicted (on MuJoCo), at 0.9 and 1.1 times it
+and in the middle of its unstable band. Run:
 
-    python benchmarks/measure_arm_borders.py [--json]
+    python benchmarks/measure_arm_borders.py [--engine pybullet|mujoco] [--json]
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ import dataclasses
 import json
 import math
 
+from unified_ic.plants.engines import engine_names
 from unified_ic.scenarios.analysis import (
     arm_contact_model,
     held_contact,
@@ -77,10 +81,11 @@ def simulated_border(spec, low: float, high: float, rtol: float = 0.01) -> float
     return math.sqrt(low * high)
 
 
-def measure() -> list[dict[str, object]]:
+def measure(engine: str = "pybullet") -> list[dict[str, object]]:
+    quiet = [*QUIET, f"world.engine={engine}"]
     rows = []
     for name, overrides in CASES.items():
-        frictionless = load_scenario("table_press", [*overrides, *QUIET, "robot.friction_scale=0"])
+        frictionless = load_scenario("table_press", [*overrides, *quiet, "robot.friction_scale=0"])
         model = arm_contact_model(frictionless)
         predicted = model.borders(1e3, 1e7).first_unstable_ke
         assert predicted is not None
@@ -88,7 +93,7 @@ def measure() -> list[dict[str, object]]:
         period = c.delta if c.kind == "hybrid" else model.spec.dt
         for friction in (0.0, 1.0):
             spec = load_scenario(
-                "table_press", [*overrides, *QUIET, f"robot.friction_scale={friction:g}"]
+                "table_press", [*overrides, *quiet, f"robot.friction_scale={friction:g}"]
             )
             scan = {}
             for factor in FACTORS:
@@ -117,22 +122,31 @@ def measure() -> list[dict[str, object]]:
                 "scan": scan,
             })  # fmt: skip
     hybrid = load_scenario(
-        "table_press", ["controller.kind=hybrid", "controller.n=0.5", *QUIET,
+        "table_press", ["controller.kind=hybrid", "controller.n=0.5", *quiet,
                         "robot.friction_scale=0"],
     )  # fmt: skip
-    border = arm_contact_model(hybrid).borders(1e3, 1e7).first_unstable_ke
-    rows.append({
+    borders = arm_contact_model(hybrid).borders(1e3, 1e7)
+    border = borders.first_unstable_ke
+    row = {
         "controller": "hybrid n = 0.5", "friction_scale": 0.0, "predicted": border,
-        "simulated_at_1e6": _contact(hybrid, 1e6),
-    })  # fmt: skip
+        "stable_intervals": borders.stable_intervals, "simulated_at_1e6": _contact(hybrid, 1e6),
+    }  # fmt: skip
+    if border is not None:  # around it, and inside the unstable band
+        later = [lo for lo, _ in borders.stable_intervals if lo > border]
+        band = math.sqrt(border * later[0]) if later else 2.0 * border
+        row["simulated_around"] = {
+            f"{k:.4g}": _contact(hybrid, k) for k in (0.9 * border, 1.1 * border, band)
+        }
+    rows.append(row)
     return rows
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--engine", choices=engine_names(), default="pybullet")
     parser.add_argument("--json", action="store_true", help="print the rows as JSON")
     args = parser.parse_args()
-    rows = measure()
+    rows = measure(args.engine)
     if args.json:
         print(json.dumps(rows, indent=2))
         return
