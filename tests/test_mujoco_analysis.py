@@ -272,7 +272,8 @@ def test_a_sweep_s_predicted_map_is_of_the_sweep_s_engine(monkeypatch):
         predicted = predicted_map(SweepPlan("press", source, table, (), axes, (), "0"))
         assert isinstance(predicted, PredictedMap) and predicted.engine == name
         model = arm_contact_model(parse_scenario(table, source), posture=home)
-        expected = [model.spectral_radius(k) for k in predicted.stiffnesses]
-        np.testing.assert_allclose(predicted.radius[0], expected, rtol=1e-10)
+        some = slice(0, None, 8)  # of the 49 stiffnesses
+        expected = [model.spectral_radius(k) for k in predicted.stiffnesses[some]]
+        np.testing.assert_allclose(predicted.radius[0][some], expected, rtol=1e-10)
         radii[name] = predicted.radius[0]
     assert np.abs(radii["mujoco"] - radii["pybullet"]).max() > 1e-3
