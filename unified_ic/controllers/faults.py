@@ -169,9 +169,7 @@ class SensorMonitor:
     def good(self, measurement: WrenchMeasurement) -> bool:
         """Whether ``measurement`` is finite, fresh, within range and plausible."""
         values = measurement.wrench.tolist()
-        return self._valid(values, measurement.stamp) and self._plausible(
-            values, measurement.stamp
-        )
+        return self._valid(values, measurement.stamp) and self._plausible(values, measurement.stamp)
 
     def _valid(self, values: list[float], stamp: int | None) -> bool:
         """The wrench ``values`` (a list: a fraction of numpy's cost on six values, every

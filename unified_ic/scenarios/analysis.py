@@ -6,9 +6,13 @@ task error coordinates of the probe centre:
 
 - the task dynamics :math:`\Lambda(q^*) \ddot e = F + w` with its couplings (the arm
   controller compensates the bias terms with its model; the null-space posture does not
-  reach the task), stepped as PyBullet steps them, with the table's normal spring and damper
-  evaluated at the end of the step and the contact point sticking on the table
-  (:class:`~unified_ic.analysis.sampled_plants.ImplicitContactPlant`): the probe is a sphere,
+  reach the task), stepped as the scenario's physics engine (``world.engine``) steps them,
+  with its contact (the engine's own sampled plant, :mod:`unified_ic.analysis.contact_plants`:
+  on PyBullet the table's normal spring and damper evaluated at the end of the step and the
+  contact point sticking on the table,
+  :class:`~unified_ic.analysis.sampled_plants.ImplicitContactPlant`; on MuJoCo its soft
+  contact of the step's start with its added mass and soft sticking friction,
+  :class:`~unified_ic.analysis.sampled_plants.SoftContactPlant`): the probe is a sphere,
   so the normal force acts through its centre, and the friction's moment about the centre
   comes from the contact point one radius below it;
 - the laws as the scenario builds them (:func:`~unified_ic.scenarios.build.law_parts`): the
@@ -39,8 +43,8 @@ from unified_ic.analysis import (
     StabilityMap,
 )
 from unified_ic.analysis import stability_borders as _stability_borders
+from unified_ic.analysis.contact_plants import ContactPlants
 from unified_ic.analysis.period_maps import sampled_stability_map
-from unified_ic.analysis.sampled_plants import ImplicitContactPlant
 from unified_ic.analysis.sampled_system import MAX_DELAY_SAMPLES
 from unified_ic.exceptions import InvalidParameterError
 from unified_ic.gains import InertiaShapedGains, PositionLoopGains, TargetImpedance
@@ -78,6 +82,8 @@ class ArmContactModel:
         position_gains: :math:`K_p, K_v` at :math:`\\Lambda(q^*)`.
         delay_samples: The wrist sensor's delay [samples].
         probe_radius: The probe's radius [m] (the contact point's offset).
+        contact: The sampled plants of the contact on the scenario's engine
+            (:meth:`~unified_ic.plants.engines.Engine.sampled_contact`).
         linearization: How the kind is linearized (:data:`~unified_ic.scenarios.kinds.
             LINEARIZATIONS`): its laws above are read from the controller the kind builds.
         duty_cycle: The hybrid's fixed n (``None`` for a plain law).
@@ -92,6 +98,7 @@ class ArmContactModel:
     position_gains: PositionLoopGains
     delay_samples: int
     probe_radius: float
+    contact: ContactPlants
     linearization: str = "hybrid"
     duty_cycle: float | None = None
     period: float | None = None
@@ -109,9 +116,10 @@ class ArmContactModel:
         sticking = None
         if self.spec.table_friction > 0.0:  # the contact point's tangential velocity
             sticking = np.array([[1.0, 0, 0, 0, -r, 0], [0, 1.0, 0, r, 0, 0]])
-        plant = ImplicitContactPlant(
-            self.task_inertia, stiffness, self.damping(stiffness), _NORMAL, sticking
-        )
+        plant = self.contact(
+            self.task_inertia, stiffness, self.damping(stiffness), self.spec.table_friction,
+            _NORMAL, sticking,
+        )  # fmt: skip
         laws = LinearHybridSystem.create(
             plant_inertia=self.task_inertia,
             model_inertia=self.task_inertia,
@@ -191,9 +199,11 @@ class ArmContactModel:
 
 def arm_contact_model(spec: ScenarioSpec, *, posture: FloatArray | None = None) -> ArmContactModel:
     """The linearized arm in contact of ``spec``, at ``posture`` (default
-    :func:`contact_posture`): the controller its kind builds (a kind with a linearization,
+    :func:`contact_posture`), with the contact of its engine (``world.engine``): the
+    controller its kind builds (a kind with a linearization,
     :func:`~unified_ic.scenarios.kinds.linearized_kinds`), read as that linearization says."""
     from unified_ic.models import load_robot
+    from unified_ic.plants.engines import engine
     from unified_ic.scenarios.build import law_parts
 
     kind = controller_kind(spec.controller.kind)
@@ -222,9 +232,13 @@ def arm_contact_model(spec: ScenarioSpec, *, posture: FloatArray | None = None) 
     target, gains, timing = linear_laws(kind.linearization, law, parts.admittance)
     if isinstance(gains, InertiaShapedGains):
         gains = PositionLoopGains(*gains.matrices(inertia))
+    true = model if spec.model_inertia_scale == 1.0 else load_robot(spec.robot)
+    contact = engine(spec.engine).sampled_contact(
+        true, dt=spec.dt, payload_mass=spec.payload_mass, settings=spec.engine_settings
+    )
     return ArmContactModel(
-        spec, q, inertia, target, gains, delay, model.settings.tool.radius, kind.linearization,
-        *timing,
+        spec, q, inertia, target, gains, delay, model.settings.tool.radius, contact,
+        kind.linearization, *timing,
     )  # fmt: skip
 
 
