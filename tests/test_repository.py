@@ -118,6 +118,27 @@ def test_help_and_list_import_none_of_the_heavy_dependencies():
     assert result.returncode == 0, result.stderr
 
 
+def test_docs_cli_names_every_command_and_every_option():
+    """docs/cli.md is the reference of the command line: every subcommand and each of its
+    long options appears in it (an option added without its documentation fails here)."""
+    import argparse
+
+    from unified_ic.cli import build_parser
+
+    doc = (ROOT / "docs" / "cli.md").read_text()
+    subparsers = next(
+        a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction)
+    )
+    missing = [
+        f"{name} {option}"
+        for name, parser in subparsers.choices.items()
+        for option in [name]
+        + [o for a in parser._actions for o in a.option_strings if o.startswith("--")]
+        if option != "--help" and option not in doc
+    ]
+    assert not missing, missing
+
+
 def test_the_readme_python_example_runs_and_presses_with_the_force_hookes_law_predicts(
     tmp_path,
 ):
