@@ -55,14 +55,17 @@ class _Calls:
         return self.step(self.k * self.dt, *self.args, self.make(self.wrench, None, self.k))
 
 
-def step_times() -> dict[str, float]:
-    """ArmController.step [us] for each controller at one state of table_press."""
+def step_times(overrides: tuple[str, ...] = ()) -> dict[str, float]:
+    """ArmController.step [us] for each controller at one state of table_press (with the
+    scenario keys ``overrides``)."""
     from unified_ic.scenarios.build import build_scenario
     from unified_ic.scenarios.library import load_scenario
 
     times = {}
     for kind in KINDS:
-        spec = load_scenario("table_press", [f"controller.kind={kind}", "controller.n=0.5"])
+        spec = load_scenario(
+            "table_press", [f"controller.kind={kind}", "controller.n=0.5", *overrides]
+        )
         setup = build_scenario(spec)
         world, controller = setup.world, setup.controller
         world.reset()
@@ -103,10 +106,10 @@ def return_costs() -> dict[str, float]:
     return costs
 
 
-def _in_tree(tree: Path) -> dict[str, float]:
-    """step_times() in a fresh process importing unified_ic from ``tree``."""
+def _in_tree(tree: Path, overrides: tuple[str, ...] = ()) -> dict[str, float]:
+    """step_times(overrides) in a fresh process importing unified_ic from ``tree``."""
     code = f"import json, sys; sys.path.insert(0, {str(ROOT / 'benchmarks')!r}); "
-    code += "import bench_controller_call as b; print(json.dumps(b.step_times()))"
+    code += f"import bench_controller_call as b; print(json.dumps(b.step_times({overrides!r})))"
     output = subprocess.run(
         [sys.executable, "-c", code], check=True, capture_output=True, text=True,
         env={**os.environ, "PYTHONPATH": str(tree)}, cwd=tempfile.gettempdir(),
@@ -118,11 +121,17 @@ def _in_tree(tree: Path) -> dict[str, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--ref", help="also time the step in this revision (a git worktree)")
+    parser.add_argument(
+        "--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+        help="a scenario key for this tree's runs only (the reference runs its own scenario), "
+        "e.g. sensor.rate_check=false: the step without a check the reference did not have",
+    )  # fmt: skip
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
+    overrides = tuple(args.overrides)
     results: dict[str, dict[str, float]] = {"numba_call_us": return_costs()}
     if args.ref is None:
-        results["step_us"] = step_times()
+        results["step_us"] = step_times(overrides)
     else:
         with tempfile.TemporaryDirectory() as folder:
             reference = Path(folder) / "reference"
@@ -136,7 +145,7 @@ def main() -> None:
                 runs: dict[str, list[dict[str, float]]] = {"current": [], "reference": []}
                 for _ in range(3):  # alternate: a spell of other load hits both
                     runs["reference"].append(_in_tree(reference))
-                    runs["current"].append(_in_tree(ROOT))
+                    runs["current"].append(_in_tree(ROOT, overrides))
             finally:
                 subprocess.run(
                     ["git", "-C", str(ROOT), "worktree", "remove", "--force", str(reference)],
