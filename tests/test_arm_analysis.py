@@ -167,11 +167,11 @@ def test_the_arm_s_map_is_its_per_point_radius_and_reports_progress(admittance):
     smap = admittance.stability_map(ns, stiffnesses, np.array([0.02]), progress=calls.append)
     assert calls == [1, 1, 1]
     for j, n in enumerate(ns):
-        spec = dataclasses.replace(
-            admittance.spec,
-            controller=dataclasses.replace(admittance.spec.controller, kind="hybrid", n=n),
+        # the same arm read as the hybrid of this n at 20 ms (and the map's handover: none)
+        hybrid = dataclasses.replace(
+            admittance, linearization="hybrid", duty_cycle=float(n), period=0.02
         )
-        hybrid = dataclasses.replace(admittance, spec=spec)
+        assert hybrid.handover_samples == admittance.handover_samples == 0
         for k, stiffness in enumerate(stiffnesses):
             expected = hybrid.spectral_radius(stiffness)
             assert smap.spectral_radius[0, j, k] == pytest.approx(expected, rel=1e-12)
