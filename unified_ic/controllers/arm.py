@@ -38,7 +38,7 @@ from unified_ic.controllers.faults import FaultState, SensorChecks, SensorMonito
 from unified_ic.controllers.record import AUTO, ArmSample, Auto, fallback_law
 from unified_ic.controllers.safety import SafetyLimits, SafetyMonitor
 from unified_ic.controllers.stiffness import StiffnessSource
-from unified_ic.controllers.torque import NullspacePosture, TorqueLimits
+from unified_ic.controllers.torque import NullspacePosture, TorqueLimits, home_nullspace
 from unified_ic.exceptions import DimensionError, InvalidParameterError
 from unified_ic.kernels import arm_torque_into as _arm_torque_into
 from unified_ic.models.base import TaskSpaceDynamics
@@ -62,7 +62,7 @@ class ArmController:
         model: The controller's model of the arm (it may differ from the real one).
         controller: A 6-D interaction law on :class:`~unified_ic.spaces.PoseSpace`.
         nullspace: Posture control in the null space; :data:`AUTO`: toward the robot's home
-            with the scenarios' gains; ``None``: none.
+            with the scenarios' gains (``home_nullspace``); ``None``: none.
         limits: Torque saturation; :data:`AUTO`: the robot's torque and torque-rate limits;
             ``None``: none.
         monitor: Checks every wrench sample; :data:`AUTO`: the scenarios' checks
@@ -93,7 +93,7 @@ class ArmController:
             raise DimensionError("controller", (controller.dimension,), "(6,): a pose task")
         settings = model.settings
         self.model, self.controller, self.dt = model, controller, controller.dt
-        self.nullspace = NullspacePosture(model.home) if nullspace is AUTO else nullspace
+        self.nullspace = home_nullspace(model, self.dt) if nullspace is AUTO else nullspace
         self.limits = (
             TorqueLimits(settings.torque_limit, settings.torque_rate_limit)
             if limits is AUTO else limits

@@ -3,17 +3,21 @@ r"""The arm controller's torque terms: the null-space posture and the torque lim
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
 
 from unified_ic.controllers.defaults import DEFAULT_NULLSPACE_DAMPING, DEFAULT_NULLSPACE_STIFFNESS
+from unified_ic.controllers.model_gains import home_nullspace_gains
 from unified_ic.exceptions import DimensionError, InvalidParameterError
 from unified_ic.kernels import saturate as _saturate
 from unified_ic.validation import FloatArray, as_vector
 
-__all__ = ["NullspacePosture", "TorqueLimits"]
+if TYPE_CHECKING:
+    from unified_ic.models.robot import RobotModel
+
+__all__ = ["NullspacePosture", "TorqueLimits", "home_nullspace"]
 
 
 @dataclass(frozen=True, eq=False, init=False)
@@ -108,3 +112,11 @@ class TorqueLimits:
             cache[0], cache[1] = dt, packed
         packed_limits: FloatArray = cache[1]
         return packed_limits
+
+
+def home_nullspace(model: RobotModel, dt: float) -> NullspacePosture:
+    """The null-space posture toward ``model``'s home with the scenarios' gains: the
+    defaults, lowered where the arm's null-space inertia cannot hold them at the sampling
+    period ``dt`` [s] (:func:`~unified_ic.controllers.model_gains.home_nullspace_gains`, a
+    scenario's ``"auto"``)."""
+    return NullspacePosture(model.home, *home_nullspace_gains(model, dt))

@@ -8,19 +8,26 @@ checked before it is trusted), and measure the contact stiffness the probe feels
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 
+from unified_ic.models.reach import arm_length, conditioning
 from unified_ic.models.robot import RobotModel
 from unified_ic.plants.calibration import StiffnessMeasurement, measure_probe_stiffness
 from unified_ic.plants.engines import DEFAULT_ENGINE, arm_world
 from unified_ic.plants.engines import engine as engine_named
 from unified_ic.plants.table import Table
 from unified_ic.validation import check_positive
+
+if TYPE_CHECKING:
+    from unified_ic.scenarios.robot_needs import ScenarioNeeds
 
 __all__ = ["ModelAgreement", "RobotCheck", "check_robot", "felt_stiffness", "model_agreement"]
 
@@ -135,6 +142,13 @@ class RobotCheck:
         engine: The engine checked.
         felt_stiffness_checks: Each table's stiffness [N/m] and what the probe feels on it.
         felt_stiffness_tolerance: The largest relative error accepted there.
+        home_conditioning: The Jacobian's conditioning at home (its smallest singular value,
+            the linear rows divided by the arm's length ``arm_length_m``:
+            :mod:`unified_ic.models.reach`).
+        scenario_needs: What each scenario needs of the arm
+            (:class:`~unified_ic.scenarios.robot_needs.ScenarioNeeds`), as dicts; their
+            problems are also in ``problems``.
+        warnings: What may make a run fail, one line each (not a failed check).
     """
 
     robot: str
@@ -156,6 +170,10 @@ class RobotCheck:
     engine: str = DEFAULT_ENGINE
     felt_stiffness_checks: list[list[float]] = field(default_factory=list)
     felt_stiffness_tolerance: float = FELT_STIFFNESS_TOLERANCE
+    home_conditioning: float = float("nan")
+    arm_length_m: float = float("nan")
+    scenario_needs: list[dict[str, Any]] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
 
     @property
     def engine_title(self) -> str:
@@ -163,13 +181,18 @@ class RobotCheck:
         return engine_named(self.engine).title
 
 
-def check_robot(robot: RobotModel, engine: str = DEFAULT_ENGINE) -> RobotCheck:
+def check_robot(
+    robot: RobotModel, engine: str = DEFAULT_ENGINE, scenarios: Sequence[str] | None = None
+) -> RobotCheck:
     """What a new robot file is checked for before it is trusted (``unified-ic robots
     --check``): its home posture (the probe's place, the task mass, the gravity torques
-    against the limits, the tool pointing down), ``engine`` against
-    Pinocchio (:func:`model_agreement`), and the stiffness the probe feels on the engine's
-    tables (:attr:`~unified_ic.plants.engines.Engine.felt_stiffness`: 5e4 N/m on PyBullet,
-    3e3 and 5e4 N/m on MuJoCo; :func:`felt_stiffness`)."""
+    against the limits, the tool pointing down, the Jacobian's conditioning), ``engine``
+    against Pinocchio (:func:`model_agreement`), the stiffness the probe feels on the
+    engine's tables (:attr:`~unified_ic.plants.engines.Engine.felt_stiffness`: 5e4 N/m on
+    PyBullet, 3e3 and 5e4 N/m on MuJoCo; :func:`felt_stiffness`), and what the
+    ``scenarios`` (names or files; default every shipped one) need of it
+    (:func:`~unified_ic.scenarios.robot_needs.scenario_needs`: their motions' reach and
+    conditioning, their laws' stability in free space, gravity, joint friction)."""
     from unified_ic.robots.urdf import links_without_inertia
 
     settings = robot.settings
@@ -211,7 +234,13 @@ def check_robot(robot: RobotModel, engine: str = DEFAULT_ENGINE) -> RobotCheck:
                 f"the probe feels {value:.7g} N/m on a {table:g} N/m table (relative error "
                 f"{value / table - 1.0:.1e}, at most {checked.felt_stiffness_tolerance:g})"
             )
+    from unified_ic.scenarios.robot_needs import grouped
+
+    needs = _scenario_needs(robot, scenarios)
+    problems.extend(grouped([problem for need in needs for problem in need.problems]))
     continuous = zip(settings.arm_joints, robot.coordinates.continuous, strict=True)
+    length = arm_length(robot.model, robot.task_frame_id, robot.configuration(home))
+    data = robot.model.createData()
     return RobotCheck(
         robot=settings.name,
         source=settings.source,
@@ -232,4 +261,28 @@ def check_robot(robot: RobotModel, engine: str = DEFAULT_ENGINE) -> RobotCheck:
         engine=engine,
         felt_stiffness_checks=[[table, press.stiffness] for table, press in presses],
         felt_stiffness_tolerance=checked.felt_stiffness_tolerance,
+        home_conditioning=conditioning(
+            robot.model, data, robot.configuration(home), robot.task_frame_id, length
+        ),
+        arm_length_m=length,
+        scenario_needs=[dataclasses.asdict(need) for need in needs],
+        warnings=grouped([warning for need in needs for warning in need.warnings]),
     )
+
+
+def _scenario_needs(robot: RobotModel, scenarios: Sequence[str] | None) -> list[ScenarioNeeds]:
+    """:func:`~unified_ic.scenarios.robot_needs.scenario_needs` of each scenario on
+    ``robot`` (the scenarios sit above the plants: imported here, when a check runs)."""
+    from unified_ic.scenarios import available_scenarios, load_scenario
+    from unified_ic.scenarios.robot_needs import scenario_needs
+
+    names = list(available_scenarios()) if scenarios is None else list(scenarios)
+    reference = robot.settings.source or robot.settings.name
+    return [
+        scenario_needs(load_scenario(name, [f"robot.name={_toml_string(reference)}"]), robot)
+        for name in names
+    ]
+
+
+def _toml_string(text: str) -> str:
+    return json.dumps(text)  # a JSON string is a TOML basic string

@@ -26,6 +26,7 @@ from unified_ic.plants.engines import arm_world
 from unified_ic.plants.sensors import SensorFault
 from unified_ic.plants.table import default_damping
 from unified_ic.robots import robot_settings
+from unified_ic.scenarios.derived_gains import impedance_stiffness, nullspace_gains
 from unified_ic.scenarios.kinds import LawParts, controller_kind
 from unified_ic.scenarios.motion import Waypoint, WaypointMotion
 from unified_ic.scenarios.spec import ScenarioSpec
@@ -114,7 +115,7 @@ def law_parts(spec: ScenarioSpec, model: RobotModel) -> LawParts:
     c = spec.controller
     dt = spec.dt
     start = model.compute(model.home, np.zeros(model.nv))
-    stiffness = np.diag(c.impedance_stiffness)
+    stiffness = np.diag(impedance_stiffness(spec, model))
     inertia = None if c.impedance_inertia == "model" else np.diag(c.impedance_inertia)
     damping = damping_for_ratio(
         start.task_inertia if inertia is None else inertia, stiffness, c.impedance_damping_ratio
@@ -242,7 +243,7 @@ def build_scenario(
             settings.torque_limit if c.torque_limits else np.full(model.nv, np.inf),
             settings.torque_rate_limit if c.torque_rate_limits else None,
         )
-    nullspace = NullspacePosture(model.home, c.nullspace_stiffness, c.nullspace_damping)
+    nullspace = NullspacePosture(model.home, *nullspace_gains(spec, model))
     checks = SensorChecks(
         spec.sensor_force_range, spec.sensor_torque_range, c.fallback_hold_time,
         c.fallback_recovery_time, *_rate_check_contact(spec, table),

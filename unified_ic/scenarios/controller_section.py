@@ -22,9 +22,13 @@ from unified_ic.controllers.defaults import (
     DEFAULT_NULLSPACE_STIFFNESS,
     DEFAULT_RECOVERY_TIME,
 )
+from unified_ic.scenarios.values import AUTO
 
 __all__ = [
+    "AUTO",
     "CONTROLLER_KEYS",
+    "NOMINAL_NULLSPACE",
+    "NOMINAL_STIFFNESS",
     "ControllerSpec",
     "KindTable",
     "controller_schema",
@@ -46,6 +50,15 @@ class KindTable(Protocol):
     def check(self) -> Callable[[Mapping[str, Any]], None] | None: ...
 
 
+#: The target stiffness K_d [N/m, N m/rad] an "auto" entry of ``controller.impedance.stiffness``
+#: starts from (lowered where the arm cannot hold it: :func:`~unified_ic.controllers.
+#: model_gains.limited_stiffness`): the same on every arm that can.
+NOMINAL_STIFFNESS = (800.0, 800.0, 800.0, 30.0, 30.0, 30.0)
+#: The null-space gains (K_n [N m/rad], D_n [N m s/rad]) "auto" starts from (lowered where
+#: the arm cannot hold them: :func:`~unified_ic.controllers.model_gains.
+#: limited_nullspace_gains`).
+NOMINAL_NULLSPACE = (DEFAULT_NULLSPACE_STIFFNESS, DEFAULT_NULLSPACE_DAMPING)
+
 #: The keys of ``[controller]`` that every kind shares: key -> (type, default[, range]).
 CONTROLLER_KEYS: dict[str, Any] = {
     "kind": ("str", "hybrid"),
@@ -56,8 +69,9 @@ CONTROLLER_KEYS: dict[str, Any] = {
     # impedance law over this time [s], centred on the switch (0: the paper's S_ia, a jump)
     "handover_time": ("nonneg", DEFAULT_HANDOVER_TIME, (0.0, 10.0)),
     "impedance": {
-        # [N/m, N m/rad]
-        "stiffness": ("vec6_nonneg", (800.0, 800.0, 800.0, 30.0, 30.0, 30.0), (0.0, 1e7)),
+        # [N/m, N m/rad]; a rotational entry "auto": NOMINAL_STIFFNESS's, lowered where the
+        # arm's task inertia cannot hold it at the sampling rate (controllers.model_gains)
+        "stiffness": ("stiffness6", (800.0, 800.0, 800.0, AUTO, AUTO, AUTO), (0.0, 1e7)),
         "damping_ratio": ("positive", 0.7, (0.0, 100.0)),
         "inertia": ("inertia", "model", (0.0, 1e6)),  # [kg, kg m^2]
     },
@@ -65,9 +79,11 @@ CONTROLLER_KEYS: dict[str, Any] = {
         "bandwidth": ("positive", 100.0, (0.0, 1e5)),  # [rad/s]
         "damping_ratio": ("positive", 0.7, (0.0, 100.0)),
     },
+    # "auto": DEFAULT_NULLSPACE_STIFFNESS and _DAMPING, lowered where the arm's null-space
+    # inertia cannot hold them at the sampling rate (controllers.model_gains)
     "nullspace": {
-        "stiffness": ("nonneg", DEFAULT_NULLSPACE_STIFFNESS, (0.0, 1e6)),  # [N m/rad]
-        "damping": ("nonneg", DEFAULT_NULLSPACE_DAMPING, (0.0, 1e5)),  # [N m s/rad]
+        "stiffness": ("nonneg_or_auto", AUTO, (0.0, 1e6)),  # [N m/rad]
+        "damping": ("nonneg_or_auto", AUTO, (0.0, 1e5)),  # [N m s/rad]
     },
     "limits": {
         "torque": ("bool", True),
@@ -92,13 +108,14 @@ class ControllerSpec:
     delta: float
     reset_map: str
     handover_time: float
-    impedance_stiffness: tuple[float, ...]
+    #: six numbers, the rotational ones possibly "auto" (:data:`AUTO`)
+    impedance_stiffness: tuple[float | str, ...]
     impedance_damping_ratio: float
     impedance_inertia: str | tuple[float, ...]
     position_bandwidth: float
     position_damping_ratio: float
-    nullspace_stiffness: float
-    nullspace_damping: float
+    nullspace_stiffness: float | str
+    nullspace_damping: float | str
     torque_limits: bool
     torque_rate_limits: bool
     fallback_hold_time: float

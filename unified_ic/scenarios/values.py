@@ -3,8 +3,10 @@
 A schema (:mod:`unified_ic.scenarios.schema`) maps a key to ``(type, default)`` or
 ``(type, default, (low, high))``, with the types ``float``, ``nonneg``, ``positive``,
 ``fraction``, ``bool``, ``str``, ``seed``, ``vec2``, ``vec6_nonneg``, ``window``, ``inertia``,
-``nonneg_or_none``, ``positive_or_none``, ``float_or_none``, ``box_or_none``, and the lists of
-tables ``patches``, ``faults`` and ``waypoints``. Every number has a physical range:
+``nonneg_or_none``, ``positive_or_none``, ``float_or_none``, ``box_or_none``, ``nonneg_or_auto``
+and ``stiffness6`` (a value derived from the robot's model where it says ``"auto"``: see
+:mod:`unified_ic.controllers.model_gains`), and the lists of tables ``patches``, ``faults`` and
+``waypoints``. Every number has a physical range:
 ``(low, high)`` of its entry (for each element of a vector), else ``|value| <= MAX_MAGNITUDE``.
 Every error names the dotted key, the value and what is allowed, in one line.
 """
@@ -18,6 +20,7 @@ from typing import Any
 from unified_ic.exceptions import InvalidParameterError, UnknownNameError
 
 __all__ = [
+    "AUTO",
     "DAMPING_N_S_PER_M",
     "FRICTION_COEFFICIENT",
     "MAX_MAGNITUDE",
@@ -47,8 +50,11 @@ FRICTION_COEFFICIENT = (0.0, 10.0)
 VALUE_TYPES = (
     "str", "bool", "seed", "float", "positive", "nonneg", "fraction", "nonneg_or_none",
     "positive_or_none", "float_or_none", "vec2", "vec6_nonneg", "inertia", "window",
-    "patches", "waypoints", "faults", "box_or_none",
+    "patches", "waypoints", "faults", "box_or_none", "nonneg_or_auto", "stiffness6",
 )  # fmt: skip
+
+#: The value of a key derived from the robot's model (``nonneg_or_auto``, ``stiffness6``).
+AUTO = "auto"
 
 
 def parse_value(text: str) -> Any:
@@ -125,6 +131,27 @@ def _typed(kind: str, where: str, value: Any) -> Any:
         return None if value is None else _typed(kind.removesuffix("_or_none"), where, value)
     if kind == "float_or_none":
         return None if value is None else _typed("float", where, value)
+    if kind == "nonneg_or_auto":
+        if value == AUTO:
+            return AUTO
+        if isinstance(value, str):
+            raise InvalidParameterError(where, value, f'"{AUTO}" or a number >= 0')
+        return _typed("nonneg", where, value)
+    if kind == "stiffness6":  # translation [N/m], rotation [N m/rad]: the rotation may be auto
+        allowed = f'6 numbers >= 0 (the last three, the rotational ones, may be "{AUTO}")'
+        if not isinstance(value, list | tuple) or len(value) != 6:
+            raise InvalidParameterError(where, value, allowed)
+        items: list[float | str] = []
+        for index, item in enumerate(value):
+            if item == AUTO and index >= 3:
+                items.append(AUTO)
+                continue
+            if isinstance(item, str | bool) or not isinstance(item, int | float):
+                raise InvalidParameterError(where, value, allowed)
+            if not math.isfinite(item) or item < 0.0:
+                raise InvalidParameterError(where, value, allowed)
+            items.append(float(item))
+        return tuple(items)
     if kind == "vec2":
         return vector(where, value, 2)
     if kind == "vec6_nonneg":

@@ -1,0 +1,114 @@
+"""The problems and warnings of :class:`~unified_ic.scenarios.robot_needs.ScenarioNeeds`, each
+one line naming what fails, by how much, and the fix."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from unified_ic.controllers.model_gains import fastest_mode, limited_stiffness, sampled_mode_limit
+from unified_ic.models.robot import RobotModel
+from unified_ic.scenarios.controller_section import AUTO, NOMINAL_STIFFNESS
+from unified_ic.scenarios.robot_needs import CONDITIONING_WARNING, ScenarioNeeds
+from unified_ic.scenarios.spec import ScenarioSpec
+from unified_ic.validation import FloatArray
+
+__all__ = ["findings"]
+
+
+def _place(offset: list[float]) -> str:
+    return "(" + ", ".join(f"{v:.3f}" for v in offset) + ") m from the probe's start"
+
+
+def findings(
+    needs: ScenarioNeeds, spec: ScenarioSpec, model: RobotModel, light_inertia: FloatArray
+) -> tuple[list[str], list[str]]:
+    """The problems (a run fails) and warnings (a run may fail) of ``needs``;
+    ``light_inertia`` is :math:`\\Lambda` where its smallest eigenvalue is smallest."""
+    name, problems, warnings = needs.scenario, [], []
+    if not needs.reached and needs.stopped_at_m is not None:
+        problems.append(
+            f"{name}: from this home the probe cannot follow the motion inside the joint "
+            f"limits (it stops at {_place(needs.stopped_at_m)}): choose another home "
+            "(`unified-ic robots --new` finds one that reaches the scenarios' motions)"
+        )
+    unstable = [law for law, radius in needs.free_space_radius.items() if not radius < 1.0]
+    if unstable:
+        problems.append(_unstable(needs, spec, model, light_inertia, unstable))
+    if needs.gravity_over_limit >= 1.0:
+        problems.append(
+            f"{name}: gravity along the motion exceeds the torque limit of "
+            f"{needs.gravity_joint} ({needs.gravity_over_limit:.0%} of it): a posture the "
+            "arm can hold (another home) or a lighter tool"
+        )
+    if needs.conditioning < CONDITIONING_WARNING:
+        warnings.append(
+            f"{name}: the motion comes near a singularity (conditioning "
+            f"{needs.conditioning:.3f} at {_place(needs.conditioning_at_m)}, below "
+            f"{CONDITIONING_WARNING:g}): joint friction holds the probe further off there; a "
+            "home of `unified-ic robots --new` keeps away from it"
+        )
+    lag, depth = needs.friction_lag_m, needs.press_depth_m
+    if lag is not None and depth is not None and lag >= depth:
+        need = needs.stiffness[2] * lag / depth
+        warnings.append(
+            f"{name}: joint friction may hold the probe {1e3 * lag:.1f} mm above its "
+            f"reference where it presses, which goes {1e3 * depth:.0f} mm into the table: "
+            "impedance, and the hybrids (each switch restarts the admittance filter where "
+            "the probe is), may stop short of the table (no contact); raise "
+            f"controller.impedance.stiffness[2] above {need:.3g} N/m or lower the friction"
+        )
+    return problems, warnings
+
+
+def _unstable(
+    needs: ScenarioNeeds,
+    spec: ScenarioSpec,
+    model: RobotModel,
+    inertia: FloatArray,
+    laws: list[str],
+) -> str:
+    """The problem of the laws unstable in free space: the cause and the fix."""
+    radii = ", ".join(f"{law} {needs.free_space_radius[law]:.3g}" for law in laws)
+    head = (
+        f"{needs.scenario}: {' and '.join(laws)} unstable in free space at "
+        f"{1.0 / spec.dt:.4g} Hz on this arm (spectral radius {radii})"
+    )
+    limit = sampled_mode_limit(spec.controller.impedance_damping_ratio)
+    if "admittance" in laws:
+        return (
+            f"{head}: lower controller.position_loop.bandwidth "
+            f"({spec.controller.position_bandwidth:g} rad/s)"
+        )
+    if needs.fastest_mode < limit:
+        return f"{head}: the switching itself; change controller.n or controller.delta"
+    stiffness = np.diag(needs.stiffness)
+    _, direction = fastest_mode(inertia, stiffness)
+    k = float(direction @ stiffness @ direction)
+    have = float(direction @ inertia @ direction)
+    need = k * (spec.dt / limit) ** 2
+    rotation = np.linalg.norm(direction[3:]) >= np.linalg.norm(direction[:3])
+    if not rotation:
+        ceiling = needs.stiffness[2] * (limit / needs.fastest_mode) ** 2
+        return (
+            f"{head}: the target stiffness {k:.3g} N/m needs a task mass of at least {need:.2g} "
+            f"kg along its fastest mode, the arm has {have:.2g} kg: lower "
+            f"controller.impedance.stiffness[0:3] below {ceiling:.3g} N/m or make the tool "
+            "heavier (tool.mass)"
+        )
+    axis = direction[3:] / np.linalg.norm(direction[3:])
+    about = (
+        "about the tool axis" if abs(axis[2]) > 0.95
+        else "about (" + ", ".join(f"{v:.2f}" for v in axis) + ")"
+    )  # fmt: skip
+    given = spec.controller.impedance_stiffness
+    rotational = max(needs.stiffness[3:])
+    ceiling = rotational * (limit / needs.fastest_mode) ** 2
+    nominal = [NOMINAL_STIFFNESS[i] if v == AUTO else float(v) for i, v in enumerate(given)]
+    home = model.compute(model.home, np.zeros(model.nv)).task_inertia
+    auto = limited_stiffness(home, nominal, [False] * 3 + [True] * 3, spec.dt)[3]
+    return (
+        f"{head}: the rotational stiffness {rotational:.3g} N m/rad needs a task inertia of "
+        f"at least {need:.2g} kg m^2 {about}, the arm has {have:.2g}: set "
+        f'controller.impedance.stiffness[3:6] to "{AUTO}" ({auto:.3g} N m/rad on this arm) '
+        f"or below {ceiling:.3g} N m/rad, or add the hand's mass to the tool (tool.mass)"
+    )

@@ -1,0 +1,210 @@
+r"""What a scenario needs of an arm, checked on the model before any run (``robots --check``).
+
+For each scenario, from the arm's home:
+
+- **reach and conditioning**: the probe follows the scenario's motion by inverse kinematics
+  inside the joint limits (:func:`~unified_ic.models.reach.follow_motion`), and the
+  Jacobian's conditioning :math:`\sigma` (its smallest singular value with the linear rows
+  divided by the arm's length: :mod:`unified_ic.models.reach`) along it;
+- **the task inertia against the gains**: the smallest eigenvalue of :math:`\Lambda` along
+  the motion, the fastest mode of the target stiffness on it, and whether the scenario's
+  impedance, admittance and hybrid laws are stable in free space at the sampling rate
+  (:func:`~unified_ic.scenarios.free_space.free_space_radii`, at home and where
+  :math:`\Lambda` is smallest);
+- **gravity** against the torque limits along the motion;
+- **joint friction** against the press: the lag of the probe behind its reference where the
+  motion goes deepest, :math:`e = K_d^{-1} \bar J^T (\tau_c \odot \mathrm{sign}(J^+ v))`
+  for the downward approach :math:`v` (all joints sliding, their Coulomb friction
+  :math:`\tau_c` against the motion, :math:`\bar J^T = \Lambda J M^{-1}`), against how far
+  the reference goes into the table.
+
+Each finding that makes a run fail is a problem, named with its fix; one that may make it
+fail is a warning.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from unified_ic.controllers.model_gains import fastest_mode
+from unified_ic.models.home import Motion
+from unified_ic.models.reach import arm_length, conditioning, follow_motion
+from unified_ic.models.robot import RobotModel
+from unified_ic.scenarios.free_space import free_space_radii
+from unified_ic.scenarios.spec import ScenarioSpec
+from unified_ic.validation import FloatArray
+
+__all__ = [
+    "CONDITIONING_WARNING",
+    "ScenarioNeeds",
+    "grouped",
+    "scenario_motion",
+    "scenario_needs",
+]
+
+#: A conditioning :math:`\sigma` below which the check warns of a near singularity (the
+#: shipped arms' homes and motions stay above 0.09).
+CONDITIONING_WARNING = 0.05
+
+
+@dataclass(frozen=True)
+class ScenarioNeeds:
+    """What one scenario needs of an arm, and what the arm offers (JSON-ready).
+
+    Attributes:
+        scenario: The scenario's name.
+        reached: The probe follows the whole motion inside the joint limits.
+        stopped_at_m: Where it stops (an offset from the probe at home [m]), if not.
+        conditioning: The smallest :math:`\\sigma` along the motion, ``conditioning_at_m``
+            where.
+        task_inertia_min: The smallest eigenvalue of :math:`\\Lambda` along the motion [kg,
+            kg m^2], ``task_inertia_at_m`` where.
+        stiffness: The target stiffness :math:`K_d` the scenario gives this arm [N/m,
+            N m/rad] (its "auto" entries resolved); ``nullspace`` its :math:`(K_n, D_n)`.
+        fastest_mode: :math:`\\omega_{max} \\Delta t` of :math:`K_d` on :math:`\\Lambda` where
+            it is smallest (stable below :func:`~unified_ic.controllers.model_gains.
+            sampled_mode_limit`, 1.04 for a damping ratio 0.7).
+        free_space_radius: Each law's per-sample (hybrid: per-period) spectral radius in
+            free space (stable below 1).
+        gravity_over_limit: The largest gravity torque along the motion over its limit,
+            ``gravity_joint`` whose.
+        friction_lag_m: The probe's lag behind its reference in z at the deepest point
+            [m], ``press_depth_m`` how far the reference goes into the table there
+            (``None`` without a press).
+    """
+
+    scenario: str
+    reached: bool
+    stopped_at_m: list[float] | None
+    conditioning: float
+    conditioning_at_m: list[float]
+    task_inertia_min: float
+    task_inertia_at_m: list[float]
+    stiffness: list[float]
+    nullspace: list[float]
+    fastest_mode: float
+    free_space_radius: dict[str, float]
+    gravity_over_limit: float
+    gravity_joint: str
+    friction_lag_m: float | None
+    press_depth_m: float | None
+    problems: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+
+
+def scenario_motion(spec: ScenarioSpec, home_position: Sequence[float] = (0.0, 0.0, 0.0)) -> Motion:
+    """The scenario's motion and table as offsets from the probe at home (a motion or
+    table given in world coordinates is made relative to ``home_position`` [m])."""
+    origin = np.zeros(3) if spec.motion_frame == "start" else np.asarray(home_position, float)
+    offsets = tuple(
+        (float(p[0] - origin[0]), float(p[1] - origin[1]), float(p[2] - origin[2]))
+        for _, p in spec.waypoints
+    )
+    place = np.zeros(3) if spec.table_frame == "start" else np.asarray(home_position, float)
+    (cx, cy), (sx, sy) = spec.table_center, spec.table_size
+    cx, cy = cx - place[0], cy - place[1]
+    rectangle = (cx - sx / 2, cx + sx / 2, cy - sy / 2, cy + sy / 2)
+    return Motion(spec.name, offsets, (spec.table_height - float(place[2]), rectangle))
+
+
+def _gains(spec: ScenarioSpec, model: RobotModel) -> tuple[list[float], list[float]]:
+    from unified_ic.scenarios.derived_gains import impedance_stiffness, nullspace_gains
+
+    return list(impedance_stiffness(spec, model)), list(nullspace_gains(spec, model))
+
+
+def scenario_needs(spec: ScenarioSpec, model: RobotModel) -> ScenarioNeeds:
+    """:class:`ScenarioNeeds` of ``spec`` on ``model`` from its home (see the module's
+    docstring), with its problems and warnings."""
+    home = model.home
+    start = model.frame_pose(home).translation
+    motion = scenario_motion(spec, start)
+    length = arm_length(model.model, model.task_frame_id, model.configuration(home))
+    limits = (model.lower_limits, model.upper_limits)
+    reach = follow_motion(model.model, model.task_frame_id, home, motion.offsets, limits, length)
+    postures = [home, *reach.postures]
+    offsets = [model.frame_pose(q).translation - start for q in postures]
+    data = model.model.createData()
+    values = [
+        conditioning(model.model, data, model.configuration(q), model.task_frame_id, length)
+        for q in postures
+    ]
+    inertias = [model.compute(q, np.zeros(model.nv)).task_inertia for q in postures]
+    smallest = [float(np.linalg.eigvalsh(inertia)[0]) for inertia in inertias]
+    light = int(np.argmin(smallest))
+    stiffness, nullspace = _gains(spec, model)
+    mode = fastest_mode(inertias[light], np.diag(stiffness))[0] * spec.dt
+    gravity = [
+        np.abs(model.joint_terms(q)[1]) / np.array(model.settings.torque_limit) for q in postures
+    ]
+    worst = max(range(len(postures)), key=lambda i: float(gravity[i].max()))
+    lag, depth = _friction_lag(spec, model, motion, postures, stiffness)
+    weakest = int(np.argmin(values))
+    needs = ScenarioNeeds(
+        scenario=spec.name,
+        reached=reach.reached,
+        stopped_at_m=None if reach.reached else _offset_of_failure(motion, len(reach.postures)),
+        conditioning=float(values[weakest]),
+        conditioning_at_m=[float(v) for v in offsets[weakest]],
+        task_inertia_min=smallest[light],
+        task_inertia_at_m=[float(v) for v in offsets[light]],
+        stiffness=stiffness,
+        nullspace=nullspace,
+        fastest_mode=float(mode),
+        free_space_radius=free_space_radii(spec, model, [home, postures[light]]),
+        gravity_over_limit=float(gravity[worst].max()),
+        gravity_joint=model.settings.arm_joints[int(np.argmax(gravity[worst]))],
+        friction_lag_m=lag,
+        press_depth_m=depth,
+    )
+    from unified_ic.scenarios.needs_findings import findings
+
+    problems, warnings = findings(needs, spec, model, inertias[light])
+    needs.problems.extend(problems)
+    needs.warnings.extend(warnings)
+    return needs
+
+
+def grouped(lines: Sequence[str]) -> list[str]:
+    """Findings of several scenarios (``"NAME: what"``) with the same ``what`` in one line
+    (``"NAME, NAME: what"``), in the order they first come."""
+    names: dict[str, list[str]] = {}
+    for line in lines:
+        name, _, what = line.partition(": ")
+        names.setdefault(what, []).append(name)
+    return [f"{', '.join(found)}: {what}" for what, found in names.items()]
+
+
+def _offset_of_failure(motion: Motion, reached_steps: int) -> list[float]:
+    from unified_ic.models.reach import motion_steps
+
+    steps = motion_steps(motion.offsets)
+    return [float(v) for v in steps[min(reached_steps, len(steps) - 1)]]
+
+
+def _friction_lag(
+    spec: ScenarioSpec,
+    model: RobotModel,
+    motion: Motion,
+    postures: Sequence[FloatArray],
+    stiffness: Sequence[float],
+) -> tuple[float | None, float | None]:
+    """The probe's friction lag in z at the deepest posture of the motion, and the press's
+    depth there (``None``, ``None`` without a press below the table's top)."""
+    if motion.floor is None or len(postures) < 2:
+        return None, None
+    lowest = min(offset[2] for offset in motion.offsets)
+    depth = motion.floor[0] + model.settings.tool.radius - lowest
+    if depth <= 0.0:
+        return None, None
+    q = postures[int(np.argmin([model.frame_pose(p).translation[2] for p in postures]))]
+    dynamics = model.compute(q, np.zeros(model.nv))
+    jacobian, inertia = dynamics.jacobian, dynamics.task_inertia
+    sliding = np.sign(np.linalg.pinv(jacobian) @ np.array([0.0, 0.0, -1.0, 0.0, 0.0, 0.0]))
+    friction = spec.friction_scale * np.asarray(model.settings.coulomb_friction) * sliding
+    wrench = inertia @ jacobian @ np.linalg.solve(model.joint_terms(q)[0], friction)
+    lag = abs(float(np.linalg.solve(np.diag(stiffness), wrench)[2]))
+    return lag, float(depth)
