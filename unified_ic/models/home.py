@@ -6,16 +6,19 @@ The search (:func:`find_home`) works on the Pinocchio model of the arm with its 
 tool axis :math:`a` (the probe's direction from its mount, in the probe frame) points
 straight down, :math:`R(q_h)\, a = -e_z`, found from a start posture by damped Newton steps
 on that error alone (the probe's place and the rotation about the vertical stay free). From
-it every motion (:class:`Motion`: probe offsets from the home position, the tool keeping
-its home orientation) is followed by inverse kinematics (:func:`~unified_ic.models.reach.
-follow_motion`). A candidate is kept if every posture of every motion is reached at least
-``margin`` inside the joint limits, with the gravity torques below ``gravity_fraction`` of
-the torque limits and the joint origins at least ``clearance`` above the table; it scores
-the smallest conditioning :math:`\sigma` (:mod:`unified_ic.models.reach`) along all its
-motions. The search draws ``starts`` postures uniformly inside the limits (a fixed seed),
-keeps the best few and improves them by random steps that shrink when they fail: it
-maximises the worst-case conditioning along the motions, a sampled search, not a proof of
-the optimum.
+it every motion (:class:`Motion`: probe offsets from the home position, the tool keeping its
+home orientation) is followed by inverse kinematics (:func:`~unified_ic.models.reach.
+follow_motion`). A motion fits if every posture along it is reached at least ``margin``
+inside the joint limits, with the gravity torques at most ``gravity_fraction`` of the torque
+limits and the joint origins over the table at least ``clearance`` above it. A candidate
+scores, in this order, the motions that fit, how close the others come (:func:`_progress`),
+and the smallest conditioning :math:`\sigma` (:mod:`unified_ic.models.reach`) along the
+motions that fit.
+
+The search draws ``starts`` postures uniformly inside the limits (a fixed seed; another
+batch, up to :data:`BATCHES`, while none fits every motion), keeps the best few and improves
+them by random steps (:func:`_improve`): it maximises the worst-case conditioning along the
+motions, a sampled search, not a proof of the optimum.
 """
 
 from __future__ import annotations
@@ -28,12 +31,15 @@ import pinocchio as pin
 
 from unified_ic.exceptions import InvalidParameterError
 from unified_ic.models.coordinates import JointCoordinates
-from unified_ic.models.reach import Reach, arm_length, follow_motion
+from unified_ic.models.reach import Reach, arm_length, follow_motion, motion_steps
 from unified_ic.validation import FloatArray
 
 __all__ = ["HomeProblem", "HomeSearch", "Motion", "find_home", "tool_down", "tool_tilt_deg"]
 
 _DOWN = np.array([0.0, 0.0, -1.0])
+#: At most this many batches of ``starts`` random start postures while no home reaches every
+#: motion.
+BATCHES = 8
 _WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
@@ -149,37 +155,69 @@ def tool_down(problem: HomeProblem, start: FloatArray, iterations: int = 100) ->
 
 def _evaluate(
     problem: HomeProblem, q: FloatArray, length: float
-) -> tuple[tuple[int, float], dict[str, Reach]]:
-    """The score of the home ``q``: how many motions it reaches within the conditions, and
-    the smallest conditioning along them (0 if none)."""
-    reaches = {
-        motion.name: follow_motion(
-            problem.model, problem.frame, q, motion.offsets, problem.limits, length, motion.floor
-        )
-        for motion in problem.motions
-    }
+) -> tuple[tuple[int, float, float], dict[str, Reach]]:
+    """The score of the home ``q``: how many motions it reaches within the conditions, how
+    far it gets along the others (the sum of their fractions of steps reached), and the
+    smallest conditioning along the motions it reaches (0 if none)."""
+    followed: dict[tuple[object, ...], Reach] = {}  # motions that are the same are one
+    reaches = {}
+    for motion in problem.motions:
+        key = (motion.offsets, motion.floor)
+        if key not in followed:
+            followed[key] = follow_motion(
+                problem.model, problem.frame, q, motion.offsets, problem.limits, length,
+                motion.floor,
+            )  # fmt: skip
+        reaches[motion.name] = followed[key]
     fit = [reach for reach in reaches.values() if _fits(problem, reach)]
-    return (len(fit), min((reach.worst for reach in fit), default=0.0)), reaches
+    progress = sum(
+        _progress(problem, motion, reach)
+        for motion, reach in zip(problem.motions, reaches.values(), strict=True)
+        if not _fits(problem, reach)
+    )
+    return (len(fit), progress, min((reach.worst for reach in fit), default=0.0)), reaches
+
+
+def _progress(problem: HomeProblem, motion: Motion, reach: Reach) -> float:
+    """How close a motion that does not fit comes to fitting, up to 1: the fraction of its
+    steps reached; reached, 1 less the gravity torque's excess over its bound and the
+    clearance missing (in units of the clearance)."""
+    if not reach.reached:
+        return len(reach.postures) / len(motion_steps(motion.offsets))
+    missing = max(0.0, 1.0 - reach.lowest_joint_clearance / problem.clearance)
+    excess = max(0.0, _gravity_ratio(problem, reach.postures) - problem.gravity_fraction)
+    return 1.0 - min(1.0, missing + excess)
 
 
 def _fits(problem: HomeProblem, reach: Reach) -> bool:
     """A motion reached within the conditions."""
     if not reach.reached or reach.lowest_joint_clearance < problem.clearance:
         return False
-    return problem.torque_limit is None or _gravity_fits(problem, reach.postures)
+    return _gravity_ratio(problem, reach.postures) <= problem.gravity_fraction
 
 
-def _gravity_fits(problem: HomeProblem, postures: Sequence[FloatArray]) -> bool:
-    data = problem.model.createData()
-    assert problem.torque_limit is not None
+def _gravity_ratio(problem: HomeProblem, postures: Sequence[FloatArray]) -> float:
+    """The largest gravity torque over its limit at ``postures`` (0 without limits)."""
+    if problem.torque_limit is None:
+        return 0.0
+    data, ratio = problem.model.createData(), 0.0
     for q in postures:
         gravity = pin.computeGeneralizedGravity(problem.model, data, problem.configuration(q))
-        if np.any(np.abs(gravity) > problem.gravity_fraction * problem.torque_limit):
-            return False
-    return True
+        ratio = max(ratio, float(np.max(np.abs(gravity) / problem.torque_limit)))
+    return ratio
 
 
-_Candidate = tuple[tuple[int, float], FloatArray, dict[str, Reach]]
+_Candidate = tuple[tuple[int, float, float], FloatArray, dict[str, Reach]]
+
+
+def _reach_key(candidate: _Candidate) -> tuple[int, float, float]:
+    """More motions reached, then further along the others, then better conditioned."""
+    return candidate[0]
+
+
+def _home_key(candidate: _Candidate) -> tuple[int, float]:
+    """More motions reached, then better conditioned along them."""
+    return candidate[0][0], candidate[0][2]
 
 
 def _candidate(problem: HomeProblem, start: FloatArray, length: float) -> _Candidate | None:
@@ -191,7 +229,7 @@ def _candidate(problem: HomeProblem, start: FloatArray, length: float) -> _Candi
 
 
 def find_home(
-    problem: HomeProblem, *, starts: int = 48, keep: int = 3, steps: int = 30, seed: int = 0
+    problem: HomeProblem, *, starts: int = 48, keep: int = 3, steps: int = 60, seed: int = 0
 ) -> HomeSearch:
     """The best home the search finds (see the module docstring).
 
@@ -205,25 +243,29 @@ def find_home(
     high = np.where(np.isfinite(upper), upper, np.pi)
     middle = 0.5 * (low + high)
     length = arm_length(problem.model, problem.frame, problem.configuration(middle))
-    found = [_candidate(problem, middle, length)] + [
-        _candidate(problem, low + (high - low) * rng.uniform(size=low.size), length)
-        for _ in range(starts)
-    ]
-    ranked = sorted((c for c in found if c is not None and c[0][0] > 0), key=lambda c: c[0])
+    found = [_candidate(problem, middle, length)]
+    for _ in range(BATCHES):  # more starts while no home reaches every motion
+        found += [
+            _candidate(problem, low + (high - low) * rng.uniform(size=low.size), length)
+            for _ in range(starts)
+        ]
+        if max((c[0][0] for c in found if c is not None), default=0) == len(problem.motions):
+            break
+    ranked = sorted((c for c in found if c is not None and c[0][0] > 0), key=_reach_key)
     if not ranked:
         raise InvalidParameterError(
             "--tool", problem.model.frames[problem.frame].name,
             f"a probe that can point down and follow a scenario's motion "
             f"({', '.join(m.name for m in problem.motions)}) inside the joint limits from one of "
-            f"{starts + 1} start postures (no tool-down posture found: try another --tool, "
+            f"{len(found)} start postures (no tool-down posture found: try another --tool, "
             "--offset or --arm-joints)",
         )  # fmt: skip
-    improved = [_improve(problem, c, length, rng, steps, high - low) for c in ranked[::-1][:keep]]
-    score, posture, reaches = max(improved, key=lambda c: c[0])
-    plain = [c[0][1] for c in found if c is not None and c[0][0] == score[0]]
+    improved = [_improve(problem, c, length, rng, steps) for c in ranked[::-1][:keep]]
+    score, posture, reaches = max(improved, key=_home_key)
+    plain = [c[0][2] for c in found if c is not None and c[0][0] == score[0]]
     return HomeSearch(
         posture=posture,
-        conditioning=score[1],
+        conditioning=score[2],
         reaches=reaches,
         unreached=tuple(name for name, reach in reaches.items() if not _fits(problem, reach)),
         naive_conditioning=plain[0] if plain else 0.0,
@@ -237,16 +279,17 @@ def _improve(
     length: float,
     rng: np.random.Generator,
     steps: int,
-    span: FloatArray,
 ) -> _Candidate:
-    """Random steps from ``candidate``'s home, kept when they raise its score; the step
-    shrinks after each one that does not."""
-    scale = 0.1
-    for _ in range(steps):
-        step = scale * span * rng.normal(size=span.size)
-        trial = _candidate(problem, candidate[1] + step, length)
-        if trial is not None and trial[0] > candidate[0]:
-            candidate = trial
-        else:
-            scale *= 0.9
+    """Random steps from ``candidate``'s home, each kept when it raises the score: first wide
+    ones toward more of the motions (from 1 rad, shrinking after each failure), then a (1+1)
+    evolution strategy toward the best conditioning (from 0.2 rad, growing after a success,
+    shrinking after a failure)."""
+    for scale, grow, key in ((1.0, 1.0, _reach_key), (0.2, 1.5, _home_key)):
+        for _ in range(steps // 2):
+            step = scale * rng.normal(size=candidate[1].size)
+            trial = _candidate(problem, candidate[1] + step, length)
+            if trial is not None and key(trial) > key(candidate):
+                candidate, scale = trial, min(grow * scale, 1.0)
+            else:
+                scale *= 0.85
     return candidate

@@ -33,6 +33,8 @@ __all__ = ["Reach", "arm_length", "conditioning", "follow_motion", "solve_pose"]
 _WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 #: The largest position [m] and rotation [rad] error of a reached pose.
 POSE_TOLERANCE = 1e-7
+#: Newton steps without halving the error after which :func:`solve_pose` gives up.
+STALLED_STEPS = 6
 #: The largest step [m] between two postures of a followed motion.
 MOTION_STEP_M = 0.02
 
@@ -87,22 +89,31 @@ def solve_pose(
     iterations: int = 60,
 ) -> FloatArray | None:
     """The joint angles near ``start`` that put ``frame`` at ``target`` within ``limits``
-    (damped Newton steps, clamped to the limits), or ``None`` if they do not converge."""
+    (damped Newton steps, clamped to the limits), or ``None`` if they do not converge (or stop
+    closing in: a limit or a singularity in the way)."""
     data = model.createData()
     q = np.clip(np.array(start, dtype=float), *limits)
+    damping = 1e-8 * np.eye(6)
+    best, since = np.inf, 0
     for _ in range(iterations):
         configuration = coordinates.configuration(q)
-        pin.forwardKinematics(model, data, configuration)
+        pin.computeJointJacobians(model, data, configuration)
         pose = pin.updateFramePlacement(model, data, frame)
         error = np.concatenate(
             [pose.translation - target.translation, pin.log3(pose.rotation @ target.rotation.T)]
         )
-        if np.abs(error).max() < POSE_TOLERANCE:
+        size = np.abs(error).max()
+        if size < POSE_TOLERANCE:
             return q
-        jacobian = scaled_jacobian(model, data, configuration, frame, length)
+        best, since = (size, 0) if size < 0.5 * best else (best, since + 1)
+        if since >= STALLED_STEPS:
+            return None
+        jacobian = pin.getFrameJacobian(model, data, frame, _WORLD_ALIGNED)
+        jacobian[:3] /= length
         error[:3] /= length
-        normal = jacobian @ jacobian.T + 1e-8 * np.eye(6)
-        q = np.clip(q - jacobian.T @ np.linalg.solve(normal, error), *limits)
+        q = np.clip(
+            q - jacobian.T @ np.linalg.solve(jacobian @ jacobian.T + damping, error), *limits
+        )
     return None
 
 

@@ -12,7 +12,13 @@ from unified_ic.scenarios.robot_needs import CONDITIONING_WARNING, ScenarioNeeds
 from unified_ic.scenarios.spec import ScenarioSpec
 from unified_ic.validation import FloatArray
 
-__all__ = ["findings"]
+__all__ = ["FRICTION_CERTAIN", "findings"]
+
+#: The friction lag, in presses' depths, from which the probe stops short of the table for
+#: certain (a problem; below it, from one depth, a warning): the lag is the estimate with every
+#: joint sliding, and a joint that sticks lags less (on the arms of docs/robots.md, lags up to
+#: 1.8 depths touched the table in some runs, and from 5.6 none did).
+FRICTION_CERTAIN = 2.0
 
 
 def _place(offset: list[float]) -> str:
@@ -50,12 +56,14 @@ def findings(
     lag, depth = needs.friction_lag_m, needs.press_depth_m
     if lag is not None and depth is not None and lag >= depth:
         need = needs.stiffness[2] * lag / depth
-        warnings.append(
-            f"{name}: joint friction may hold the probe {1e3 * lag:.1f} mm above its "
-            f"reference where it presses, which goes {1e3 * depth:.0f} mm into the table: "
-            "impedance, and the hybrids (each switch restarts the admittance filter where "
-            "the probe is), may stop short of the table (no contact); raise "
-            f"controller.impedance.stiffness[2] above {need:.3g} N/m or lower the friction"
+        certain = lag >= FRICTION_CERTAIN * depth
+        (problems if certain else warnings).append(
+            f"{name}: joint friction {'holds' if certain else 'may hold'} the probe "
+            f"{1e3 * lag:.1f} mm above its reference where it presses, which goes "
+            f"{1e3 * depth:.0f} mm into the table: impedance, and the hybrids (each switch "
+            f"restarts the admittance filter where the probe is), {'will' if certain else 'may'} "
+            f"stop short of the table (no contact); raise controller.impedance.stiffness[2] "
+            f"above {need:.3g} N/m, lower the friction or keep the motion away from a singularity"
         )
     return problems, warnings
 
