@@ -19,6 +19,9 @@ Per robot:
 
     python benchmarks/measure_robots.py [--robots panda,ur5,...] [--jobs N] [--out FOLDER]
     python benchmarks/measure_robots.py --from-json    # the page again from docs/robots.json
+
+The page (benchmarks/robots_page.py) also shows the arms the project does not ship, from
+docs/robots_new_arms.json (benchmarks/measure_new_arms.py).
 """
 
 from __future__ import annotations
@@ -31,14 +34,9 @@ import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+from robots_page import KINDS, LOWEST, markdown
+
 ROOT = Path(__file__).resolve().parents[1]
-KINDS = [
-    ("impedance", ["controller.kind=impedance"]),
-    ("admittance", ["controller.kind=admittance"]),
-    *[(f"hybrid n = {n:g}", ["controller.kind=hybrid", f"controller.n={n}"])
-      for n in (0.2, 0.5, 0.65, 0.9)],
-    ("adaptive", ["controller.kind=adaptive"]),
-]  # fmt: skip
 QUIET = ["sensor.noise_power=0", "robot.friction_scale=0"]
 
 
@@ -58,9 +56,6 @@ def _unstable(spec, stiffness: float) -> bool:
 
     held = dataclasses.replace(held_contact(spec), table_stiffness=stiffness)
     return simulated_contact(held)[1] in ("oscillating", "diverged")
-
-
-LOWEST = 1e2  # [N/m]: the lowest stiffness of the predicted borders
 
 
 def _border(robot: str, table_friction: float) -> dict[str, object]:
@@ -168,134 +163,6 @@ def _findings(runs: dict[str, dict[str, object]]) -> dict[str, bool]:
     }
 
 
-def _cell(value: object, scale: float = 1.0) -> str:
-    return "n/a" if not isinstance(value, float) else f"{value * scale:.3g}"
-
-
-def markdown(results: dict[str, dict[str, object]]) -> str:
-    lines = [
-        "# Robots",
-        "",
-        "Every robot of `robots/` measured the same way by `python benchmarks/measure_robots.py`"
-        " (which wrote this page and `docs/robots.json`). How to add a robot:"
-        " [extending.md](extending.md).",
-        "",
-        "## The simulated arm against the controller's model",
-        "",
-        "Largest relative errors of PyBullet against Pinocchio at 20 postures within 0.5 rad of"
-        " home (both load the same derived URDF), and of the stiffness the probe feels on a"
-        " table against the one set.",
-        "",
-        "| robot | joints (Pinocchio nq) | probe at home [m] | task mass at home [kg] |"
-        " mass matrix | gravity | one step vs ABA | felt 5e4 N/m | felt 3e3 N/m |",
-        "|---|---|---|---|---|---|---|---|---|",
-    ]
-    for name, row in results.items():
-        p = row["physics"]
-        a, felt = p["agreement"], p["felt_stiffness_relative_error"]
-        lines.append(
-            f"| {name} | {p['dof']} ({p['pinocchio_nq']}) |"
-            f" ({', '.join(f'{v + 0.0:.3f}' for v in p['home_probe_m'])}) |"
-            f" {p['home_task_mass_kg']:.3g} | {a['mass_matrix']:.1e} | {a['gravity']:.1e} |"
-            f" {a['one_step']:.1e} | {felt['50000']:+.1e} | {felt['3000']:+.1e} |"
-        )
-    lines += [
-        "",
-        "What each robot's model sets, and what is the same on every robot: the inner position"
-        " loop of admittance is K_p = w^2 Lambda(q), K_v = 2 zeta w Lambda(q) (w = 100 rad/s,"
-        " zeta = 0.7: the same bandwidth in every direction of every arm, its gains scaled by"
-        " the arm's inertia at every sample); the target impedance's M_d = Lambda and its"
-        " damping D_d (ratio 0.7) come from Lambda at home; Lambda is bounded near"
-        " singularities at 10 times its home value (the task mass column); the calibration"
-        " press's hold is damped from Lambda. K_d (800 N/m, 30 N m/rad), the null-space posture"
-        " gains (10 N m/rad, 1 N m s/rad; they act on the 7-joint arms only) and the sampling"
-        " (1 kHz) are the scenario's, the same on every arm. The table is placed relative to"
-        ' the probe at home (`world.table.frame = "start"`): its top 9 cm below the probe'
-        " centre, so the Z1, whose tool-down home keeps the probe at the height of its base"
-        " (its wrist pitch is limited to +-87 deg), presses on a table below its mounting"
-        " plate, as on a pedestal.",
-        "",
-        "## table_press on every robot",
-        "",
-        "`unified-ic compare table_press --robot NAME` (delta = 20 ms, 2 ms force delay, joint"
-        " friction, the table 9 cm below the probe centre at home). Each cell: verdict,"
-        " free-motion error [mm], contact-force oscillation [N].",
-        "",
-        "| robot | " + " | ".join(kind for kind, _ in KINDS) + " |",
-        "|---|" + "---|" * len(KINDS),
-    ]
-    for name, row in results.items():
-        cells = []
-        for kind, _ in KINDS:
-            s = row["runs"][kind]
-            cells.append(
-                f"{s['verdict']}, {_cell(s['free_steady_state_error_m'], 1e3)},"
-                f" {_cell(s['contact_force_oscillation_N'])}"
-            )
-        lines.append(f"| {name} | " + " | ".join(cells) + " |")
-    notes = []
-    for name, row in results.items():
-        for kind, state in row["not_stable_rerun_without_joint_friction"].items():
-            s = row["runs"][kind]
-            notes.append(
-                f"- {name}, {kind}: {s['verdict']} with joint friction (free-motion error"
-                f" {_cell(s['free_steady_state_error_m'], 1e3)} mm; the press goes 15 mm into"
-                f" the table), {state} without it (`--set robot.friction_scale=0`)."
-            )
-    if notes:
-        lines += ["", "The runs that are not stable, run again without joint friction:", ""]
-        lines += notes
-    lines += ["", "The paper's findings (Sec. V) on each robot:", ""]
-    findings = list(next(iter(results.values()))["findings"])
-    lines += ["| robot | " + " | ".join(findings) + " |", "|---|" + "---|" * len(findings)]
-    for name, row in results.items():
-        marks = ["yes" if row["findings"][f] else "**no**" for f in findings]
-        lines.append(f"| {name} | " + " | ".join(marks) + " |")
-    lines += [
-        "",
-        "## Admittance's border: predicted and simulated",
-        "",
-        "The first unstable table stiffness of admittance on `table_press` without joint"
-        " friction and sensor noise: predicted by the linearized arm in contact"
-        " (`unified-ic border --scenario table_press --robot NAME --controller admittance`), and"
-        " found by bisection (to 3 %) on the verdict of the press held for 7 s.",
-        "",
-        "| robot | table | predicted [N/m] | simulated [N/m] | predicted / simulated - 1 |",
-        "|---|---|---|---|---|",
-    ]
-    for name, row in results.items():
-        for table, key in (
-            ("friction 0.5", "border"),
-            ("frictionless", "border_frictionless_table"),
-        ):
-            b = row[key]
-            if b["predicted"] is None:
-                ((k, ok),) = b["simulated_stable_at"].items()
-                note = (f"stable to 1e7 N/m; the simulation at {k} N/m is"
-                        f" {'stable' if ok else 'unstable'}")  # fmt: skip
-                lines.append(f"| {name} | {table} | {note} | | |")
-                continue
-            if b.get("simulated_stable_at") is not None:
-                stable = [k for k, ok in b["simulated_stable_at"].items() if ok]
-                slip = b["tangential_at_2000"]
-                normal = "stable" if len(stable) == 2 else f"stable at {stable or 'neither'}"
-                note = (f"unstable at every stiffness (rho = {b['radius_at_lowest']:.4f} at"
-                        f" {LOWEST:g} N/m, a {b['predicted_frequency_Hz']:.1f} Hz tangential"
-                        " mode of the sticking contact point); in the simulation at 2000 N/m"
-                        f" the tangential force reaches {slip['tangential_over_cone']:.3f} of"
-                        " the friction cone, a stick-slip of"
-                        f" {slip['tangential_ptp_m'] * 1e6:.0f} um at"
-                        f" {slip['frequency_Hz']:.1f} Hz that sliding bounds, and the normal"
-                        f" force is {normal} at 300 and 2000 N/m")  # fmt: skip
-                lines.append(f"| {name} | {table} | {note} | | |")
-                continue
-            lines.append(
-                f"| {name} | {table} | {_cell(b['predicted'])} | {_cell(b['simulated'])} |"
-                f" {'n/a' if b.get('error') is None else format(b['error'], '+.1%')} |"
-            )
-    return "\n".join(lines) + "\n"
-
-
 def measure(robot: str) -> dict[str, object]:
     runs = {kind: _run(robot, overrides) for kind, overrides in KINDS}
     # the runs not stable with joint friction, again without it (is the friction the cause?)
@@ -327,9 +194,11 @@ def main() -> None:
         "--from-json", action="store_true", help="the page from robots.json, measuring nothing"
     )
     args = parser.parse_args()
+    new_arms_path = args.out / "robots_new_arms.json"  # benchmarks/measure_new_arms.py's
+    new_arms = json.loads(new_arms_path.read_text()) if new_arms_path.is_file() else None
     if args.from_json:
         results = json.loads((args.out / "robots.json").read_text())
-        (args.out / "robots.md").write_text(markdown(results))
+        (args.out / "robots.md").write_text(markdown(results, new_arms))
         return
     robots = args.robots.split(",")
     with ProcessPoolExecutor(args.jobs) as pool:
@@ -338,7 +207,7 @@ def main() -> None:
         borders = [row["border"], row["border_frictionless_table"]]
         print(name, json.dumps(row["findings"]), json.dumps(borders), file=sys.stderr)
     (args.out / "robots.json").write_text(json.dumps(results, indent=2) + "\n")
-    (args.out / "robots.md").write_text(markdown(results))
+    (args.out / "robots.md").write_text(markdown(results, new_arms))
 
 
 if __name__ == "__main__":

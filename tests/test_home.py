@@ -4,6 +4,7 @@ properties."""
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -84,13 +85,14 @@ def test_solve_pose_reaches_a_reachable_pose_and_gives_none_for_one_out_of_reach
     error = _pose_error(ur5.frame_pose(q), target, 1.0)
     assert np.abs(error).max() < 1e-7
     far = pin.SE3(target.rotation, target.translation + np.array([2.0, 0.0, 0.0]))
-    assert solve_pose(ur5.model, ur5.coordinates, ur5.task_frame_id, far, ur5.home, limits, 1.0) is None
+    frame = ur5.task_frame_id
+    assert solve_pose(ur5.model, ur5.coordinates, frame, far, ur5.home, limits, 1.0) is None
 
 
 def test_a_motion_steps_at_most_two_centimetres_and_ends_on_each_offset():
     steps = motion_steps(PRESS.offsets)
     assert np.allclose(steps[0], 0.0) and np.allclose(steps[-1], PRESS.offsets[-1])
-    assert max(np.linalg.norm(b - a) for a, b in zip(steps, steps[1:], strict=False)) <= 0.02 + 1e-12
+    assert max(np.linalg.norm(b - a) for a, b in itertools.pairwise(steps)) <= 0.02 + 1e-12
     assert any(np.allclose(s, PRESS.offsets[0]) for s in steps)
 
 

@@ -10,7 +10,8 @@ it every motion (:class:`Motion`: probe offsets from the home position, the tool
 home orientation) is followed by inverse kinematics (:func:`~unified_ic.models.reach.
 follow_motion`). A motion fits if every posture along it is reached at least ``margin``
 inside the joint limits, with the gravity torques at most ``gravity_fraction`` of the torque
-limits and the joint origins over the table at least ``clearance`` above it. A candidate
+limits and the links over the table (boxes around their collision shapes, or the joint
+origins) at least ``clearance`` above it. A candidate
 scores, in this order, the motions that fit, how close the others come (:func:`_progress`),
 and the smallest conditioning :math:`\sigma` (:mod:`unified_ic.models.reach`) along the
 motions that fit.
@@ -23,15 +24,14 @@ motions, a sampled search, not a proof of the optimum.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
 from unified_ic.exceptions import InvalidParameterError
-from unified_ic.models.coordinates import JointCoordinates
-from unified_ic.models.reach import Reach, arm_length, follow_motion, motion_steps
+from unified_ic.models.home_problem import HomeProblem, Motion, Score, evaluate, fits
+from unified_ic.models.reach import Reach, arm_length
 from unified_ic.validation import FloatArray
 
 __all__ = ["HomeProblem", "HomeSearch", "Motion", "find_home", "tool_down", "tool_tilt_deg"]
@@ -41,65 +41,6 @@ _DOWN = np.array([0.0, 0.0, -1.0])
 #: motion.
 BATCHES = 8
 _WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-
-
-@dataclass(frozen=True)
-class Motion:
-    """A motion of the probe: offsets [m] from its home position, reached in order, over a
-    table: ``floor`` = (height, (x_min, x_max, y_min, y_max)) [m], offsets from the probe at
-    home (``None``: no table)."""
-
-    name: str
-    offsets: tuple[tuple[float, float, float], ...]
-    floor: tuple[float, tuple[float, float, float, float]] | None = None
-
-
-@dataclass(frozen=True, eq=False)
-class HomeProblem:
-    """What :func:`find_home` looks for.
-
-    Attributes:
-        model: The arm with its probe (fixed base; only the arm's joints move).
-        frame: The probe's frame.
-        axis: The unit vector of the probe frame that points down at home.
-        motions: The motions the home must reach.
-        torque_limit: |tau| limits [N m] (``None``: gravity not checked).
-        clearance: Least height of a joint origin over the table [m].
-        margin: Least distance of every posture from the joint limits [rad or m].
-        gravity_fraction: Largest gravity torque over its limit at any posture.
-    """
-
-    model: pin.Model
-    frame: int
-    axis: FloatArray
-    motions: tuple[Motion, ...]
-    torque_limit: FloatArray | None = None
-    clearance: float = 0.02
-    margin: float = 0.1
-    gravity_fraction: float = 0.8
-    coordinates: JointCoordinates = field(init=False)
-
-    def __post_init__(self) -> None:
-        axis = np.asarray(self.axis, dtype=float)
-        if not np.linalg.norm(axis) > 0.0:
-            raise InvalidParameterError("tool axis", list(axis), "a non-zero vector")
-        object.__setattr__(self, "axis", axis / np.linalg.norm(axis))
-        object.__setattr__(self, "coordinates", JointCoordinates(self.model))
-
-    @property
-    def limits(self) -> tuple[FloatArray, FloatArray]:
-        """The joint limits less the margin (a continuous joint has none: infinite)."""
-        lower = self.coordinates.angles(np.asarray(self.model.lowerPositionLimit, float))
-        upper = self.coordinates.angles(np.asarray(self.model.upperPositionLimit, float))
-        continuous = self.coordinates.continuous
-        margin = np.minimum(self.margin, 0.25 * (upper - lower))
-        lower, upper = lower + margin, upper - margin
-        lower[continuous], upper[continuous] = -np.inf, np.inf
-        return lower, upper
-
-    def configuration(self, q: FloatArray) -> FloatArray:
-        """Pinocchio's configuration of the joint angles ``q``."""
-        return np.asarray(self.coordinates.configuration(np.asarray(q, dtype=float)))
 
 
 @dataclass(frozen=True)
@@ -153,78 +94,18 @@ def tool_down(problem: HomeProblem, start: FloatArray, iterations: int = 100) ->
     return None
 
 
-def _evaluate(
-    problem: HomeProblem, q: FloatArray, length: float
-) -> tuple[tuple[int, float, float], dict[str, Reach]]:
-    """The score of the home ``q``: how many motions it reaches within the conditions, how
-    far it gets along the others (the sum of their fractions of steps reached), and the
-    smallest conditioning along the motions it reaches (0 if none)."""
-    followed: dict[tuple[object, ...], Reach] = {}  # motions that are the same are one
-    reaches = {}
-    for motion in problem.motions:
-        key = (motion.offsets, motion.floor)
-        if key not in followed:
-            followed[key] = follow_motion(
-                problem.model, problem.frame, q, motion.offsets, problem.limits, length,
-                motion.floor,
-            )  # fmt: skip
-        reaches[motion.name] = followed[key]
-    fit = [reach for reach in reaches.values() if _fits(problem, reach)]
-    progress = sum(
-        _progress(problem, motion, reach)
-        for motion, reach in zip(problem.motions, reaches.values(), strict=True)
-        if not _fits(problem, reach)
-    )
-    return (len(fit), progress, min((reach.worst for reach in fit), default=0.0)), reaches
+_Candidate = tuple[Score, FloatArray, dict[str, Reach]]
 
 
-def _progress(problem: HomeProblem, motion: Motion, reach: Reach) -> float:
-    """How close a motion that does not fit comes to fitting, up to 1: the fraction of its
-    steps reached; reached, 1 less the gravity torque's excess over its bound and the
-    clearance missing (in units of the clearance)."""
-    if not reach.reached:
-        return len(reach.postures) / len(motion_steps(motion.offsets))
-    missing = max(0.0, 1.0 - reach.lowest_joint_clearance / problem.clearance)
-    excess = max(0.0, _gravity_ratio(problem, reach.postures) - problem.gravity_fraction)
-    return 1.0 - min(1.0, missing + excess)
-
-
-def _fits(problem: HomeProblem, reach: Reach) -> bool:
-    """A motion reached within the conditions."""
-    if not reach.reached or reach.lowest_joint_clearance < problem.clearance:
-        return False
-    return _gravity_ratio(problem, reach.postures) <= problem.gravity_fraction
-
-
-def _gravity_ratio(problem: HomeProblem, postures: Sequence[FloatArray]) -> float:
-    """The largest gravity torque over its limit at ``postures`` (0 without limits)."""
-    if problem.torque_limit is None:
-        return 0.0
-    data, ratio = problem.model.createData(), 0.0
-    for q in postures:
-        gravity = pin.computeGeneralizedGravity(problem.model, data, problem.configuration(q))
-        ratio = max(ratio, float(np.max(np.abs(gravity) / problem.torque_limit)))
-    return ratio
-
-
-_Candidate = tuple[tuple[int, float, float], FloatArray, dict[str, Reach]]
-
-
-def _reach_key(candidate: _Candidate) -> tuple[int, float, float]:
-    """More motions reached, then further along the others, then better conditioned."""
+def _score(candidate: _Candidate) -> Score:
     return candidate[0]
-
-
-def _home_key(candidate: _Candidate) -> tuple[int, float]:
-    """More motions reached, then better conditioned along them."""
-    return candidate[0][0], candidate[0][2]
 
 
 def _candidate(problem: HomeProblem, start: FloatArray, length: float) -> _Candidate | None:
     q = tool_down(problem, start)
     if q is None:
         return None
-    score, reaches = _evaluate(problem, q, length)
+    score, reaches = evaluate(problem, q, length)
     return score, q, reaches
 
 
@@ -251,7 +132,7 @@ def find_home(
         ]
         if max((c[0][0] for c in found if c is not None), default=0) == len(problem.motions):
             break
-    ranked = sorted((c for c in found if c is not None and c[0][0] > 0), key=_reach_key)
+    ranked = sorted((c for c in found if c is not None and c[0][0] > 0), key=_score)
     if not ranked:
         raise InvalidParameterError(
             "--tool", problem.model.frames[problem.frame].name,
@@ -261,13 +142,13 @@ def find_home(
             "--offset or --arm-joints)",
         )  # fmt: skip
     improved = [_improve(problem, c, length, rng, steps) for c in ranked[::-1][:keep]]
-    score, posture, reaches = max(improved, key=_home_key)
-    plain = [c[0][2] for c in found if c is not None and c[0][0] == score[0]]
+    score, posture, reaches = max(improved, key=_score)
+    plain = [c[0][3] for c in found if c is not None and c[0][0] == score[0]]
     return HomeSearch(
         posture=posture,
-        conditioning=score[2],
+        conditioning=score[3],
         reaches=reaches,
-        unreached=tuple(name for name, reach in reaches.items() if not _fits(problem, reach)),
+        unreached=tuple(m.name for m in problem.motions if not fits(problem, reaches[m.name])),
         naive_conditioning=plain[0] if plain else 0.0,
         length=length,
     )
@@ -281,14 +162,14 @@ def _improve(
     steps: int,
 ) -> _Candidate:
     """Random steps from ``candidate``'s home, each kept when it raises the score: first wide
-    ones toward more of the motions (from 1 rad, shrinking after each failure), then a (1+1)
-    evolution strategy toward the best conditioning (from 0.2 rad, growing after a success,
-    shrinking after a failure)."""
-    for scale, grow, key in ((1.0, 1.0, _reach_key), (0.2, 1.5, _home_key)):
+    ones (from 1 rad, shrinking after each failure: other regions, other motions), then a
+    (1+1) evolution strategy (from 0.2 rad, growing after a success, shrinking after a
+    failure)."""
+    for scale, grow in ((1.0, 1.0), (0.2, 1.5)):
         for _ in range(steps // 2):
             step = scale * rng.normal(size=candidate[1].size)
             trial = _candidate(problem, candidate[1] + step, length)
-            if trial is not None and key(trial) > key(candidate):
+            if trial is not None and trial[0] > candidate[0]:
                 candidate, scale = trial, min(grow * scale, 1.0)
             else:
                 scale *= 0.85

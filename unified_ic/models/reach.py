@@ -26,13 +26,25 @@ import numpy as np
 import pinocchio as pin
 
 from unified_ic.models.coordinates import JointCoordinates
+from unified_ic.robots.collision_shapes import LinkBox
 from unified_ic.validation import FloatArray
 
-__all__ = ["Reach", "arm_length", "conditioning", "follow_motion", "solve_pose"]
+__all__ = [
+    "CONDITIONING_WARNING",
+    "Reach",
+    "arm_length",
+    "conditioning",
+    "follow_motion",
+    "solve_pose",
+]
 
 _WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 #: The largest position [m] and rotation [rad] error of a reached pose.
 POSE_TOLERANCE = 1e-7
+#: The conditioning below which a posture is near a singularity: the home search keeps the
+#: scenarios' motions above it and the check warns below it (the shipped arms' homes and
+#: motions stay above 0.09).
+CONDITIONING_WARNING = 0.05
 #: Newton steps without halving the error after which :func:`solve_pose` gives up.
 STALLED_STEPS = 6
 #: The largest step [m] between two postures of a followed motion.
@@ -125,8 +137,8 @@ class Reach:
         postures: The joint angles at each step of the motion, the start first [rad].
         conditioning: :math:`\\sigma` at each of them.
         reached: Whether every step was reached within the limits.
-        lowest_joint_clearance: The least height [m] of a joint origin above the floor at
-            any step (``inf`` without a floor).
+        lowest_joint_clearance: The least height [m] of a link (or a joint origin) above
+            the floor at any step (``inf`` without a floor).
     """
 
     postures: tuple[FloatArray, ...]
@@ -161,12 +173,14 @@ def follow_motion(
     limits: tuple[FloatArray, FloatArray],
     length: float,
     floor: tuple[float, tuple[float, float, float, float]] | None = None,
+    bodies: Sequence[LinkBox] | None = None,
 ) -> Reach:
     """Follow ``offsets`` (:func:`motion_steps`) from the posture ``home`` with the tool's
     home orientation, each step from the last one's posture, within ``limits``; with
     ``floor`` = (height, (x_min, x_max, y_min, y_max)) [m], offsets from the probe at
-    ``home`` (a table), also measure how high the joint origins over that rectangle stay
-    above it."""
+    ``home`` (a table), also measure how high the links over that rectangle stay above it:
+    the lowest corners of the ``bodies`` (boxes around the links' collision shapes), or
+    without them the joint origins."""
     coordinates = JointCoordinates(model)
     data = model.createData()
     pin.forwardKinematics(model, data, coordinates.configuration(np.asarray(home, float)))
@@ -185,22 +199,32 @@ def follow_motion(
         postures.append(q)
         values.append(conditioning(model, data, configuration, frame, length))
         if floor is not None:
-            clearance = min(clearance, _joint_clearance(model, data, start.translation, floor))
+            clearance = min(clearance, _clearance(model, data, start.translation, floor, bodies))
     return Reach(tuple(postures), tuple(values), True, clearance)
 
 
-def _joint_clearance(
+def _clearance(
     model: pin.Model,
     data: pin.Data,
     origin: FloatArray,
     floor: tuple[float, tuple[float, float, float, float]],
+    bodies: Sequence[LinkBox] | None,
 ) -> float:
-    """The least height of a joint origin over the floor's rectangle above the floor (the
-    kinematics of ``data``, the floor given from ``origin``; ``inf`` if none is over it)."""
+    """The least height above the floor of a body over its rectangle (a box's lowest
+    corner, or a joint origin without boxes; the kinematics of ``data``, the floor given
+    from ``origin``; ``inf`` if none is over it)."""
     height, (x_min, x_max, y_min, y_max) = floor
+    if bodies is None:
+        point_sets = [data.oMi[j].translation[None, None, :] for j in range(1, model.njoints)]
+    else:
+        point_sets = [
+            b.corners @ data.oMi[b.joint].rotation.T + data.oMi[b.joint].translation for b in bodies
+        ]
     lowest = float("inf")
-    for joint in range(1, model.njoints):
-        x, y, z = data.oMi[joint].translation - origin
-        if x_min <= x <= x_max and y_min <= y <= y_max:
-            lowest = min(lowest, float(z) - height)
+    for points in point_sets:  # (slices, corners, 3)
+        low, high = points.min(axis=1) - origin, points.max(axis=1) - origin
+        over = (low[:, 0] <= x_max) & (high[:, 0] >= x_min)
+        over &= (low[:, 1] <= y_max) & (high[:, 1] >= y_min)
+        if over.any():
+            lowest = min(lowest, float(low[over, 2].min()) - height)
     return lowest

@@ -20,6 +20,7 @@ import pinocchio as pin
 
 from unified_ic.exceptions import InvalidParameterError
 from unified_ic.models.home import HomeProblem, HomeSearch, Motion, find_home
+from unified_ic.robots.collision_shapes import link_boxes
 from unified_ic.robots.file_text import friction_from_urdf, robot_file_text
 from unified_ic.robots.new_robot import draft_settings, with_home
 from unified_ic.robots.settings import RobotSettings
@@ -81,7 +82,7 @@ def new_robot_file(
             settings, tool=dataclasses.replace(settings.tool, position=position)
         )
         tool_note = f"A rigid spherical probe {how} (robots --new; give --offset to choose)."
-    model, _ = _model(settings)
+    model, path = _model(settings)
     frame = next(
         i for i, f in enumerate(model.frames)
         if f.name == settings.tool.name and f.type == pin.FrameType.BODY
@@ -89,6 +90,8 @@ def new_robot_file(
     problem = HomeProblem(
         model, frame, np.asarray(settings.tool.position), tuple(motions),
         torque_limit=np.asarray(settings.torque_limit),
+        bodies=tuple(link_boxes(model, path, exclude=(settings.tool.name,))),
+        friction=np.asarray(settings.coulomb_friction), probe_radius=settings.tool.radius,
     )  # fmt: skip
     search = find_home(problem)
     settings = with_home(settings, [float(v) for v in search.posture])

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from unified_ic.robots.collision_shapes import origin, support
 from unified_ic.validation import FloatArray
 
 __all__ = ["PROBE_GAP", "default_offset"]
@@ -45,55 +46,6 @@ def _carried(root: ET.Element, tool: str) -> list[str]:
         found.append(link)
         stack += children.get(link, [])
     return found
-
-
-def _origin(element: ET.Element) -> pin.SE3:
-    origin = element.find("origin")
-    xyz = [
-        float(v) for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()
-    ]
-    rpy = [
-        float(v) for v in (origin.get("rpy", "0 0 0") if origin is not None else "0 0 0").split()
-    ]
-    return pin.SE3(pin.rpy.rpyToMatrix(*rpy), np.array(xyz))
-
-
-def _support(geometry: ET.Element, placement: pin.SE3, direction: FloatArray) -> float | None:
-    """The farthest point of a collision shape along ``direction`` (its placement in the
-    tool frame), or ``None`` for a mesh that cannot be read."""
-    rotation, center = placement.rotation, placement.translation
-    base = float(center @ direction)
-    local = rotation.T @ direction
-    shape = next(iter(geometry), None)
-    if shape is None:
-        return base
-    if shape.tag == "sphere":
-        return base + float(shape.get("radius", "0"))
-    if shape.tag == "box":
-        half = 0.5 * np.array([float(v) for v in shape.get("size", "0 0 0").split()])
-        return base + float(np.abs(local) @ half)
-    if shape.tag == "cylinder":
-        along = abs(float(local[2]))
-        radius, length = float(shape.get("radius", "0")), float(shape.get("length", "0"))
-        return base + 0.5 * length * along + radius * float(np.sqrt(max(0.0, 1.0 - along**2)))
-    if shape.tag == "mesh":
-        vertices = _vertices(Path(shape.get("filename", "")))
-        if vertices is None:
-            return None
-        scale = np.array([float(v) for v in shape.get("scale", "1 1 1").split()])
-        return base + float(((vertices * scale) @ local).max())
-    return base
-
-
-def _vertices(path: Path) -> FloatArray | None:
-    try:
-        import trimesh
-
-        mesh = trimesh.load(str(path), force="mesh")
-        vertices: FloatArray = np.asarray(mesh.vertices, dtype=np.float64)  # type: ignore[attr-defined]
-    except Exception:  # a format or file trimesh cannot read: the link's origin counts
-        return None
-    return vertices if vertices.size else None
 
 
 def _direction(
@@ -154,8 +106,8 @@ def default_offset(
             geometry = collision.find("geometry")
             if geometry is None:
                 continue
-            placement = rigid[name] * _origin(collision)
-            extent = _support(geometry, placement, direction)
+            placement = rigid[name] * origin(collision)
+            extent = support(geometry, placement, direction)
             reach = max(
                 reach, float(placement.translation @ direction) if extent is None else extent
             )

@@ -6,19 +6,14 @@ from __future__ import annotations
 import numpy as np
 
 from unified_ic.controllers.model_gains import fastest_mode, limited_stiffness, sampled_mode_limit
+from unified_ic.models.friction_lag import FRICTION_CERTAIN, FRICTION_WARNING
 from unified_ic.models.robot import RobotModel
 from unified_ic.scenarios.controller_section import AUTO, NOMINAL_STIFFNESS
 from unified_ic.scenarios.robot_needs import CONDITIONING_WARNING, ScenarioNeeds
 from unified_ic.scenarios.spec import ScenarioSpec
 from unified_ic.validation import FloatArray
 
-__all__ = ["FRICTION_CERTAIN", "findings"]
-
-#: The friction lag, in presses' depths, from which the probe stops short of the table for
-#: certain (a problem; below it, from one depth, a warning): the lag is the estimate with every
-#: joint sliding, and a joint that sticks lags less (on the arms of docs/robots.md, lags up to
-#: 1.8 depths touched the table in some runs, and from 5.6 none did).
-FRICTION_CERTAIN = 2.0
+__all__ = ["findings"]
 
 
 def _place(offset: list[float]) -> str:
@@ -53,8 +48,15 @@ def findings(
             f"{CONDITIONING_WARNING:g}): joint friction holds the probe further off there; a "
             "home of `unified-ic robots --new` keeps away from it"
         )
+    if needs.table_clearance_m < 0.0:
+        warnings.append(
+            f"{name}: a link's collision shapes come {-1e3 * needs.table_clearance_m:.0f} mm "
+            "below the table's top over it along the motion (a box around them): it may touch "
+            "the table (other contact); choose another home (`unified-ic robots --new` keeps "
+            "the links 2 cm above it)"
+        )
     lag, depth = needs.friction_lag_m, needs.press_depth_m
-    if lag is not None and depth is not None and lag >= depth:
+    if lag is not None and depth is not None and lag >= FRICTION_WARNING * depth:
         need = needs.stiffness[2] * lag / depth
         certain = lag >= FRICTION_CERTAIN * depth
         (problems if certain else warnings).append(

@@ -30,9 +30,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from unified_ic.controllers.model_gains import fastest_mode
+from unified_ic.models.friction_lag import press_depth, task_lag
 from unified_ic.models.home import Motion
-from unified_ic.models.reach import arm_length, conditioning, follow_motion
+from unified_ic.models.reach import CONDITIONING_WARNING, arm_length, conditioning, follow_motion
 from unified_ic.models.robot import RobotModel
+from unified_ic.robots.collision_shapes import link_boxes
 from unified_ic.scenarios.free_space import free_space_radii
 from unified_ic.scenarios.spec import ScenarioSpec
 from unified_ic.validation import FloatArray
@@ -44,10 +46,6 @@ __all__ = [
     "scenario_motion",
     "scenario_needs",
 ]
-
-#: A conditioning :math:`\sigma` below which the check warns of a near singularity (the
-#: shipped arms' homes and motions stay above 0.09).
-CONDITIONING_WARNING = 0.05
 
 
 @dataclass(frozen=True)
@@ -74,6 +72,9 @@ class ScenarioNeeds:
         friction_lag_m: The probe's lag behind its reference in z at the deepest point
             [m], ``press_depth_m`` how far the reference goes into the table there
             (``None`` without a press).
+        table_clearance_m: The least height [m] of a link above the table along the motion
+            (the lowest corner of a box around its collision shapes, the probe's aside;
+            ``inf`` if none is over the table).
     """
 
     scenario: str
@@ -91,6 +92,7 @@ class ScenarioNeeds:
     gravity_joint: str
     friction_lag_m: float | None
     press_depth_m: float | None
+    table_clearance_m: float
     problems: list[str] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
 
@@ -107,7 +109,9 @@ def scenario_motion(spec: ScenarioSpec, home_position: Sequence[float] = (0.0, 0
     (cx, cy), (sx, sy) = spec.table_center, spec.table_size
     cx, cy = cx - place[0], cy - place[1]
     rectangle = (cx - sx / 2, cx + sx / 2, cy - sy / 2, cy + sy / 2)
-    return Motion(spec.name, offsets, (spec.table_height - float(place[2]), rectangle))
+    floor = (spec.table_height - float(place[2]), rectangle)
+    press = spec.controller.impedance_stiffness[2]
+    return Motion(spec.name, offsets, floor, float(press), spec.friction_scale)
 
 
 def _gains(spec: ScenarioSpec, model: RobotModel) -> tuple[list[float], list[float]]:
@@ -124,7 +128,10 @@ def scenario_needs(spec: ScenarioSpec, model: RobotModel) -> ScenarioNeeds:
     motion = scenario_motion(spec, start)
     length = arm_length(model.model, model.task_frame_id, model.configuration(home))
     limits = (model.lower_limits, model.upper_limits)
-    reach = follow_motion(model.model, model.task_frame_id, home, motion.offsets, limits, length)
+    boxes = link_boxes(model.model, model.urdf_path, exclude=(model.settings.tool.name,))
+    reach = follow_motion(
+        model.model, model.task_frame_id, home, motion.offsets, limits, length, motion.floor, boxes
+    )
     postures = [home, *reach.postures]
     offsets = [model.frame_pose(q).translation - start for q in postures]
     data = model.model.createData()
@@ -159,6 +166,7 @@ def scenario_needs(spec: ScenarioSpec, model: RobotModel) -> ScenarioNeeds:
         gravity_joint=model.settings.arm_joints[int(np.argmax(gravity[worst]))],
         friction_lag_m=lag,
         press_depth_m=depth,
+        table_clearance_m=reach.lowest_joint_clearance,
     )
     from unified_ic.scenarios.needs_findings import findings
 
@@ -192,19 +200,18 @@ def _friction_lag(
     postures: Sequence[FloatArray],
     stiffness: Sequence[float],
 ) -> tuple[float | None, float | None]:
-    """The probe's friction lag in z at the deepest posture of the motion, and the press's
-    depth there (``None``, ``None`` without a press below the table's top)."""
+    """The probe's friction lag in z at the deepest posture of the motion
+    (:func:`~unified_ic.models.friction_lag.task_lag`), and the press's depth there
+    (``None``, ``None`` without a press below the table's top)."""
     if motion.floor is None or len(postures) < 2:
         return None, None
-    lowest = min(offset[2] for offset in motion.offsets)
-    depth = motion.floor[0] + model.settings.tool.radius - lowest
-    if depth <= 0.0:
+    depth = press_depth(motion.offsets, motion.floor[0], model.settings.tool.radius)
+    if depth is None:
         return None, None
     q = postures[int(np.argmin([model.frame_pose(p).translation[2] for p in postures]))]
     dynamics = model.compute(q, np.zeros(model.nv))
-    jacobian, inertia = dynamics.jacobian, dynamics.task_inertia
-    sliding = np.sign(np.linalg.pinv(jacobian) @ np.array([0.0, 0.0, -1.0, 0.0, 0.0, 0.0]))
-    friction = spec.friction_scale * np.asarray(model.settings.coulomb_friction) * sliding
-    wrench = inertia @ jacobian @ np.linalg.solve(model.joint_terms(q)[0], friction)
-    lag = abs(float(np.linalg.solve(np.diag(stiffness), wrench)[2]))
-    return lag, float(depth)
+    friction = spec.friction_scale * np.asarray(model.settings.coulomb_friction)
+    lag = task_lag(
+        dynamics.jacobian, dynamics.task_inertia, model.joint_terms(q)[0], friction, stiffness[2]
+    )
+    return lag, depth
