@@ -126,6 +126,10 @@ def _predicted(needs: dict[str, object]) -> tuple[set[str], set[str]]:
         (will if lag >= FRICTION_CERTAIN * depth else may).update(["impedance", *HYBRIDS])
     if needs["table_clearance_m"] < 0.0:  # a link may touch the table
         may.update(kind for kind, _ in KINDS)
+    from unified_ic.scenarios.needs_findings import RESET_NOISE_WARNING
+
+    if needs["reset_noise_jump"] >= RESET_NOISE_WARNING:  # the hybrids may ring
+        may.update(HYBRIDS)
     return will, may
 
 
@@ -176,7 +180,11 @@ def main() -> None:
         robot_file(arm, None)
     with ProcessPoolExecutor(args.jobs) as pool:
         results = dict(zip(rows, pool.map(measure, rows), strict=True))
-    (args.out / "robots_new_arms.json").write_text(json.dumps(results, indent=2) + "\n")
+    path = args.out / "robots_new_arms.json"
+    if path.is_file():  # the rows not measured now are kept
+        results = json.loads(path.read_text()) | results
+        results = {row: results[row] for row in ROWS if row in results}
+    path.write_text(json.dumps(results, indent=2) + "\n")
     shipped = json.loads((args.out / "robots.json").read_text())
     (args.out / "robots.md").write_text(markdown(shipped, results))
 

@@ -23,6 +23,8 @@ def _finding(row: dict[str, object]) -> str:
     if lag is not None and depth is not None and lag >= 0.9 * depth:
         severity = "**problem**" if "impedance" in row["will_fail"] else "warning"
         words.append(f"{severity}: friction lag {1e3 * lag:.0f} mm, the press {1e3 * depth:.0f} mm")
+    if needs["reset_noise_jump"] >= 0.2:
+        words.append(f"warning: the reset's noise jump {needs['reset_noise_jump']:.2g}")
     if needs["conditioning"] < 0.05:
         words.append(f"warning: near a singularity (conditioning {needs['conditioning']:.3f})")
     if not needs["reached"]:
@@ -41,7 +43,8 @@ def new_arms_section(results: Results) -> list[str]:
         " FILE`, with joint friction). The check predicts a controller's failure (a law"
         " unstable in free space: its per-sample map's spectral radius at 1 kHz; joint friction"
         " holding the probe off the table by twice the press's depth or more) or that it may"
-        " fail (friction lag from 0.9 depths, a link's collision box below the table's top);"
+        " fail (friction lag from 0.9 depths, a link's collision box below the table's top, a"
+        " reset map that turns the sensor's noise into jumps of 0.2 rad or more);"
         " admittance on the stiff table is the paper's"
         " finding on every arm. They agree when every predicted failure happens (with joint"
         " friction or, the analysis having none, without it) and every failed run was"

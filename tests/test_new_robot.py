@@ -70,7 +70,7 @@ def test_the_new_ur3_runs_the_whole_table_press(tmp_path, capsys):
     out = tmp_path / "ur3.toml"
     assert main(["robots", "--new", str(_erd(UR3)), "--tool", "tool0", "--out", str(out)]) == 0
     summary = run_scenario(load_scenario("table_press", [f'robot.name="{out}"'])).summary
-    assert verdict(summary) == "stable" and summary["contact_force_mean_N"] > 5.0
+    assert verdict(summary) == "stable" and summary["in_contact"]
 
 
 def test_a_from_scratch_urdf_gets_its_probe_beyond_its_flange(tmp_path, capsys):

@@ -92,6 +92,11 @@ def test_the_too_light_wrist_is_flagged_with_its_fix_and_auto_fixes_it(tiago):
     assert auto.stiffness[3:] == pytest.approx([3.25] * 3, rel=0.01)
     assert auto.fastest_mode == pytest.approx(0.5, rel=1e-6)
     assert max(auto.free_space_radius.values()) < 1.0 and auto.problems == []
+    # what stays: the reset map turns the sensor's moment noise (0.1 N m) into jumps of the
+    # filter state of 0.1 / (100^2 * 1.3e-5) = 0.77 rad about the tool axis
+    assert auto.reset_noise_jump == pytest.approx(0.1 / (1e4 * auto.task_inertia_min), rel=0.02)
+    (warning,) = auto.warnings
+    assert "reset map (11) turns the wrist sensor's noise into a jump" in warning
 
 
 def test_the_near_singular_home_is_flagged_and_the_found_one_is_not(talos):
@@ -112,7 +117,8 @@ def test_the_near_singular_home_is_flagged_and_the_found_one_is_not(talos):
 
 def test_the_check_of_a_shipped_arm_with_friction_warns_and_passes():
     """The Z1: its joint friction may hold the probe above the press (impedance's run makes
-    no contact, docs/robots.md): a warning, not a problem; the Kinova has neither."""
+    no contact, docs/robots.md): a warning, not a problem; the Kinova has neither, nor the
+    xArm7, whose light wrist's reset noise stays below the warning's 0.2 rad."""
     from unified_ic.plants.agreement import check_robot
 
     z1 = check_robot(load_robot("z1"), scenarios=["table_press"])
@@ -122,13 +128,17 @@ def test_the_check_of_a_shipped_arm_with_friction_warns_and_passes():
     assert len(z1.scenario_needs) == 1 and z1.scenario_needs[0]["scenario"] == "table_press"
     kinova = check_robot(load_robot("kinova"), scenarios=["table_press"])
     assert kinova.problems == kinova.warnings == []
+    xarm7 = check_robot(load_robot("xarm7"), scenarios=["table_press"])  # its light wrist
+    assert xarm7.problems == xarm7.warnings == []
+    assert 0.05 < xarm7.scenario_needs[0]["reset_noise_jump"] < 0.2
 
 
 @pytest.mark.slow
 def test_the_runs_fail_as_the_check_says(tiago, talos):
     """What the check flagged, run: Tiago's hybrid with K_rot = 30 diverges in free space
     (before the press), with "auto" it presses the table; Talos' impedance and hybrid make
-    no contact from the near-singular home, and do from the found one."""
+    no contact from the near-singular home, and do from the found one. Tiago's hybrid at
+    n = 0.65 rings in contact with the sensor's noise (the warning), not without it."""
     from unified_ic.scenarios import run_scenario
 
     def run(robot: str, *overrides: str):
@@ -140,3 +150,7 @@ def test_the_runs_fail_as_the_check_says(tiago, talos):
     for kind in ("impedance", "hybrid"):
         assert not run(talos["near_singular"], f"controller.kind={kind}").summary["in_contact"]
         assert run(talos["found"], f"controller.kind={kind}").summary["in_contact"]
+    from unified_ic.scenarios.metrics import verdict
+
+    assert verdict(run(tiago, "controller.n=0.65").summary) == "oscillating"
+    assert verdict(run(tiago, "controller.n=0.65", "sensor.noise_power=0").summary) == "stable"

@@ -13,7 +13,12 @@ from unified_ic.scenarios.robot_needs import CONDITIONING_WARNING, ScenarioNeeds
 from unified_ic.scenarios.spec import ScenarioSpec
 from unified_ic.validation import FloatArray
 
-__all__ = ["findings"]
+__all__ = ["RESET_NOISE_WARNING", "findings"]
+
+#: The reset's noise jump (``reset_noise_jump``) from which the hybrids may ring: the xArm7's
+#: 0.067 rad keeps them stable, Tiago's arm without its hand, 0.77 rad, rings in contact
+#: (and is stable without the sensor's noise), docs/robots.md.
+RESET_NOISE_WARNING = 0.2
 
 
 def _place(offset: list[float]) -> str:
@@ -47,6 +52,14 @@ def findings(
             f"{needs.conditioning:.3f} at {_place(needs.conditioning_at_m)}, below "
             f"{CONDITIONING_WARNING:g}): joint friction holds the probe further off there; a "
             "home of `unified-ic robots --new` keeps away from it"
+        )
+    if needs.reset_noise_jump >= RESET_NOISE_WARNING:
+        warnings.append(
+            f"{name}: each switch's reset map (11) turns the wrist sensor's noise into a jump "
+            f"of the admittance filter's state of {needs.reset_noise_jump:.2g} (rad or m) "
+            f"along the task inertia's lightest direction ({needs.task_inertia_min:.2g}; "
+            f"K_p = omega^2 Lambda): the hybrids may ring in contact; a quieter sensor "
+            "(sensor.noise_power, sensor.torque_noise_power) or a heavier tool (tool.mass)"
         )
     if needs.table_clearance_m < 0.0:
         warnings.append(

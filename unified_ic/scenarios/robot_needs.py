@@ -75,6 +75,10 @@ class ScenarioNeeds:
         table_clearance_m: The least height [m] of a link above the table along the motion
             (the lowest corner of a box around its collision shapes, the probe's aside;
             ``inf`` if none is over the table).
+        reset_noise_jump: The standard deviation of the jump the reset map (11) gives the
+            admittance filter's state from the wrist sensor's noise, :math:`K_p^{-1}
+            \tilde F` with :math:`K_p = \\omega^2 \\Lambda`, along the smallest eigenvalue's
+            direction of :math:`\\Lambda` [rad or m].
     """
 
     scenario: str
@@ -93,6 +97,7 @@ class ScenarioNeeds:
     friction_lag_m: float | None
     press_depth_m: float | None
     table_clearance_m: float
+    reset_noise_jump: float = 0.0
     problems: list[str] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
 
@@ -144,6 +149,7 @@ def scenario_needs(spec: ScenarioSpec, model: RobotModel) -> ScenarioNeeds:
     light = int(np.argmin(smallest))
     stiffness, nullspace = _gains(spec, model)
     mode = fastest_mode(inertias[light], np.diag(stiffness))[0] * spec.dt
+    jump = _reset_noise_jump(spec, inertias[light])
     gravity = [
         np.abs(model.joint_terms(q)[1]) / np.array(model.settings.torque_limit) for q in postures
     ]
@@ -167,6 +173,7 @@ def scenario_needs(spec: ScenarioSpec, model: RobotModel) -> ScenarioNeeds:
         friction_lag_m=lag,
         press_depth_m=depth,
         table_clearance_m=reach.lowest_joint_clearance,
+        reset_noise_jump=jump,
     )
     from unified_ic.scenarios.needs_findings import findings
 
@@ -174,6 +181,17 @@ def scenario_needs(spec: ScenarioSpec, model: RobotModel) -> ScenarioNeeds:
     needs.problems.extend(problems)
     needs.warnings.extend(warnings)
     return needs
+
+
+def _reset_noise_jump(spec: ScenarioSpec, inertia: FloatArray) -> float:
+    r"""``reset_noise_jump`` of :class:`ScenarioNeeds` on the task inertia ``inertia``: the
+    noise's standard deviation along the direction of :math:`\Lambda`'s smallest
+    eigenvalue :math:`\lambda`, over :math:`\omega^2 \lambda`."""
+    values, vectors = np.linalg.eigh(inertia)
+    direction = vectors[:, 0]
+    noise = np.sqrt(np.asarray(spec.sensor_noise_power, dtype=float) / spec.dt)
+    along = float(np.sqrt(np.sum((direction * noise) ** 2)))
+    return along / (spec.controller.position_bandwidth**2 * float(values[0]))
 
 
 def grouped(lines: Sequence[str]) -> list[str]:
