@@ -61,6 +61,7 @@ def new_arms_section(results: Results) -> list[str]:
             + " | ".join(run_cells(row["runs"]))
             + f" | {'yes' if row['agree'] else '**no**'} |"
         )
+    lines += ["", *_reading(results)]
     notes = [
         f"- {name}, {kind}: {row['runs'][kind]['verdict']} with joint friction, {verdict}"
         " without it"
@@ -70,4 +71,35 @@ def new_arms_section(results: Results) -> list[str]:
     if notes:
         lines += ["", "The failed or predicted-to-fail runs again without joint friction:", ""]
         lines += notes
+    return lines
+
+
+def _reading(results: Results) -> list[str]:
+    """The rows the issue was about, in words (numbers from the measurements)."""
+    lines = []
+    near = results.get("talos_arm at a near-singular home")
+    found = results.get("talos_arm")
+    if near and found:
+        lines.append(
+            f"- Talos' arm: from a home near its singularity (conditioning"
+            f" {near['needs']['conditioning']:.3f} at the press) joint friction holds the probe"
+            f" {1e3 * near['needs']['friction_lag_m']:.0f} mm off its reference, and every force"
+            " controller misses the table, as the check says before any run; from the home"
+            f" `robots --new` found (conditioning {found['needs']['conditioning']:.3f} along the"
+            f" motion, friction lag {1e3 * found['needs']['friction_lag_m']:.0f} mm) every"
+            " controller presses it."
+        )
+    fixed = results.get("tiago_arm with K_d rotation 30 N m/rad")
+    auto = results.get("tiago_arm")
+    if fixed and auto:
+        lines.append(
+            f"- Tiago's arm without its hand: {fixed['needs']['task_inertia_min']:.2g} kg m^2"
+            " about the tool axis against K_rot = 30 N m/rad makes impedance and the hybrid"
+            " unstable in free space (the check's problem); impedance, the hybrids and the"
+            ' adaptive diverge without joint friction. "auto" lowers K_rot to'
+            f" {auto['needs']['stiffness'][3]:.3g} N m/rad and the laws are stable; what stays is"
+            " the check's warning that the reset map turns the sensor's moment noise into jumps"
+            f" of {auto['needs']['reset_noise_jump']:.2g} rad of the filter's state: the"
+            " hybrids at n >= 0.65 and the adaptive ring in contact (stable without the noise)."
+        )
     return lines

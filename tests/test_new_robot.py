@@ -73,16 +73,32 @@ def test_the_new_ur3_runs_the_whole_table_press(tmp_path, capsys):
     assert verdict(summary) == "stable" and summary["in_contact"]
 
 
-def test_a_from_scratch_urdf_gets_its_probe_beyond_its_flange(tmp_path, capsys):
+def test_a_from_scratch_urdf_gets_its_probe_beyond_its_flange(tmp_path):
     """No --offset: the probe goes out along the last joint's axis (the flange carries
-    nothing), its lowest point 5 cm beyond the flange's collision shapes; the URDF by path."""
-    out = tmp_path / "six.toml"
-    assert main(["robots", "--new", str(SIX), "--tool", "flange", "--out", str(out)]) == 0
-    settings = robot_settings(str(out))
-    assert settings.urdf_package == "" and Path(settings.urdf_file) == SIX
-    assert settings.tool.position == pytest.approx((0.0, 0.0, 0.035))  # 0.05 - radius 0.015
-    assert settings.arm_joints[0] == "shoulder_pan_joint" and len(settings.arm_joints) == 6
-    capsys.readouterr()
+    nothing), its lowest point 5 cm beyond the flange's collision shapes (none: its origin):
+    0.05 - 0.015 m; toward the farthest link a tool carries (Talos' gripper, along -z)."""
+    import pinocchio as pin
+
+    from unified_ic.robots.new_robot import draft_settings
+    from unified_ic.robots.tool_offset import default_offset
+    from unified_ic.robots.urdf import derived_urdf
+
+    for urdf, tool, expected in (
+        (SIX, "flange", (0.0, 0.0, 0.035)),
+        (_erd("talos_data/robots/talos_left_arm.urdf"), "arm_left_7_link", None),
+    ):
+        settings = draft_settings(urdf, tool, (0.0, 0.0, 0.0), None, "arm", str(tmp_path / "a"))
+        path = derived_urdf(settings)
+        model = pin.buildModelFromUrdf(str(path))
+        offset, note = default_offset(model, path, tool, 0.015, settings.tool.name)
+        if expected is not None:
+            assert offset == pytest.approx(expected) and "axis of wrist_3_joint" in note
+            assert settings.urdf_package == "" and Path(settings.urdf_file) == SIX
+            assert settings.arm_joints[0] == "shoulder_pan_joint" and len(settings.arm_joints) == 6
+        else:  # beyond the fingertips 0.214 m out along -z (their meshes reach further)
+            assert offset[0] == offset[1] == 0.0 and offset[2] < -0.214 - 0.035
+            assert "-z axis, toward gripper_left_fingertip" in note
+            assert dict(settings.locked_joints) == {"gripper_left_joint": 0.0}
 
 
 def _six_variant(tmp_path: Path, old: str, new: str) -> Path:

@@ -136,7 +136,8 @@ def test_the_check_of_a_shipped_arm_with_friction_warns_and_passes():
 @pytest.mark.slow
 def test_the_runs_fail_as_the_check_says(tiago, talos):
     """What the check flagged, run: Tiago's hybrid with K_rot = 30 diverges in free space
-    (before the press), with "auto" it presses the table; Talos' impedance and hybrid make
+    (before the press; without joint friction and sensor noise, as the analysis has it),
+    with "auto" it does not, and with both it presses the table; Talos' impedance and hybrid make
     no contact from the near-singular home, and do from the found one. Tiago's hybrid at
     n = 0.65 rings in contact with the sensor's noise (the warning), not without it."""
     from unified_ic.scenarios import run_scenario
@@ -144,8 +145,13 @@ def test_the_runs_fail_as_the_check_says(tiago, talos):
     def run(robot: str, *overrides: str):
         return run_scenario(load_scenario("table_press", [f'robot.name="{robot}"', *overrides]))
 
-    diverged = run(tiago, CONSTANT_ROTATION, "duration=2.0")
+    # free space, as the analysis has it: no joint friction (which can mask the mode) and no
+    # sensor noise (which the reset turns into jumps on this wrist: the warning)
+    linear = ["robot.friction_scale=0", "sensor.noise_power=0", "duration=2.0",
+              "metrics.free_window=[0.2, 0.4]", "metrics.contact_window=[1.0, 2.0]"]  # fmt: skip
+    diverged = run(tiago, CONSTANT_ROTATION, *linear)
     assert diverged.diverged and diverged.summary["diverged_at_s"] < 2.0
+    assert not run(tiago, *linear).diverged
     assert run(tiago).summary["in_contact"]
     for kind in ("impedance", "hybrid"):
         assert not run(talos["near_singular"], f"controller.kind={kind}").summary["in_contact"]

@@ -29,8 +29,9 @@ __all__ = ["FRICTION_CERTAIN", "FRICTION_WARNING", "friction_lag", "press_depth"
 
 #: The friction lag, in presses' depths, from which the probe stops short of the table for
 #: certain (below it, from :data:`FRICTION_WARNING`, it may): a joint that sticks lags less
-#: than the estimate (on the arms of docs/robots.md, lags up to 1.8 depths touched the table
-#: in some runs, and from 5.6 none did).
+#: than the estimate (on the arms of docs/robots.md, the UR3's 1.35 depths kept impedance off
+#: the table and let the hybrids from n = 0.5 touch it; at Talos' near-singular home, 5.6
+#: depths, every controller missed it).
 FRICTION_CERTAIN = 2.0
 #: ... and from which it may: the estimate came within 2 % of the UR10's lag (14.7 mm
 #: predicted, 15.0 mm measured, which just kept it off the table).

@@ -58,7 +58,8 @@ def findings(
             f"{name}: each switch's reset map (11) turns the wrist sensor's noise into a jump "
             f"of the admittance filter's state of {needs.reset_noise_jump:.2g} (rad or m) "
             f"along the task inertia's lightest direction ({needs.task_inertia_min:.2g}; "
-            f"K_p = omega^2 Lambda): the hybrids may ring in contact; a quieter sensor "
+            f"K_p = omega^2 Lambda): the hybrids may ring in contact, or diverge where no joint "
+            "friction damps the jumps; a quieter sensor "
             "(sensor.noise_power, sensor.torque_noise_power) or a heavier tool (tool.mass)"
         )
     if needs.table_clearance_m < 0.0:
