@@ -221,19 +221,7 @@ def check_robot(
         )
     if gravity[worst] >= 1.0:
         problems.append(f"gravity at home exceeds the torque limit of {settings.arm_joints[worst]}")
-    for table, press in presses:
-        value = press.stiffness
-        if not math.isfinite(value):
-            depths = ", ".join(f"{1e3 * d:.3g}" for d in press.penetrations)
-            problems.append(
-                f"the probe's press on a {table:g} N/m table gives no stiffness (penetrations "
-                f"{depths} mm under {', '.join(f'{f:.3g}' for f in press.forces)} N)"
-            )
-        elif not abs(value / table - 1.0) <= checked.felt_stiffness_tolerance:
-            problems.append(
-                f"the probe feels {value:.7g} N/m on a {table:g} N/m table (relative error "
-                f"{value / table - 1.0:.1e}, at most {checked.felt_stiffness_tolerance:g})"
-            )
+    problems += _press_problems(presses, checked.felt_stiffness_tolerance)
     from unified_ic.scenarios.robot_needs import grouped
 
     needs = _scenario_needs(robot, scenarios)
@@ -268,6 +256,28 @@ def check_robot(
         scenario_needs=[dataclasses.asdict(need) for need in needs],
         warnings=grouped([warning for need in needs for warning in need.warnings]),
     )
+
+
+def _press_problems(
+    presses: Sequence[tuple[float, StiffnessMeasurement]], tolerance: float
+) -> list[str]:
+    """The problems of the probe's presses on tables of known stiffness: no stiffness, or
+    one more than ``tolerance`` (relative) off."""
+    problems = []
+    for table, press in presses:
+        value = press.stiffness
+        if not math.isfinite(value):
+            depths = ", ".join(f"{1e3 * d:.3g}" for d in press.penetrations)
+            problems.append(
+                f"the probe's press on a {table:g} N/m table gives no stiffness (penetrations "
+                f"{depths} mm under {', '.join(f'{f:.3g}' for f in press.forces)} N)"
+            )
+        elif not abs(value / table - 1.0) <= tolerance:
+            problems.append(
+                f"the probe feels {value:.7g} N/m on a {table:g} N/m table (relative error "
+                f"{value / table - 1.0:.1e}, at most {tolerance:g})"
+            )
+    return problems
 
 
 def _scenario_needs(robot: RobotModel, scenarios: Sequence[str] | None) -> list[ScenarioNeeds]:
