@@ -100,30 +100,90 @@ def _ringing_log(amplitude: float, rate: float, *, ramp: float = 0.0) -> dict[st
 @pytest.mark.parametrize(
     ("amplitude", "rate", "expected"),
     [(2.0, 0.0, "oscillating"), (0.5, 0.5, "oscillating"), (20.0, -1.0, "settling"),
-     (3.0, -3.0, "stable"), (0.0, 0.0, "stable")],
+     (3.0, -3.0, "stable"), (0.0, 0.0, "stable"), (0.45, 0.0, "stable"),
+     # the issue's two: a ringing growing at +0.39/s just under the threshold (it was
+     # "stable") and one decaying at -0.48/s above it (it was "oscillating")
+     (0.2, 0.39, "oscillating"), (4.0, -0.48, "settling"),
+     # a growth of a ringing under a hundredth of the force is not read (a noise floor)
+     (0.002, 0.5, "stable")],
 )  # fmt: skip
-def test_ringing_is_measured_and_judged_by_its_level_and_decay(amplitude, rate, expected):
-    """The 5-6 Hz ringing that a 50 ms moving average follows: its peak to peak over the
-    contact window's last 0.5 s and its envelope's decay rate give the verdict."""
+def test_ringing_is_measured_and_judged_by_its_level_and_trend(amplitude, rate, expected):
+    """The 5-6 Hz ringing that a 50 ms moving average follows: its peak to peak at the end of
+    the contact window and its envelope's trend give the verdict."""
     summary = summarize(SPEC, _ringing_log(amplitude, rate), diverged=False, wall_time=1.0)
-    assert verdict(summary) == expected
+    assert verdict(summary) == expected == summary["verdict"]
+    assert summary["stable"] is (expected == "stable")
     assert summary["contact_force_chatter"] is False  # a 50 ms average follows 5.6 Hz
-    end = SPEC.metrics.contact_window[1]
+    end = SPEC.metrics.contact_window[1] - 0.25  # the end of the envelope's span
     if amplitude > 0.0:
         # the envelope's rate, and the last 0.5 s's peak to peak: between twice the envelope
         # at the two ends of those 0.5 s
-        assert summary["contact_decay_rate_per_s"] == pytest.approx(rate, abs=0.1)
+        assert summary["contact_decay_rate_per_s"] == pytest.approx(rate, abs=0.01)
         bounds = sorted(2 * amplitude * np.exp(rate * (t - 4.0)) for t in (end - 0.5, end))
-        assert 0.85 * bounds[0] < summary["contact_ringing_end_ptp_N"] < 1.05 * bounds[1]
+        # (less the 0.5 s average's response to 5.6 Hz, 7 %)
+        assert 0.9 * bounds[0] < summary["contact_ringing_end_ptp_N"] < 1.02 * bounds[1]
     else:
         assert summary["contact_ringing_end_ptp_N"] == pytest.approx(0.0, abs=1e-9)
+        assert summary["contact_ringing_trend"] is None
+
+
+@pytest.mark.parametrize("frequency", [2.5, 5.6, 13.0, 25.0, 40.0])
+@pytest.mark.parametrize("rate", [-2.5, -0.48, -0.1, -0.02, 0.0, 0.39, 1.0])
+@pytest.mark.parametrize("noise", [0.0, 0.01])
+def test_the_envelope_rate_of_a_known_ring_down(frequency, rate, noise):
+    """A sinusoid of known envelope rate on 10 N with a slow drift (and white noise of 1 % of
+    its smallest amplitude): the rate is read to 0.01/s without noise, within the resolution
+    with it, whatever its frequency above 2.5 Hz; the trend follows its sign beyond the
+    resolution."""
+    from unified_ic.scenarios.ringing import RATE_RESOLUTION_PER_S, ringing, ringing_trend
+
+    window = SPEC.metrics.contact_window
+    t = np.arange(0.0, window[1] + 1.0, SPEC.dt)
+    amplitude = np.exp(-rate * (window[1] - window[0]) if rate < 0.0 else 0.0)
+    ring = amplitude * np.exp(rate * (t - window[0])) * np.sin(2 * np.pi * frequency * t + 1.0)
+    random = np.random.default_rng(round(frequency * 100) + round(rate * 100))
+    force = 10.0 + 2.0 * t + ring + noise * random.standard_normal(len(t))
+    measured = ringing(t, force, window, SPEC.dt)
+    allowed = 0.01 if noise == 0.0 else RATE_RESOLUTION_PER_S
+    assert measured.rate == pytest.approx(rate, abs=allowed)
+    expected = "holds" if abs(rate) <= RATE_RESOLUTION_PER_S else "grows" if rate > 0 else "decays"
+    assert ringing_trend(measured.rate, measured.rate_error) == expected
+
+
+def test_a_stationary_ringing_holds_and_a_period_2_ringing_is_read():
+    """A steady 50 Hz ripple (the hybrid's switching) and a steady 25 Hz one hold exactly; a
+    25 Hz ringing growing at 0.2/s grows."""
+    from unified_ic.scenarios.ringing import ringing, ringing_trend
+
+    window = SPEC.metrics.contact_window
+    t = np.arange(0.0, 8.0, SPEC.dt)
+    for frequency, rate, expected in ((50.0, 0.0, "holds"), (25.0, 0.0, "holds"),
+                                      (25.0, 0.2, "grows")):  # fmt: skip
+        ring = np.exp(rate * t) * np.sin(2 * np.pi * frequency * t)
+        measured = ringing(t, 10.0 + ring, window, SPEC.dt)
+        assert measured.rate == pytest.approx(rate, abs=1e-3)
+        assert ringing_trend(measured.rate, measured.rate_error) == expected
+
+
+def test_the_trend_of_a_scattered_envelope_holds():
+    """An envelope that does not follow one exponential (two modes beating) is not read as a
+    trend: its rate's standard error widens the resolution."""
+    from unified_ic.scenarios.ringing import RATE_ERRORS, ringing, ringing_trend
+
+    window = SPEC.metrics.contact_window
+    t = np.arange(0.0, 8.0, SPEC.dt)
+    beating = np.sin(2 * np.pi * 5.6 * t) + 0.9 * np.sin(2 * np.pi * 6.3 * t)
+    measured = ringing(t, 10.0 + beating, window, SPEC.dt)
+    assert abs(measured.rate) < RATE_ERRORS * measured.rate_error
+    assert ringing_trend(measured.rate, measured.rate_error) == "holds"
 
 
 def test_a_slow_change_of_the_contact_force_is_not_ringing():
-    """A wipe's force drifts with the path: 3 N/s over the window is a trend, not ringing."""
+    """A wipe's force drifts with the path: 3 N/s over the window is a trend, not ringing, to
+    the window's end (the average's padding there read 0.19 N of ringing)."""
     summary = summarize(SPEC, _ringing_log(0.0, 0.0, ramp=3.0), diverged=False, wall_time=1.0)
     assert summary["contact_force_ptp_N"] == pytest.approx(3.0 * 1.5, rel=1e-2)
-    assert summary["contact_ringing_end_ptp_N"] < 0.5 and verdict(summary) == "stable"
+    assert summary["contact_ringing_end_ptp_N"] < 1e-9 and verdict(summary) == "stable"
 
 
 @pytest.mark.parametrize(("start", "end", "stable"), [(0.5, 4.5, True), (4.5, 6.0, False)])
@@ -195,5 +255,6 @@ def test_the_summary_keys_known_before_a_run_hold_the_verdict_and_the_implausibl
 
     keys = summary_keys(SPEC)
     assert "verdict" in keys and "sensor_implausible_samples" in keys
+    assert "contact_ringing_trend" in keys and "contact_decay_rate_error_per_s" in keys
     summary = summarize(SPEC, _log(8001), diverged=False, wall_time=1.0, implausible_samples=4)
     assert summary["sensor_implausible_samples"] == 4

@@ -9,7 +9,11 @@ from typing import TYPE_CHECKING
 from unified_ic.cli.arguments import bounded, fail, flag_help
 from unified_ic.cli.output import print_json
 from unified_ic.cli.parameters import OPTION_NAMES, check_whole_samples, parameter_summary
-from unified_ic.cli.scenario_commands import add_engine_option, add_robot_option
+from unified_ic.cli.scenario_commands import (
+    add_engine_option,
+    add_protocol_option,
+    add_robot_option,
+)
 from unified_ic.cli.stability import (
     SAMPLED_PARAMETERS,
     add_analysis_options,
@@ -196,6 +200,7 @@ def add_arm_options(parser: argparse.ArgumentParser, *, controller: bool) -> Non
         help="override a scenario entry (repeatable)",
     )  # fmt: skip
     add_robot_option(arm)
+    add_protocol_option(arm)
     add_engine_option(
         arm, "the physics engine whose contact is analysed (default: the scenario's "
         "world.engine, else pybullet)",

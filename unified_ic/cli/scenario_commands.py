@@ -19,6 +19,7 @@ from unified_ic.validation import format_number
 
 __all__ = [
     "add_engine_option",
+    "add_protocol_option",
     "add_robot_option",
     "add_scenario_options",
     "check_switching_options",
@@ -30,9 +31,9 @@ __all__ = [
 
 
 def scenario_overrides(args: argparse.Namespace) -> list[str]:
-    """``--set`` items plus the ``--robot``, ``--engine``, ``--controller``, ``--n`` and
-    ``--delta`` shortcuts (those the command has; a list of n or delta is a grid's, not an
-    override)."""
+    """``--set`` items plus the ``--robot``, ``--engine``, ``--protocol``, ``--controller``,
+    ``--n`` and ``--delta`` shortcuts (those the command has; a list of n or delta is a
+    grid's, not an override)."""
     overrides = list(args.set or [])
     robot = getattr(args, "robot", None)
     if robot is not None:
@@ -44,6 +45,8 @@ def scenario_overrides(args: argparse.Namespace) -> list[str]:
         overrides.append(f"robot.name={json.dumps(robot_reference(robot))}")
     if getattr(args, "engine", None):
         overrides.append(f"world.engine={args.engine}")
+    if getattr(args, "protocol", None):
+        overrides.append(f"metrics.protocol={args.protocol}")
     if getattr(args, "controller", None):
         overrides.append(f"controller.kind={args.controller}")
     for name in ("n", "delta"):
@@ -101,6 +104,7 @@ def summary_line(summary: dict[str, Any]) -> str:
             return "n/a"
         return f"{value * scale:.3g}{unit}"
 
+    trend = f": {summary['contact_ringing_trend']}" if summary.get("contact_ringing_trend") else ""
     stop = summary.get("stopped_by")
     stopped = f"; safety stop at {summary['stopped_at_s']:.4g} s: {stop}" if stop else ""
     others = summary.get("other_contacts") or []
@@ -112,8 +116,8 @@ def summary_line(summary: dict[str, Any]) -> str:
     return (
         f"{state}; free-motion error {number('free_steady_state_error_m', 1e3, ' mm')}, contact "
         f"force {number('contact_force_mean_N', 1, ' N')} (ringing "
-        f"{number('contact_ringing_end_ptp_N', 1, ' N')} peak to peak at the end, decay rate "
-        f"{number('contact_decay_rate_per_s', 1, '/s')}), max "
+        f"{number('contact_ringing_end_ptp_N', 1, ' N')} peak to peak at the end, envelope "
+        f"rate {number('contact_decay_rate_per_s', 1, '/s')}{trend}), max "
         f"{number('max_contact_force_N', 1, ' N')}, torque jump at switches "
         f"{number('max_torque_jump_at_switch_Nm', 1, ' N m')}, "
         f"{number('realtime_factor', 1, 'x')} real time{touching}{_sensor_part(summary)}"
@@ -219,6 +223,7 @@ def add_scenario_options(
     p.add_argument("--delta", type=bounded("delta"), default=None,
                    help=flag_help("delta", "switching period", "the scenario's"))  # fmt: skip
     add_robot_option(p)
+    add_protocol_option(p)
     p.add_argument("--json", action="store_true", help=json_help)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -229,6 +234,19 @@ def add_robot_option(p: argparse.ArgumentParser | argparse._ArgumentGroup) -> No
         "--robot", default=None, metavar="NAME|PATH",
         help="the robot: a name (see 'unified-ic robots') or a robot file (default: the "
         "scenario's)",
+    )  # fmt: skip
+
+
+def add_protocol_option(p: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
+    """``--protocol plain|held``: the scenario key ``metrics.protocol``."""
+    from unified_ic.scenarios.protocol import APPROACH_S, HOLD_S, PROTOCOLS
+
+    p.add_argument(
+        "--protocol", choices=PROTOCOLS, default=None,
+        help="how the contact is measured (metrics.protocol; default: the scenario's, else "
+        f"plain): held approaches the deepest waypoint over {APPROACH_S:g} s and holds it "
+        f"{HOLD_S:g} s, the contact window all of the hold but its first second (the "
+        "contact the analysis' predictions are checked on)",
     )  # fmt: skip
 
 

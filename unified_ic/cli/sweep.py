@@ -19,6 +19,7 @@ from unified_ic.cli.arguments import MAX_JOBS, fail, jobs
 from unified_ic.cli.output import print_json
 from unified_ic.cli.scenario_commands import (
     add_engine_option,
+    add_protocol_option,
     add_robot_option,
     scenario_overrides,
 )
@@ -244,6 +245,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_robot_option(p)
     add_engine_option(p, "the physics engine at every point (default: the scenario's "
                       "world.engine, else pybullet)")  # fmt: skip
+    add_protocol_option(p)
     engine = p.add_mutually_exclusive_group()
     engine.add_argument(
         "--jobs", type=jobs, default=-1,

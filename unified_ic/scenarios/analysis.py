@@ -30,7 +30,6 @@ and lift-off.
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -52,6 +51,7 @@ from unified_ic.plants.table import default_damping
 from unified_ic.scenarios.builtin_kinds import linear_laws
 from unified_ic.scenarios.kinds import controller_kind, linearized_kinds
 from unified_ic.scenarios.posture import contact_posture
+from unified_ic.scenarios.protocol import held_contact
 from unified_ic.scenarios.spec import ScenarioSpec
 from unified_ic.validation import FloatArray
 
@@ -240,29 +240,6 @@ def arm_contact_model(spec: ScenarioSpec, *, posture: FloatArray | None = None) 
         spec, q, inertia, target, gains, delay, model.settings.tool.radius, contact,
         kind.linearization, *timing,
     )  # fmt: skip
-
-
-def held_contact(spec: ScenarioSpec, *, approach: float = 10.0, hold: float = 7.0) -> ScenarioSpec:
-    """``spec`` made into a measurement of the contact's growth rate: its motion up to the
-    deepest waypoint, reached ``approach`` [s] after the one before it (slowly: an impact
-    can excite a nonlinear bounce that no linear model sees), then held for ``hold`` [s];
-    the contact window is the hold but its first second."""
-    from unified_ic.scenarios.spec import MetricsSpec
-
-    points = list(spec.waypoints)
-    deepest = min(range(len(points)), key=lambda i: (points[i][1][2], i))
-    if deepest == 0:
-        raise InvalidParameterError(
-            "scenario", spec.name, "a motion that moves down onto the table"
-        )
-    before, press = points[deepest - 1], points[deepest]
-    arrival = before[0] + approach
-    waypoints = (*points[:deepest], (arrival, press[1]))
-    duration = round((arrival + hold) / spec.dt) * spec.dt
-    window = (arrival + 1.0, duration)
-    free = spec.metrics.free_window
-    metrics = MetricsSpec(free if free[1] <= before[0] else (0.0, 0.0), window)
-    return dataclasses.replace(spec, waypoints=waypoints, duration=duration, metrics=metrics)
 
 
 def simulated_contact(spec: ScenarioSpec) -> tuple[float, str]:

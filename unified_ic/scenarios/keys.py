@@ -100,6 +100,10 @@ _BASE_SCHEMA: dict[str, Any] = {
     "metrics": {
         "free_window": ("window", None, TIME_S),
         "contact_window": ("window", None, TIME_S),
+        # "plain" (the scenario as given) or "held" (its press approached slowly and held:
+        # the protocol the analysis' predictions are checked on; its own motion, duration
+        # and windows, unified_ic.scenarios.protocol)
+        "protocol": ("str", "plain"),
     },
 }
 

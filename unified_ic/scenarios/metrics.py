@@ -9,8 +9,14 @@
 - ``contact_force_ptp_N``: peak to peak of the true normal force over the contact window;
   ``contact_ringing_ptp_N`` that of its oscillatory part (the force minus its 0.5 s
   moving average: ringing, not slow changes), ``contact_ringing_end_ptp_N`` the same over
-  the window's last 0.5 s, and ``contact_decay_rate_per_s`` the decay rate of the
-  ringing's envelope, negative when it dies out (see :func:`ringing`);
+  the last 0.5 s of the span where that average is the window's own (the window less a
+  quarter second at each end), ``contact_decay_rate_per_s`` the rate of the ringing's
+  envelope, negative when it dies out, and ``contact_decay_rate_error_per_s`` its standard
+  error (see :mod:`~unified_ic.scenarios.ringing`); ``contact_ringing_trend`` reads the
+  rate: ``"decays"``, ``"holds"`` or ``"grows"`` (:func:`~unified_ic.scenarios.ringing.
+  ringing_trend`), ``None`` when the ringing at the end is under
+  :data:`TREND_LEVEL_FRACTION` of the threshold below (too small to read a trend from:
+  the envelope of a noise floor wanders) or the window too short for a rate;
 - ``impedance_error_rms_N``: RMS over the contact window of
   :math:`F_z - K_{d,z} (z - z_0)`, the residual of the target impedance (2) at rest along
   the contact normal: 0 for an ideal impedance, friction and oscillation make it grow;
@@ -37,11 +43,12 @@
   for scale;
 - ``in_contact``: the mean normal contact force over the contact window is at least
   ``CONTACT_FORCE_MIN_N``;
-- ``stable``: the run did not diverge, is in contact, and its contact force neither
-  chatters (``contact_force_oscillation_N``) nor still rings at the end of the contact
-  window (``contact_ringing_end_ptp_N``), each at most ``OSCILLATION_FRACTION`` of the
-  mean force, or 0.5 N (``contact_force_chatter`` says whether the first failed); not
-  stable, it is ``settling`` or ``oscillating`` (see :func:`verdict`);
+- ``stable``: the run did not diverge, is in contact, its contact force neither chatters
+  (``contact_force_oscillation_N``) nor still rings at the end of the contact window
+  (``contact_ringing_end_ptp_N``), each at most ``OSCILLATION_FRACTION`` of the mean force,
+  or 0.5 N (the threshold; ``contact_force_chatter`` says whether the first failed), and
+  its ringing does not grow (``contact_ringing_trend``); not stable, it is ``settling`` or
+  ``oscillating`` (see :func:`verdict`);
 - ``other_contacts``: the robot links other than the probe that touched the table at the
   samples where those links together pressed on it with at least ``CONTACT_FORCE_MIN_N``
   (``other_contacts`` of the runner); ``max_other_contact_force_N`` the largest total
@@ -61,6 +68,8 @@
 - ``stopped_by``: the safety limit that stopped the run (one line), ``stopped_at_s``
   when; the run then held a safe stop for ``safety.stop_duration`` and ended: its
   verdict is ``stopped``, not ``stable``;
+- ``protocol``: how the contact was measured, ``metrics.protocol`` (``"plain"`` or
+  ``"held"``, :mod:`~unified_ic.scenarios.protocol`);
 - ``realtime_factor``: simulated time / wall-clock time of the loop;
 - ``verdict``: the run's :func:`verdict` (what ``unified-ic run`` prints).
 """
@@ -74,14 +83,14 @@ import numpy as np
 
 from unified_ic.controllers.faults import FaultState
 from unified_ic.scenarios.kinds import controller_kind
-from unified_ic.scenarios.ringing import moving_average, ringing, within
+from unified_ic.scenarios.ringing import moving_average, ringing, ringing_trend, within
 from unified_ic.scenarios.spec import ScenarioSpec
 from unified_ic.scenarios.torque_metrics import torque_steps
 
 __all__ = [
     "CONTACT_FORCE_MIN_N",
     "OSCILLATION_FRACTION",
-    "SETTLING_RATE_PER_S",
+    "TREND_LEVEL_FRACTION",
     "VERDICTS",
     "ringing",
     "summarize",
@@ -93,9 +102,11 @@ __all__ = [
 #: mean force, and 0.5 N.
 OSCILLATION_FRACTION = 0.1
 _TREND_WINDOW = 0.05
-#: A ringing whose envelope decays faster than this [1/s] (halving in under 1.4 s) is settling,
-#: not a sustained oscillation.
-SETTLING_RATE_PER_S = 0.5
+#: The ringing's trend is read when its peak to peak at the end is at least this fraction of
+#: the threshold (1 % of the mean force, or 0.05 N): below, it is a noise floor, whose
+#: envelope wanders (on 1.5 s of a stationary random ringing, one window in twenty reads
+#: a growth or a decay beyond three standard errors).
+TREND_LEVEL_FRACTION = 0.1
 #: A run is in contact when its mean normal contact force over the contact window is at least
 #: this [N]; a run that misses the table is not called stable.
 CONTACT_FORCE_MIN_N = 1.0
@@ -116,9 +127,10 @@ def verdict(summary: dict[str, object]) -> str:
     """``"failed"`` (the run stopped on an error inside it, see ``failure``), ``"diverged"``,
     ``"stopped"`` (a safety limit tripped, see ``stopped_by``),
     ``"other contact"`` (a robot link other than the probe carries load
-    in the contact window), ``"no contact"``, ``"stable"``, ``"settling"`` (still ringing at
-    the end of the contact window, but dying out faster than :data:`SETTLING_RATE_PER_S`) or
-    ``"oscillating"`` (chattering, or ringing that holds or grows) for a summary."""
+    in the contact window), ``"no contact"``, ``"stable"`` (below the threshold and not
+    growing), ``"settling"`` (chattering or ringing above the threshold, but its envelope
+    decays: ``contact_ringing_trend`` is ``"decays"``) or ``"oscillating"`` (above the
+    threshold and holding or growing, or below it and growing) for a summary."""
     if summary.get("failure"):
         return "failed"
     if summary["diverged"]:  # also while a safe stop held the arm
@@ -131,11 +143,7 @@ def verdict(summary: dict[str, object]) -> str:
         return "stable"
     if not summary["in_contact"]:
         return "no contact"
-    rate = summary.get("contact_decay_rate_per_s")
-    chatter = summary.get("contact_force_chatter", False)
-    if isinstance(rate, float) and rate < -SETTLING_RATE_PER_S and not chatter:
-        return "settling"
-    return "oscillating"
+    return "settling" if summary.get("contact_ringing_trend") == "decays" else "oscillating"
 
 
 def summarize(
@@ -163,6 +171,7 @@ def summarize(
     other = log["f_other"]
     summary: dict[str, object] = {
         "scenario": spec.name,
+        "protocol": spec.metrics.protocol,
         "controller": spec.controller.kind,
         "n": spec.controller.n if kind.fixed_duty_cycle else None,
         "delta_s": spec.controller.delta if kind.switches else None,
@@ -207,29 +216,34 @@ def _contact_metrics(spec: ScenarioSpec, log: dict[str, np.ndarray]) -> dict[str
     force_std = float(normal[contact].std()) if contact.any() else math.nan
     # the ends padded with the end values, as the ringing's trend: zeros past a run's last
     # sample would read as oscillation in a window that ends with the run
-    trend = moving_average(normal, round(_TREND_WINDOW / spec.dt))
+    smooth = moving_average(normal, round(_TREND_WINDOW / spec.dt))
     oscillation = (
-        float(np.sqrt(np.mean((normal - trend)[contact] ** 2))) if contact.any() else math.nan
+        float(np.sqrt(np.mean((normal - smooth)[contact] ** 2))) if contact.any() else math.nan
     )
     stiffness_z = spec.controller.impedance_stiffness[2]
     residual = normal - stiffness_z * (log["x_ee"][:, 2] - log["x0"][:, 2])
     impedance_error = float(np.sqrt(np.mean(residual[contact] ** 2))) if contact.any() else math.nan
-    ringing_end, ringing_all, decay_rate = ringing(t, normal, spec.metrics.contact_window, spec.dt)
+    ring = ringing(t, normal, spec.metrics.contact_window, spec.dt)
     limit = max(0.5, OSCILLATION_FRACTION * abs(force_mean))
     chatter = not math.isfinite(oscillation) or oscillation > limit
+    above = chatter or not math.isfinite(ring.end_ptp) or ring.end_ptp > limit
+    readable = math.isfinite(ring.end_ptp) and ring.end_ptp >= TREND_LEVEL_FRACTION * limit
+    trend = ringing_trend(ring.rate, ring.rate_error) if readable else None
     other = log["f_other"]
     return {
         "in_contact": bool(math.isfinite(force_mean) and force_mean >= CONTACT_FORCE_MIN_N),
-        "oscillating": chatter or not math.isfinite(ringing_end) or ringing_end > limit,
+        "oscillating": above or trend == "grows",
         "contact_force_mean_N": _finite(force_mean),
         "contact_force_std_N": _finite(force_std),
         "contact_force_oscillation_N": _finite(oscillation),
         "contact_force_ptp_N": _finite(
             float(np.ptp(normal[contact])) if contact.any() else math.nan
         ),
-        "contact_ringing_ptp_N": _finite(ringing_all),
-        "contact_ringing_end_ptp_N": _finite(ringing_end),
-        "contact_decay_rate_per_s": _finite(decay_rate),
+        "contact_ringing_ptp_N": _finite(ring.ptp),
+        "contact_ringing_end_ptp_N": _finite(ring.end_ptp),
+        "contact_decay_rate_per_s": _finite(ring.rate),
+        "contact_decay_rate_error_per_s": _finite(ring.rate_error),
+        "contact_ringing_trend": trend,
         "contact_force_chatter": bool(chatter),
         "impedance_error_rms_N": _finite(impedance_error),
         "other_contact_in_window": bool(

@@ -1,23 +1,83 @@
-"""The ringing of a contact force: its oscillatory part, its peak to peak and the decay of its
-envelope (the summary's ``contact_ringing_*`` and ``contact_decay_rate_per_s``)."""
+r"""The ringing of a contact force: its oscillatory part, its peak to peak and the trend of its
+envelope (the summary's ``contact_ringing_*``, ``contact_decay_rate_*`` and
+``contact_ringing_trend``).
+
+The oscillatory part is the force minus its centred moving average over
+:data:`RINGING_TREND_WINDOW` (0.5 s: long against the arm's contact modes, short against a
+wipe's slow changes), both within the contact window. Its envelope is read where that
+average lies inside the window (from a quarter second after the window's start to a quarter
+second before its end: the average's padding at the window's ends distorts the part there
+by up to half the ringing's amplitude): the maxima of the part's magnitude over pieces of
+:data:`ENVELOPE_PIECE`, each at the time it occurs, fitted by a line in log scale,
+
+.. math::
+    \ln \max_{\text{piece } i} |r(t)| \approx a + \sigma\, t_i ,
+
+whose slope :math:`\sigma` [1/s] is the envelope's rate (negative when the ringing dies
+out) and whose standard error :math:`s_\sigma` says how well the pieces follow one
+exponential. A piece of 0.2 s holds a peak of every ringing above 2.5 Hz, so a damped or
+growing sinusoid gives its rate exactly (to 1e-3/s). :func:`ringing_trend` reads the rate
+against its resolution :math:`\max(` :data:`RATE_RESOLUTION_PER_S`, :data:`RATE_ERRORS`
+:math:`s_\sigma)`: ``decays`` below minus it, ``grows`` above it, else ``holds``.
+"""
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["moving_average", "ringing", "within"]
+__all__ = [
+    "ENVELOPE_PIECE",
+    "RATE_ERRORS",
+    "RATE_RESOLUTION_PER_S",
+    "RINGING_END",
+    "RINGING_TREND_WINDOW",
+    "TRENDS",
+    "Ringing",
+    "envelope_rate",
+    "moving_average",
+    "ringing",
+    "ringing_trend",
+    "within",
+]
 
-#: The contact force's ringing: its oscillatory part is the true normal force minus its
-#: moving average over this window [s] (long against the arm's 5-6 Hz contact modes, short
-#: against a wipe's slow changes) ...
-_RINGING_TREND_WINDOW = 0.5
-#: ... and a run still rings when that part's peak to peak over the last this [s] of the
-#: contact window exceeds the metrics' OSCILLATION_FRACTION of the mean force (and 0.5 N).
-_RINGING_END = 0.5
-#: The envelope of the ringing: maxima of |oscillatory part| over pieces of this [s].
-_ENVELOPE_PIECE = 0.2
+#: The contact force's oscillatory part is the force minus its moving average over this [s].
+RINGING_TREND_WINDOW = 0.5
+#: A run still rings when that part's peak to peak over the last this [s] of the contact
+#: window exceeds the metrics' OSCILLATION_FRACTION of the mean force (and 0.5 N).
+RINGING_END = 0.5
+#: The envelope of the ringing: maxima of |oscillatory part| over pieces of this [s] (half
+#: the period of 2.5 Hz: every piece holds a peak of a ringing above it).
+ENVELOPE_PIECE = 0.2
+#: The smallest envelope rate [1/s] read as a trend: slower, the ringing holds (its
+#: amplitude changes by less than 5 % a second). The estimate's own error on ring-downs of
+#: known rate is far below it (see docs/arm.md, "The metrics").
+RATE_RESOLUTION_PER_S = 0.05
+#: ... and a rate within this many of its standard errors of 0 holds too (an envelope that
+#: does not follow one exponential: a noise floor, beating modes, a limit cycle).
+RATE_ERRORS = 3.0
+#: The trends :func:`ringing_trend` gives.
+TRENDS = ("decays", "holds", "grows")
+
+
+class Ringing(NamedTuple):
+    """The ringing of a contact force over a window (see the module's docstring).
+
+    Attributes:
+        end_ptp: Peak to peak of the oscillatory part over the window's last
+            :data:`RINGING_END` [N].
+        ptp: Its peak to peak over the whole window [N].
+        rate: The envelope's rate [1/s], negative when it dies out (``nan``: fewer than 3
+            pieces in the window's interior, or no ringing at all).
+        rate_error: The rate's standard error [1/s] (``nan`` with the rate).
+    """
+
+    end_ptp: float
+    ptp: float
+    rate: float
+    rate_error: float
 
 
 def within(t: np.ndarray, window: tuple[float, float]) -> np.ndarray:
@@ -36,31 +96,64 @@ def moving_average(values: np.ndarray, width: int) -> np.ndarray:
     return np.convolve(padded, np.ones(width) / width, mode="valid")
 
 
-def ringing(
-    t: np.ndarray, force: np.ndarray, window: tuple[float, float], dt: float
-) -> tuple[float, float, float]:
-    """The ringing of ``force`` [N] in ``window`` [s]: (peak to peak of its oscillatory part
-    over the last :data:`_RINGING_END` s of the window [N], over the whole window [N], and
-    the decay rate of its envelope [1/s], negative when it dies out).
-
-    The oscillatory part is ``force`` minus its centred moving average over
-    :data:`_RINGING_TREND_WINDOW`, both within the window; the envelope is the maxima of
-    its magnitude over pieces of :data:`_ENVELOPE_PIECE`, fitted by a line in log scale
-    (``nan`` with fewer than 3 pieces or no ringing at all)."""
-    inside = within(t, window)
-    if not inside.any():
-        return math.nan, math.nan, math.nan
-    inner = force[inside]  # the window alone: the phases before and after do not leak in
-    part = inner - moving_average(inner, round(_RINGING_TREND_WINDOW / dt))
-    times = t[inside]
-    end = times >= times[-1] - _RINGING_END + 1e-9
-    ptp_end, ptp_all = float(np.ptp(part[end])), float(np.ptp(part))
-    piece = max(1, round(_ENVELOPE_PIECE / dt))
+def envelope_rate(times: np.ndarray, part: np.ndarray, dt: float) -> tuple[float, float]:
+    """The rate [1/s] of the envelope of ``part`` sampled at ``times`` [s] every ``dt`` [s],
+    and its standard error [1/s]: the maxima of ``|part|`` over consecutive pieces of
+    :data:`ENVELOPE_PIECE`, at their times, fitted by a line in log scale (``nan, nan``
+    with fewer than 3 pieces or a piece without ringing)."""
+    piece = max(1, round(ENVELOPE_PIECE / dt))
     count = len(part) // piece
     if count < 3:
-        return ptp_end, ptp_all, math.nan
-    envelope = np.abs(part[: count * piece]).reshape(count, piece).max(axis=1)
+        return math.nan, math.nan
+    magnitude = np.abs(part)
+    # the peaks of |part| (a piece's edge is no peak: a fast decay puts it above the next)
+    peaks = np.zeros(len(part))
+    top = (magnitude[1:-1] >= magnitude[:-2]) & (magnitude[1:-1] > magnitude[2:])
+    peaks[1:-1] = np.where(top, magnitude[1:-1], 0.0)
+    pieces = peaks[: count * piece].reshape(count, piece)
+    at = pieces.argmax(axis=1)
+    envelope = pieces[np.arange(count), at]
     if not np.all(envelope > 0.0):
-        return ptp_end, ptp_all, math.nan
-    centres = times[: count * piece].reshape(count, piece).mean(axis=1)
-    return ptp_end, ptp_all, float(np.polyfit(centres, np.log(envelope), 1)[0])
+        return math.nan, math.nan
+    when = times[: count * piece].reshape(count, piece)[np.arange(count), at]
+    spread = when - when.mean()
+    scale = float(spread @ spread)
+    if scale <= 0.0:
+        return math.nan, math.nan
+    logs = np.log(envelope)
+    rate = float(spread @ (logs - logs.mean()) / scale)
+    residual = logs - logs.mean() - rate * spread
+    error = math.sqrt(float(residual @ residual) / (count - 2) / scale) if count > 2 else math.inf
+    return rate, error
+
+
+def ringing(t: np.ndarray, force: np.ndarray, window: tuple[float, float], dt: float) -> Ringing:
+    """The :class:`Ringing` of ``force`` [N] sampled at ``t`` [s] every ``dt`` [s] in
+    ``window`` [s] (see the module's docstring)."""
+    inside = within(t, window)
+    if not inside.any():
+        return Ringing(math.nan, math.nan, math.nan, math.nan)
+    inner = force[inside]  # the window alone: the phases before and after do not leak in
+    half = round(0.5 * RINGING_TREND_WINDOW / dt)  # an odd width: a linear trend is exact
+    part = inner - moving_average(inner, 2 * half + 1)
+    times = t[inside]
+    if len(part) - 2 * half >= round(RINGING_END / dt):
+        # where the centred average is the window's own (the padding distorts it at the ends)
+        part, times = part[half : len(part) - half], times[half : len(times) - half]
+    end = times >= times[-1] - RINGING_END + 1e-9
+    rate, error = envelope_rate(times, part, dt)
+    return Ringing(float(np.ptp(part[end])), float(np.ptp(part)), rate, error)
+
+
+def ringing_trend(rate: float | None, error: float | None) -> str | None:
+    """``"decays"``, ``"holds"`` or ``"grows"``: the envelope ``rate`` [1/s] against its
+    resolution, the larger of :data:`RATE_RESOLUTION_PER_S` and :data:`RATE_ERRORS` times
+    its standard ``error`` [1/s]; ``None`` when there is no rate to read."""
+    if rate is None or not math.isfinite(rate):
+        return None
+    resolution = max(RATE_RESOLUTION_PER_S, RATE_ERRORS * (error if error is not None else 0.0))
+    if not math.isfinite(resolution):
+        return "holds"
+    if rate < -resolution:
+        return "decays"
+    return "grows" if rate > resolution else "holds"

@@ -30,6 +30,7 @@ from unified_ic.scenarios.controller_section import ControllerSpec, parse_contro
 from unified_ic.scenarios.fault_keys import FaultSpec
 from unified_ic.scenarios.keys import apply_overrides, scenario_schema
 from unified_ic.scenarios.kinds import controller_kind, controller_kinds
+from unified_ic.scenarios.protocol import apply_protocol
 from unified_ic.scenarios.schema import PatchSpec, section
 
 __all__ = [
@@ -68,10 +69,12 @@ class SafetySpec:
 
 @dataclass(frozen=True)
 class MetricsSpec:
-    """Time windows [s] over which the summary metrics are taken."""
+    """Time windows [s] over which the summary metrics are taken, and the protocol the
+    scenario is measured with (:mod:`unified_ic.scenarios.protocol`)."""
 
     free_window: tuple[float, float]
     contact_window: tuple[float, float]
+    protocol: str = "plain"
 
 
 @dataclass(frozen=True)
@@ -192,7 +195,7 @@ def parse_scenario(table: Mapping[str, Any], source: str = "") -> ScenarioSpec:
             "a folder name without '/', '\\' or control characters, not '.' or '..' (it "
             "names the output)",
         )  # fmt: skip
-    return ScenarioSpec(
+    spec = ScenarioSpec(
         name=name,
         description=v["description"],
         duration=duration,
@@ -222,9 +225,10 @@ def parse_scenario(table: Mapping[str, Any], source: str = "") -> ScenarioSpec:
         controller=controller_spec,
         motion_frame=motion["frame"],
         waypoints=motion["waypoints"],
-        metrics=MetricsSpec(metrics["free_window"], metrics["contact_window"]),
+        metrics=MetricsSpec(metrics["free_window"], metrics["contact_window"], metrics["protocol"]),
         safety=SafetySpec(**v["safety"]),
         source=source,
         engine=engine,
         engine_settings=engine_settings,
     )
+    return apply_protocol(spec)  # "held": the contact hold the predictions are checked on
