@@ -256,13 +256,14 @@ def test_a_sweep_s_predicted_map_is_of_the_sweep_s_engine(monkeypatch):
     posture; the posture's run replaced by the home here), not PyBullet's."""
     from unified_ic.scenarios import analysis
     from unified_ic.scenarios.library import load_scenario_table
+    from unified_ic.scenarios.posture import ContactRun, ContactWindow
     from unified_ic.scenarios.spec import parse_scenario
     from unified_ic.sweep.grid import parse_axis
     from unified_ic.sweep.maps import PredictedMap, predicted_map
     from unified_ic.sweep.results import SweepPlan
 
     home = load_robot("panda").home
-    monkeypatch.setattr(analysis, "contact_posture", lambda spec: home)
+    monkeypatch.setattr(analysis, "contact_run", lambda spec: ContactRun(home, ContactWindow()))
     axes = tuple(parse_axis(a) for a in ("world.table.stiffness=1e5,2e5", "controller.n=0.9"))
     radii = {}
     for name in engine_names():

@@ -29,7 +29,7 @@ if TYPE_CHECKING:
     from unified_ic.scenarios.analysis import ArmContactModel
     from unified_ic.scenarios.spec import ScenarioSpec
 
-__all__ = ["add_arm_options", "arm_model", "register"]
+__all__ = ["add_arm_options", "arm_model", "caveats", "question", "register", "warn"]
 
 _DEFAULT_DELTA, _DEFAULT_N = 0.02, 0.5
 _RTOL = 1e-4
@@ -91,21 +91,55 @@ def _arm_border(args: argparse.Namespace) -> int:
         "controller": c.kind,
         "n": model.duty_cycle,
         "delta_s": model.period,
-        "stiffness_key": "world.table.stiffness",
+        **question(model),
         **borders.to_dict(),
         "posture_rad": model.posture.tolist(),
         "task_inertia": model.task_inertia.tolist(),
         "sensor_delay_samples": model.delay_samples,
         "sticking_contact": model.sticking,
     }
+    warn(args.prog, model)
     if args.json:
         print_json(result)
         return 0
     law = c.kind
     if model.duty_cycle is not None and model.period is not None:
         law = f"{c.kind} n = {model.duty_cycle:g}, delta = {model.period:g} s"
-    _print_borders(f"{spec.name}, {law} (sampled, linearized in contact{on_engine(spec)})", borders)
+    title = f"{spec.name}, {law} (sampled, linearized in contact{on_engine(spec)})"
+    _print_borders(f"{title}, k_e = {_pressed(model)}", borders)
     return 0
+
+
+def _pressed(model: ArmContactModel) -> str:
+    """``"world.table.patches[0].stiffness (soft pad)"``: the key the analysis varies."""
+    surface = model.pressed
+    return surface.key if surface.name == "table" else f"{surface.key} ({surface.name})"
+
+
+def question(model: ArmContactModel) -> dict[str, object]:
+    """The question the analysis answers, for the JSON: ``stiffness_key`` (the stiffness of
+    the surface under the probe at the posture), ``surface`` (its name), ``contact_window``
+    (where the probe presses in the window and whether it slides, ``None`` without the
+    posture's run) and ``caveats`` (what the answer does not cover: :func:`caveats`)."""
+    window = model.window
+    return {
+        "stiffness_key": model.pressed.key,
+        "surface": model.pressed.name,
+        "contact_window": None if window is None else window.to_dict(),
+        "caveats": caveats(model),
+    }
+
+
+def caveats(model: ArmContactModel) -> list[str]:
+    """One line for each way the scenario's run asks another question than the analysis
+    answers (:meth:`~unified_ic.scenarios.posture.ContactWindow.caveats`)."""
+    return [] if model.window is None else model.window.caveats(model.pressed.key)
+
+
+def warn(prog: str, model: ArmContactModel) -> None:
+    """:func:`caveats` on stderr, one line each."""
+    for line in caveats(model):
+        sys.stderr.write(f"{prog}: warning: {line}\n")
 
 
 def on_engine(spec: ScenarioSpec) -> str:
@@ -181,7 +215,8 @@ def add_arm_options(parser: argparse.ArgumentParser, *, controller: bool) -> Non
     instead of the 1-DoF mass."""
     arm = parser.add_argument_group(
         "the arm (with --scenario: the scenario's model, gains, sensor and table, linearized "
-        "at its contact posture; k_e is world.table.stiffness)"
+        "at its contact posture; k_e is the stiffness of the surface under the probe there: "
+        "world.table.stiffness, or a patch's world.table.patches[i].stiffness)"
     )
     arm.add_argument(
         "--scenario", default=None,
@@ -217,7 +252,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         f"found by a log-spaced scan and bisection of every crossing of rho = 1 to a relative "
         f"tolerance of {_RTOL:g}. An interval narrower than one scan step (about 6 %) can "
         "be missed. With --scenario, the arm in contact with the table (the first unstable "
-        "world.table.stiffness).",
+        "stiffness of the surface the probe presses: the table's or a patch's).",
     )
     p.add_argument(
         "--n", type=bounded("n"), default=None,

@@ -11,7 +11,14 @@ import numpy as np
 
 from unified_ic.casestudy.parameters import CaseStudyParameters
 from unified_ic.cli.arguments import MAX_AXIS_POINTS, MAX_GRID_POINTS, bounded, fail, flag_help
-from unified_ic.cli.border import add_arm_options, arm_model, on_engine, refuse_arm_options
+from unified_ic.cli.border import (
+    add_arm_options,
+    arm_model,
+    on_engine,
+    question,
+    refuse_arm_options,
+    warn,
+)
 from unified_ic.cli.output import output_target, print_json
 from unified_ic.cli.parameters import check_whole_samples
 from unified_ic.cli.stability import add_analysis_options, analysis_parameters, quiet_floating_point
@@ -108,7 +115,7 @@ def _stability_map(args: argparse.Namespace) -> int:
                 )
                 title = (
                     f"{arm.spec.name}: predicted borders ρ(Φ) = 1 (arm, linearized in contact"
-                    f"{on_engine(arm.spec)})"
+                    f"{on_engine(arm.spec)}; k_e: {arm.pressed.key})"
                 )
             else:
                 smap = _chunked_map(
@@ -121,11 +128,17 @@ def _stability_map(args: argparse.Namespace) -> int:
             from unified_ic.casestudy.plots import plot_stability_map
 
             plot_stability_map(smap, temporary, title, log_stiffness=args.ke_scale == "log")
+    if arm is not None:
+        warn(args.prog, arm)
     if args.json:
-        where = {"scenario": arm.spec.name, "engine": arm.spec.engine} if arm is not None else {}
+        where = {}
+        if arm is not None:
+            where = {"scenario": arm.spec.name, "engine": arm.spec.engine, **question(arm)}
         print_json({"analysis": args.analysis, **where, **smap.to_dict()})
         return 0
     border = smap.first_unstable_stiffness()
+    if arm is not None:
+        print(f"{arm.spec.name}: k_e is {arm.pressed.key} (the {arm.pressed.name} under the probe)")
     print(admittance)
     overflowed = int(np.count_nonzero(~np.isfinite(smap.spectral_radius)))
     if overflowed:

@@ -1,8 +1,10 @@
 r"""The linear sampled analysis of the arm in contact with the table, from a scenario.
 
 At the scenario's contact posture :math:`q^*` (where the impedance controller holds the probe
-on the table in the middle of the contact window), the closed loop is linearized in the 6-D
-task error coordinates of the probe centre:
+on the table in the middle of the contact window), on the surface under the probe there (the
+table or a patch: the stiffness the borders vary is that surface's key,
+``world.table.stiffness`` or ``world.table.patches[i].stiffness``), the closed loop is
+linearized in the 6-D task error coordinates of the probe centre:
 
 - the task dynamics :math:`\Lambda(q^*) \ddot e = F + w` with its couplings (the arm
   controller compensates the bias terms with its model; the null-space posture does not
@@ -25,7 +27,8 @@ task error coordinates of the probe centre:
 
 Outside the linear model: joint friction (run with ``robot.friction_scale=0`` to compare),
 the torque and torque-rate limits, the change of :math:`\Lambda` along the motion, sliding
-and lift-off.
+(the posture's run says whether the probe slides in the contact window, ``window.slides``:
+the model's contact point sticks, and the commands flag such a scenario) and lift-off.
 """
 
 from __future__ import annotations
@@ -50,7 +53,14 @@ from unified_ic.gains import InertiaShapedGains, PositionLoopGains, TargetImpeda
 from unified_ic.plants.table import default_damping
 from unified_ic.scenarios.builtin_kinds import linear_laws
 from unified_ic.scenarios.kinds import controller_kind, linearized_kinds
-from unified_ic.scenarios.posture import contact_posture
+from unified_ic.scenarios.posture import (
+    TABLE_STIFFNESS_KEY,
+    ContactSurface,
+    ContactWindow,
+    contact_posture,
+    contact_run,
+    probe_surface,
+)
 from unified_ic.scenarios.protocol import held_contact
 from unified_ic.scenarios.spec import ScenarioSpec
 from unified_ic.validation import FloatArray
@@ -89,6 +99,10 @@ class ArmContactModel:
         duty_cycle: The hybrid's fixed n (``None`` for a plain law).
         period: The hybrid's switching period [s] (``None`` for a plain law).
         handover_samples: The hybrid's handover [samples].
+        surface: The surface under the probe at the posture, whose stiffness the borders
+            and maps vary (default: the table's own).
+        window: What the probe does in the contact window of the posture's run (where it
+            presses, whether it slides), ``None`` for a posture given.
     """
 
     spec: ScenarioSpec
@@ -103,21 +117,38 @@ class ArmContactModel:
     duty_cycle: float | None = None
     period: float | None = None
     handover_samples: int = 0
+    surface: ContactSurface | None = None
+    window: ContactWindow | None = None
+
+    def __post_init__(self) -> None:
+        if self.surface is None:
+            table = ContactSurface(
+                TABLE_STIFFNESS_KEY, "table", self.spec.table_stiffness, self.spec.table_damping,
+                self.spec.table_friction,
+            )  # fmt: skip
+            object.__setattr__(self, "surface", table)
+
+    @property
+    def pressed(self) -> ContactSurface:
+        """:attr:`surface` (resolved)."""
+        assert self.surface is not None
+        return self.surface
 
     def damping(self, stiffness: float) -> float:
-        """The table's contact damping [N s/m] at ``stiffness``: the scenario's, or the
-        world's default for that stiffness."""
-        given = self.spec.table_damping
+        """The pressed surface's contact damping [N s/m] at ``stiffness``: the scenario's, or
+        the world's default for that stiffness."""
+        given = self.pressed.damping
         return default_damping(stiffness) if given is None else given
 
     def system(self, stiffness: float) -> SampledHybridSystem:
-        """The sampled closed loop on a table of contact stiffness ``stiffness`` [N/m]."""
+        """The sampled closed loop on the pressed surface at the contact stiffness
+        ``stiffness`` [N/m]."""
         r = self.probe_radius
         sticking = None
-        if self.spec.table_friction > 0.0:  # the contact point's tangential velocity
+        if self.sticking:  # the contact point's tangential velocity
             sticking = np.array([[1.0, 0, 0, 0, -r, 0], [0, 1.0, 0, r, 0, 0]])
         plant = self.contact(
-            self.task_inertia, stiffness, self.damping(stiffness), self.spec.table_friction,
+            self.task_inertia, stiffness, self.damping(stiffness), self.pressed.friction,
             _NORMAL, sticking,
         )  # fmt: skip
         laws = LinearHybridSystem.create(
@@ -133,8 +164,8 @@ class ArmContactModel:
 
     @property
     def sticking(self) -> bool:
-        """The contact point sticks (the table has friction)."""
-        return self.spec.table_friction > 0.0
+        """The contact point sticks (the pressed surface has friction)."""
+        return self.pressed.friction > 0.0
 
     def spectral_radius(self, stiffness: float) -> float:
         """The radius deciding the scenario's controller at ``stiffness``: per period for the
@@ -175,7 +206,7 @@ class ArmContactModel:
         progress: Callable[[int], object] | None = None,
     ) -> StabilityMap:
         """The predicted :math:`\\rho(\\Phi_s)` of the hybrid on the grid deltas x ns x
-        stiffnesses (the table's), with the stiffness where plain admittance loses
+        stiffnesses (of the pressed surface), with the stiffness where plain admittance loses
         stability (:func:`~unified_ic.analysis.sampled_stability_map`, the invariants left
         out). ``progress(1)`` is called after each stiffness."""
         return sampled_stability_map(
@@ -190,7 +221,7 @@ class ArmContactModel:
         rtol: float = 1e-4,
         progress: Callable[[int, int], object] | None = None,
     ) -> StabilityBorders:
-        """The stability borders in the table's stiffness (see
+        """The stability borders in the pressed surface's stiffness (see
         :func:`~unified_ic.analysis.stability_borders`, ``progress`` too)."""
         return _stability_borders(
             self.spectral_radius, ke_min, ke_max, rtol=rtol, progress=progress
@@ -198,9 +229,11 @@ class ArmContactModel:
 
 
 def arm_contact_model(spec: ScenarioSpec, *, posture: FloatArray | None = None) -> ArmContactModel:
-    """The linearized arm in contact of ``spec``, at ``posture`` (default
-    :func:`contact_posture`), with the contact of its engine (``world.engine``): the
-    controller its kind builds (a kind with a linearization,
+    """The linearized arm in contact of ``spec``, at ``posture`` (default: that of
+    :func:`~unified_ic.scenarios.posture.contact_run`, which also says what the probe does
+    in the contact window), on the surface under the probe there (the table or a patch:
+    :func:`~unified_ic.scenarios.posture.probe_surface`), with the contact of its engine
+    (``world.engine``): the controller its kind builds (a kind with a linearization,
     :func:`~unified_ic.scenarios.kinds.linearized_kinds`), read as that linearization says."""
     from unified_ic.models import load_robot
     from unified_ic.plants.engines import engine
@@ -225,7 +258,12 @@ def arm_contact_model(spec: ScenarioSpec, *, posture: FloatArray | None = None) 
         if spec.model_inertia_scale == 1.0
         else load_robot(spec.robot, inertia_scale=spec.model_inertia_scale)
     )
-    q = contact_posture(spec) if posture is None else np.asarray(posture, dtype=float)
+    window = None
+    if posture is None:
+        run = contact_run(spec)
+        q, window = run.posture, run.window
+    else:
+        q = np.asarray(posture, dtype=float)
     inertia = model.compute(q, np.zeros(model.nv)).task_inertia
     parts = law_parts(spec, model)
     law, _ = kind.build(spec.controller, parts)
@@ -238,7 +276,7 @@ def arm_contact_model(spec: ScenarioSpec, *, posture: FloatArray | None = None) 
     )
     return ArmContactModel(
         spec, q, inertia, target, gains, delay, model.settings.tool.radius, contact,
-        kind.linearization, *timing,
+        kind.linearization, *timing, probe_surface(spec, model, q), window,
     )  # fmt: skip
 
 

@@ -4,6 +4,7 @@ and the ``--set KEY=VALUE`` overrides applied to a raw table before validation."
 from __future__ import annotations
 
 import copy
+import re
 from collections.abc import Iterable, Mapping
 from typing import Any
 
@@ -122,22 +123,75 @@ def scenario_schema() -> dict[str, Any]:
     return schema
 
 
+#: The value types that are lists of tables: an element's key is ``KEY[i].NAME`` (checked by
+#: the list's own validation when the scenario is parsed).
+_LISTS = ("patches", "faults", "waypoints")
+_INDEXED = re.compile(r"^(?P<name>[^\[\]]+)\[(?P<index>\d+)\]$")
+
+
+def _part(key: str) -> tuple[str, int | None]:
+    """``"patches[0]"`` -> ``("patches", 0)``, ``"table"`` -> ``("table", None)``."""
+    match = _INDEXED.match(key)
+    return (match["name"], int(match["index"])) if match else (key, None)
+
+
 def _schema_at(keys: list[str]) -> Any:
+    """The schema's entry of a dotted key (a table, a value's ``(type, ...)``, or ``None``
+    for the key of a list's element, ``world.table.patches[0].stiffness``)."""
     node: Any = scenario_schema()
     for depth, key in enumerate(keys):
-        if not isinstance(node, dict) or key not in node:
+        name, index = _part(key)
+        if not isinstance(node, dict) or name not in node:
             where = ".".join(keys[:depth]) or "the top level"
             allowed = list(node) if isinstance(node, dict) else []
             raise UnknownNameError(f"scenario key in {where}", ".".join(keys), allowed)
-        node = node[key]
+        node = node[name]
+        if index is None:
+            continue
+        if isinstance(node, dict) or node[0] not in _LISTS:
+            raise InvalidParameterError(
+                "--set", ".".join(keys),
+                f"an index [i] only on a list of tables ({', '.join(_LISTS)}), not on {name}",
+            )  # fmt: skip
+        if len(keys) > depth + 2:
+            raise InvalidParameterError(
+                "--set", ".".join(keys), f"one key below {'.'.join(keys[: depth + 1])}"
+            )
+        return None if len(keys) > depth + 1 else node
     return node
 
 
+def _element(node: dict[str, Any], key: str, item: str) -> Any:
+    """The child ``key`` of ``node`` (made if missing): a table, or with an index the element
+    of a list of tables (``index`` = its length appends one)."""
+    name, index = _part(key)
+    if index is None:
+        child = node.setdefault(name, {})
+        if not isinstance(child, dict):
+            raise InvalidParameterError("--set", item, f"{name} to be a table in the file")
+        return child
+    items = node.setdefault(name, [])
+    if not isinstance(items, list) or index > len(items):
+        count = len(items) if isinstance(items, list) else 0
+        raise InvalidParameterError(
+            "--set", item,
+            f"an index of {name} up to {count} (the scenario's list has {count} "
+            f"{'entry' if count == 1 else 'entries'}; [{count}] adds one)",
+        )  # fmt: skip
+    if index == len(items):
+        items.append({})
+    if not isinstance(items[index], dict):
+        raise InvalidParameterError("--set", item, f"{key} to be a table in the file")
+    return items[index]
+
+
 def apply_overrides(table: Mapping[str, Any], overrides: Iterable[str]) -> dict[str, Any]:
-    """A copy of ``table`` with ``KEY=VALUE`` overrides applied (KEY dotted, VALUE TOML).
+    """A copy of ``table`` with ``KEY=VALUE`` overrides applied (KEY dotted, VALUE TOML; an
+    element of a list of tables by its index: ``world.table.patches[0].stiffness=3e3``).
 
     Raises:
-        InvalidParameterError: An override without ``=``.
+        InvalidParameterError: An override without ``=``, an index out of the list or on a
+            key that is no list of tables.
         UnknownNameError: A key the scenario schema does not have (the message lists the
             keys allowed at that level).
     """
@@ -157,9 +211,12 @@ def apply_overrides(table: Mapping[str, Any], overrides: Iterable[str]) -> dict[
             )
         node = result
         for part in keys[:-1]:
-            child = node.setdefault(part, {})
-            if not isinstance(child, dict):
-                raise InvalidParameterError("--set", item, f"{part} to be a table in the file")
-            node = child
-        node[keys[-1]] = parse_value(text.strip())
+            node = _element(node, part, item)
+        name, index = _part(keys[-1])
+        if index is None:
+            node[name] = parse_value(text.strip())
+        else:  # a whole element of a list
+            items = node.setdefault(name, [])
+            _element(node, keys[-1], item)
+            items[index] = parse_value(text.strip())
     return result

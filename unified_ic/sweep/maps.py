@@ -6,6 +6,7 @@ applies (the hybrid with a fixed n)."""
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -14,10 +15,20 @@ import numpy as np
 
 from unified_ic.sweep.results import SweepPlan
 
-__all__ = ["MAP_FILE", "PredictedMap", "map_keys", "plot_sweep_map", "predicted_map"]
+__all__ = [
+    "MAP_FILE",
+    "PredictedMap",
+    "is_stiffness_key",
+    "map_keys",
+    "plot_sweep_map",
+    "predicted_map",
+]
 
 MAP_FILE = "map.png"
+#: The table's stiffness; a patch's is ``world.table.patches[i].stiffness`` (either can be a
+#: map's stiffness axis).
 STIFFNESS_KEY = "world.table.stiffness"
+_PATCH_STIFFNESS = re.compile(r"^world\.table\.patches\[\d+\]\.stiffness$")
 #: The keys a map can have on its other axis.
 SWITCHING_KEYS = ("controller.n", "controller.delta")
 #: How each verdict is drawn: marker, colour, label.
@@ -37,14 +48,20 @@ _PREDICTED_STEPS = 41
 _PREDICTED_STIFFNESSES = 49
 
 
+def is_stiffness_key(key: str) -> bool:
+    """``key`` is the table's stiffness or a patch's."""
+    return key == STIFFNESS_KEY or _PATCH_STIFFNESS.match(key) is not None
+
+
 def map_keys(plan: SweepPlan) -> tuple[str, str] | None:
-    """``(switching key, stiffness key)`` when the grid is the table's stiffness and n or
-    delta (in either order), else ``None``."""
+    """``(switching key, stiffness key)`` when the grid is a surface's stiffness (the
+    table's or a patch's) and n or delta (in either order), else ``None``."""
     keys = [axis.key for axis in plan.axes]
-    if len(keys) != 2 or STIFFNESS_KEY not in keys:
+    stiffness = [key for key in keys if is_stiffness_key(key)]
+    if len(keys) != 2 or len(stiffness) != 1:
         return None
-    other = keys[1 - keys.index(STIFFNESS_KEY)]
-    return (other, STIFFNESS_KEY) if other in SWITCHING_KEYS else None
+    other = keys[1 - keys.index(stiffness[0])]
+    return (other, stiffness[0]) if other in SWITCHING_KEYS else None
 
 
 @dataclass(frozen=True)
@@ -57,6 +74,10 @@ class PredictedMap:
         stiffnesses: The table's stiffnesses [N/m], shape (K,).
         radius: :math:`\\rho(\\Phi_s)`, shape (S, K), stable below 1.
         engine: The physics engine whose contact the analysis modelled (the sweep's).
+        stiffness_key: The stiffness the map varies: the surface's under the probe.
+        caveats: What the prediction does not cover (the probe slides in the contact
+            window, presses other surfaces there: :meth:`~unified_ic.scenarios.posture.
+            ContactWindow.caveats`).
     """
 
     key: str
@@ -64,6 +85,8 @@ class PredictedMap:
     stiffnesses: np.ndarray
     radius: np.ndarray
     engine: str = "pybullet"
+    stiffness_key: str = STIFFNESS_KEY
+    caveats: tuple[str, ...] = ()
 
 
 def predicted_map(plan: SweepPlan, progress: Callable[[int], object] | None = None
@@ -74,6 +97,8 @@ def predicted_map(plan: SweepPlan, progress: Callable[[int], object] | None = No
     (not the grid's), on the sweep's engine (``world.engine``: its contact plant), as
     :func:`~unified_ic.scenarios.analysis.arm_contact_model` does;
     the duty cycles (or periods) are every whole number of samples within the grid's range.
+    The analysis varies the stiffness of the surface under the probe there: a grid of
+    another surface's stiffness has no predicted border (it says which the probe presses).
     """
     from unified_ic.scenarios.analysis import arm_contact_model
     from unified_ic.scenarios.spec import parse_scenario
@@ -81,12 +106,12 @@ def predicted_map(plan: SweepPlan, progress: Callable[[int], object] | None = No
 
     keys = map_keys(plan)
     assert keys is not None
-    key = keys[0]
+    key, stiffness_key = keys
     spec = parse_scenario(plan.table, plan.source)
     if spec.controller.kind != "hybrid":
         return f"no predicted border: the analysis covers the hybrid ({spec.controller.kind} here)"
     grid = {axis.key: np.array(axis.values, dtype=float) for axis in plan.axes}
-    ks = grid[STIFFNESS_KEY]
+    ks = grid[stiffness_key]
     stiffnesses = np.geomspace(ks.min() / 1.25, ks.max() * 1.25, _PREDICTED_STIFFNESSES)
     switching = grid[key]
     if key == "controller.n":
@@ -101,9 +126,23 @@ def predicted_map(plan: SweepPlan, progress: Callable[[int], object] | None = No
         ns, deltas = np.array([spec.controller.n]), periods * spec.dt
         values = deltas
     model = arm_contact_model(spec)
+    pressed = model.pressed
+    if pressed.key != stiffness_key:
+        return (
+            f"no predicted border: the probe presses {pressed.key} ({pressed.name}) in the "
+            f"contact window, the grid varies {stiffness_key}"
+        )
     smap = model.stability_map(ns, stiffnesses, deltas, progress=progress)
     radius = smap.spectral_radius[0] if key == "controller.n" else smap.spectral_radius[:, 0]
-    return PredictedMap(key, values, stiffnesses, radius, spec.engine)
+    return PredictedMap(
+        key,
+        values,
+        stiffnesses,
+        radius,
+        spec.engine,
+        stiffness_key,
+        tuple(model.window.caveats(stiffness_key) if model.window is not None else ()),
+    )
 
 
 def plot_sweep_map(
@@ -119,7 +158,7 @@ def plot_sweep_map(
 
     keys = map_keys(plan)
     assert keys is not None
-    key, _ = keys
+    key, stiffness_key = keys
     scale = 1e3 if key == "controller.delta" else 1.0
     fig = Figure(figsize=(7.0, 5.2))
     ax = fig.subplots()
@@ -137,6 +176,8 @@ def plot_sweep_map(
             title = engine(predicted.engine).title
             ax.plot([], [], "k-", label=f"predicted border (sampled analysis, {title}'s contact)")
             ax.fill_between([], [], color="tab:red", alpha=0.12, label="predicted unstable")
+            if any("slides" in line for line in predicted.caveats):
+                note = "predicted for a sticking contact: the probe slides in the contact window"
         else:
             stable = bool(radius.count() and radius.max() < 1.0)
             note = f"predicted: {'stable' if stable else 'unstable'} everywhere on the map"
@@ -146,7 +187,7 @@ def plot_sweep_map(
         chosen = [row for row in rows if row["verdict"] == verdict]
         if chosen:
             x = [float(row[key]) * scale for row in chosen]
-            y = [float(row[STIFFNESS_KEY]) for row in chosen]
+            y = [float(row[stiffness_key]) for row in chosen]
             ax.scatter(x, y, marker=marker, color=color, s=46, label=label, zorder=3)
     if note:
         ax.text(0.01, 0.01, note, transform=ax.transAxes, fontsize=8, va="bottom")
@@ -155,7 +196,9 @@ def plot_sweep_map(
     ax.set_xlim(min(values) - pad, max(values) + pad)
     ax.set_yscale("log")
     ax.set_xlabel("duty cycle n [-]" if key == "controller.n" else "switching period δ [ms]")
-    ax.set_ylabel("table stiffness [N/m]")
+    ax.set_ylabel(
+        "table stiffness [N/m]" if stiffness_key == STIFFNESS_KEY else f"{stiffness_key} [N/m]"
+    )
     ax.set_title(title, fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=3)
