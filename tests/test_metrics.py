@@ -132,9 +132,11 @@ def test_ringing_is_measured_and_judged_by_its_level_and_trend(amplitude, rate, 
 @pytest.mark.parametrize("noise", [0.0, 0.01])
 def test_the_envelope_rate_of_a_known_ring_down(frequency, rate, noise):
     """A sinusoid of known envelope rate on 10 N with a slow drift (and white noise of 1 % of
-    its smallest amplitude): the rate is read to 0.01/s without noise, within the resolution
-    with it, whatever its frequency above 2.5 Hz; the trend follows its sign beyond the
-    resolution."""
+    its smallest amplitude) over table_press's 1.5 s window: without noise the rate is read
+    to 0.01/s with an uncertainty under 0.01/s, whatever its frequency above 2.5 Hz, and
+    its trend is its sign beyond the resolution; with the noise the rate is read within the
+    resolution, its uncertainty stays under 0.15/s, and a trend is never the opposite
+    sign."""
     from unified_ic.scenarios.ringing import RATE_RESOLUTION_PER_S, ringing, ringing_trend
 
     window = SPEC.metrics.contact_window
@@ -144,10 +146,14 @@ def test_the_envelope_rate_of_a_known_ring_down(frequency, rate, noise):
     random = np.random.default_rng(round(frequency * 100) + round(rate * 100))
     force = 10.0 + 2.0 * t + ring + noise * random.standard_normal(len(t))
     measured = ringing(t, force, window, SPEC.dt)
-    allowed = 0.01 if noise == 0.0 else RATE_RESOLUTION_PER_S
-    assert measured.rate == pytest.approx(rate, abs=allowed)
-    expected = "holds" if abs(rate) <= RATE_RESOLUTION_PER_S else "grows" if rate > 0 else "decays"
-    assert ringing_trend(measured.rate, measured.rate_error) == expected
+    trend = ringing_trend(measured.rate, measured.rate_error)
+    sign = "holds" if abs(rate) <= RATE_RESOLUTION_PER_S else "grows" if rate > 0 else "decays"
+    if noise == 0.0:
+        assert measured.rate == pytest.approx(rate, abs=0.01) and measured.rate_error < 0.01
+        assert trend == sign
+    else:
+        assert measured.rate == pytest.approx(rate, abs=RATE_RESOLUTION_PER_S)
+        assert measured.rate_error < 0.15 and trend in ("holds", sign)
 
 
 def test_a_stationary_ringing_holds_and_a_period_2_ringing_is_read():
@@ -167,14 +173,14 @@ def test_a_stationary_ringing_holds_and_a_period_2_ringing_is_read():
 
 def test_the_trend_of_a_scattered_envelope_holds():
     """An envelope that does not follow one exponential (two modes beating) is not read as a
-    trend: its rate's standard error widens the resolution."""
-    from unified_ic.scenarios.ringing import RATE_ERRORS, ringing, ringing_trend
+    trend: its rate's uncertainty widens the resolution."""
+    from unified_ic.scenarios.ringing import ringing, ringing_trend
 
     window = SPEC.metrics.contact_window
     t = np.arange(0.0, 8.0, SPEC.dt)
     beating = np.sin(2 * np.pi * 5.6 * t) + 0.9 * np.sin(2 * np.pi * 6.3 * t)
     measured = ringing(t, 10.0 + beating, window, SPEC.dt)
-    assert abs(measured.rate) < RATE_ERRORS * measured.rate_error
+    assert abs(measured.rate) < measured.rate_error
     assert ringing_trend(measured.rate, measured.rate_error) == "holds"
 
 

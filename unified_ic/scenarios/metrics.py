@@ -11,8 +11,9 @@
   moving average: ringing, not slow changes), ``contact_ringing_end_ptp_N`` the same over
   the last 0.5 s of the span where that average is the window's own (the window less a
   quarter second at each end), ``contact_decay_rate_per_s`` the rate of the ringing's
-  envelope, negative when it dies out, and ``contact_decay_rate_error_per_s`` its standard
-  error (see :mod:`~unified_ic.scenarios.ringing`); ``contact_ringing_trend`` reads the
+  envelope, negative when it dies out, and ``contact_decay_rate_error_per_s`` its
+  uncertainty (the half-width of its 99 % confidence interval, see
+  :mod:`~unified_ic.scenarios.ringing`); ``contact_ringing_trend`` reads the
   rate: ``"decays"``, ``"holds"`` or ``"grows"`` (:func:`~unified_ic.scenarios.ringing.
   ringing_trend`), ``None`` when the ringing at the end is under
   :data:`TREND_LEVEL_FRACTION` of the threshold below (too small to read a trend from:
@@ -104,8 +105,8 @@ OSCILLATION_FRACTION = 0.1
 _TREND_WINDOW = 0.05
 #: The ringing's trend is read when its peak to peak at the end is at least this fraction of
 #: the threshold (1 % of the mean force, or 0.05 N): below, it is a noise floor, whose
-#: envelope wanders (on 1.5 s of a stationary random ringing, one window in twenty reads
-#: a growth or a decay beyond three standard errors).
+#: envelope wanders (on 1.5 s of a stationary random ringing, 1 to 5 % of windows read a
+#: trend beyond the rate's uncertainty, docs/arm.md).
 TREND_LEVEL_FRACTION = 0.1
 #: A run is in contact when its mean normal contact force over the contact window is at least
 #: this [N]; a run that misses the table is not called stable.

@@ -7,18 +7,20 @@ The oscillatory part is the force minus its centred moving average over
 wipe's slow changes), both within the contact window. Its envelope is read where that
 average lies inside the window (from a quarter second after the window's start to a quarter
 second before its end: the average's padding at the window's ends distorts the part there
-by up to half the ringing's amplitude): the maxima of the part's magnitude over pieces of
-:data:`ENVELOPE_PIECE`, each at the time it occurs, fitted by a line in log scale,
+by up to half the ringing's amplitude): the largest peak of the part's magnitude in each
+piece of :data:`ENVELOPE_PIECE`, at the time it occurs, fitted by a line in log scale,
 
 .. math::
     \ln \max_{\text{piece } i} |r(t)| \approx a + \sigma\, t_i ,
 
 whose slope :math:`\sigma` [1/s] is the envelope's rate (negative when the ringing dies
-out) and whose standard error :math:`s_\sigma` says how well the pieces follow one
-exponential. A piece of 0.2 s holds a peak of every ringing above 2.5 Hz, so a damped or
-growing sinusoid gives its rate exactly (to 1e-3/s). :func:`ringing_trend` reads the rate
-against its resolution :math:`\max(` :data:`RATE_RESOLUTION_PER_S`, :data:`RATE_ERRORS`
-:math:`s_\sigma)`: ``decays`` below minus it, ``grows`` above it, else ``holds``.
+out) and whose uncertainty :math:`u_\sigma` (the half-width of its 99 % confidence
+interval, Student's t of the fit on the pieces that the lag-1 correlation of its residuals
+leaves independent) says how well the pieces follow one exponential. A piece
+of 0.2 s holds a peak of every ringing above 2.5 Hz, so a damped or growing sinusoid gives
+its rate to 0.01/s. :func:`ringing_trend` reads the rate against its resolution
+:math:`\max(` :data:`RATE_RESOLUTION_PER_S`, :math:`u_\sigma)`: ``decays`` below minus it,
+``grows`` above it, else ``holds``.
 """
 
 from __future__ import annotations
@@ -29,8 +31,8 @@ from typing import NamedTuple
 import numpy as np
 
 __all__ = [
+    "CONFIDENCE",
     "ENVELOPE_PIECE",
-    "RATE_ERRORS",
     "RATE_RESOLUTION_PER_S",
     "RINGING_END",
     "RINGING_TREND_WINDOW",
@@ -53,11 +55,12 @@ RINGING_END = 0.5
 ENVELOPE_PIECE = 0.2
 #: The smallest envelope rate [1/s] read as a trend: slower, the ringing holds (its
 #: amplitude changes by less than 5 % a second). The estimate's own error on ring-downs of
-#: known rate is far below it (see docs/arm.md, "The metrics").
+#: known rate without noise is under a fifth of it (see docs/arm.md, "The metrics").
 RATE_RESOLUTION_PER_S = 0.05
-#: ... and a rate within this many of its standard errors of 0 holds too (an envelope that
-#: does not follow one exponential: a noise floor, beating modes, a limit cycle).
-RATE_ERRORS = 3.0
+#: ... and a rate within its uncertainty of 0 holds too: the half-width of its confidence
+#: interval of this level (Student's t of the pieces' fit: an envelope that does not follow
+#: one exponential, as a noise floor, beating modes or a limit cycle, is no trend).
+CONFIDENCE = 0.99
 #: The trends :func:`ringing_trend` gives.
 TRENDS = ("decays", "holds", "grows")
 
@@ -71,7 +74,8 @@ class Ringing(NamedTuple):
         ptp: Its peak to peak over the whole window [N].
         rate: The envelope's rate [1/s], negative when it dies out (``nan``: fewer than 3
             pieces in the window's interior, or no ringing at all).
-        rate_error: The rate's standard error [1/s] (``nan`` with the rate).
+        rate_error: The rate's uncertainty [1/s]: the half-width of its :data:`CONFIDENCE`
+            interval (``nan`` with the rate).
     """
 
     end_ptp: float
@@ -98,9 +102,10 @@ def moving_average(values: np.ndarray, width: int) -> np.ndarray:
 
 def envelope_rate(times: np.ndarray, part: np.ndarray, dt: float) -> tuple[float, float]:
     """The rate [1/s] of the envelope of ``part`` sampled at ``times`` [s] every ``dt`` [s],
-    and its standard error [1/s]: the maxima of ``|part|`` over consecutive pieces of
-    :data:`ENVELOPE_PIECE`, at their times, fitted by a line in log scale (``nan, nan``
-    with fewer than 3 pieces or a piece without ringing)."""
+    and its uncertainty [1/s] (the half-width of its :data:`CONFIDENCE` interval): the
+    largest peak of ``|part|`` in each of the consecutive pieces of :data:`ENVELOPE_PIECE`,
+    at its time, fitted by a line in log scale (``nan, nan`` with fewer than 3 pieces or a
+    piece without a peak)."""
     piece = max(1, round(ENVELOPE_PIECE / dt))
     count = len(part) // piece
     if count < 3:
@@ -120,11 +125,21 @@ def envelope_rate(times: np.ndarray, part: np.ndarray, dt: float) -> tuple[float
     scale = float(spread @ spread)
     if scale <= 0.0:
         return math.nan, math.nan
+    from scipy.special import stdtrit  # Student's t quantile (imported when first needed)
+
     logs = np.log(envelope)
     rate = float(spread @ (logs - logs.mean()) / scale)
     residual = logs - logs.mean() - rate * spread
-    error = math.sqrt(float(residual @ residual) / (count - 2) / scale) if count > 2 else math.inf
-    return rate, error
+    squares = float(residual @ residual)
+    error = math.sqrt(squares / (count - 2) / scale)
+    # residuals that follow each other (an envelope wandering slower than the pieces, as a
+    # noise floor's) hold fewer independent pieces: n (1 - r) / (1 + r), r their lag-1
+    # correlation
+    lag = float(residual[1:] @ residual[:-1]) / squares if squares > 0.0 else 0.0
+    lag = min(max(lag, 0.0), 0.9)
+    independent = max(3.0, count * (1.0 - lag) / (1.0 + lag))
+    error *= math.sqrt((count - 2) / (independent - 2)) if independent > 2.0 else math.inf
+    return rate, float(stdtrit(independent - 2, 0.5 + 0.5 * CONFIDENCE)) * error
 
 
 def ringing(t: np.ndarray, force: np.ndarray, window: tuple[float, float], dt: float) -> Ringing:
@@ -147,11 +162,11 @@ def ringing(t: np.ndarray, force: np.ndarray, window: tuple[float, float], dt: f
 
 def ringing_trend(rate: float | None, error: float | None) -> str | None:
     """``"decays"``, ``"holds"`` or ``"grows"``: the envelope ``rate`` [1/s] against its
-    resolution, the larger of :data:`RATE_RESOLUTION_PER_S` and :data:`RATE_ERRORS` times
-    its standard ``error`` [1/s]; ``None`` when there is no rate to read."""
+    resolution, the larger of :data:`RATE_RESOLUTION_PER_S` and its uncertainty ``error``
+    [1/s]; ``None`` when there is no rate to read."""
     if rate is None or not math.isfinite(rate):
         return None
-    resolution = max(RATE_RESOLUTION_PER_S, RATE_ERRORS * (error if error is not None else 0.0))
+    resolution = max(RATE_RESOLUTION_PER_S, error if error is not None else 0.0)
     if not math.isfinite(resolution):
         return "holds"
     if rate < -resolution:
