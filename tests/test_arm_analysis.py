@@ -13,6 +13,7 @@ import pytest
 from unified_ic.cli import main
 from unified_ic.plants._pybullet import pybullet
 from unified_ic.scenarios.analysis import (
+    ArmContactModel,
     arm_contact_model,
     held_contact,
     simulated_contact,
@@ -162,18 +163,19 @@ def test_the_verdict_calls_the_arm_s_contact_ringing_oscillating():
 def test_the_arm_s_map_is_its_per_point_radius_and_reports_progress(admittance):
     """The map's spectral radius at each (n, k_e) is the hybrid's period radius, sticking
     invariants left out, and it reports one step per stiffness."""
+
+    def hybrid(n: float) -> ArmContactModel:  # its own linearization and handover
+        controller = dataclasses.replace(admittance.spec.controller, kind="hybrid", n=n)
+        spec = dataclasses.replace(admittance.spec, controller=controller)
+        return arm_contact_model(spec, posture=admittance.posture)
+
     calls = []
     ns, stiffnesses = np.array([0.5, 0.9]), np.array([5e3, 1e5, 2e5])
-    smap = admittance.stability_map(ns, stiffnesses, np.array([0.02]), progress=calls.append)
+    smap = hybrid(0.5).stability_map(ns, stiffnesses, np.array([0.02]), progress=calls.append)
     assert calls == [1, 1, 1]
     for j, n in enumerate(ns):
-        spec = dataclasses.replace(
-            admittance.spec,
-            controller=dataclasses.replace(admittance.spec.controller, kind="hybrid", n=n),
-        )
-        hybrid = dataclasses.replace(admittance, spec=spec)
         for k, stiffness in enumerate(stiffnesses):
-            expected = hybrid.spectral_radius(stiffness)
+            expected = hybrid(n).spectral_radius(stiffness)
             assert smap.spectral_radius[0, j, k] == pytest.approx(expected, rel=1e-12)
     # n = 0.9 at delta = 20 ms: stable at 1e5, unstable at 2e5 (its border is about 1.45e5)
     assert smap.stable[0, 1].tolist() == [True, True, False]
