@@ -105,8 +105,8 @@ def _arm_border(args: argparse.Namespace) -> int:
     law = c.kind
     if model.duty_cycle is not None and model.period is not None:
         law = f"{c.kind} n = {model.duty_cycle:g}, delta = {model.period:g} s"
-    title = f"{spec.name}, {law} (sampled, linearized in contact{on_engine(spec)})"
-    _print_borders(f"{title}, k_e = {_pressed(model)}", borders)
+    _print_borders(f"{spec.name}, {law} (sampled, linearized in contact{on_engine(spec)})", borders)
+    print(f"  k_e is {_pressed(model)}: the surface under the probe in the contact window")
     return 0
 
 
