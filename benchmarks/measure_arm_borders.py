@@ -33,7 +33,9 @@ MuJoCo), at 0.9 and 1.1 times it and in the middle of its unstable band. Run:
     python benchmarks/measure_arm_borders.py [--engine pybullet|mujoco]
         [--protocol plain|held] [--json | --markdown]
 
-``--markdown`` prints the table of docs/stability.md.
+``--markdown`` prints the table of docs/stability.md. ``--wipe`` measures instead wipe's
+press and its two sliding phases (each as the contact window) at fractions of the sticking
+contact's predicted border: the analysis' contact sticks, wipe's probe slides.
 """
 
 from __future__ import annotations
@@ -130,7 +132,9 @@ def measure(engine: str = "pybullet", protocols: tuple[str, ...] = PROTOCOLS) ->
                 rows.append({
                     "controller": name, "protocol": protocol, "friction_scale": friction,
                     "predicted": predicted, "simulated": simulated,
-                    "error": None if simulated is None else predicted / simulated - 1.0,
+                    "simulated_vs_predicted": (
+                        None if simulated is None else simulated / predicted - 1.0
+                    ),
                     "scan": scan,
                 })  # fmt: skip
     rows.append(_half(quiet))
@@ -159,11 +163,46 @@ def _half(quiet: list[str]) -> dict[str, object]:
     return row
 
 
+#: wipe's phases: the press (0.5 s before the slide), the slide out and the slide back [s].
+WIPE_WINDOWS = {"press": (4.0, 4.5), "slide out": (4.75, 6.5), "slide back": (6.75, 8.5)}
+
+
+def wipe(engine: str = "pybullet") -> list[dict[str, object]]:
+    """Wipe's phases (:data:`WIPE_WINDOWS`, each as the contact window) at fractions of the
+    sticking contact's predicted border (table_press's, without joint friction), with and
+    without joint friction: the verdict, the ringing's trend and rate."""
+    rows = []
+    for name, overrides in CASES.items():
+        quiet = [*overrides, *QUIET, f"world.engine={engine}"]
+        border = (
+            arm_contact_model(load_scenario("wipe", [*quiet, "robot.friction_scale=0"]))
+            .borders(1e3, 1e7)
+            .first_unstable_ke
+        )
+        assert border is not None
+        for friction in (0.0, 1.0):
+            for phase, (start, end) in WIPE_WINDOWS.items():
+                for factor in (0.4, 0.6, 0.8, 0.9, 1.0):
+                    spec = load_scenario("wipe", [
+                        *quiet, f"robot.friction_scale={friction:g}",
+                        f"metrics.contact_window=[{start}, {end}]",
+                    ])  # fmt: skip
+                    summary = run_scenario(_at(spec, factor * border)).summary
+                    rows.append({
+                        "controller": name, "friction_scale": friction, "phase": phase,
+                        "factor": factor, "predicted": border, "verdict": summary["verdict"],
+                        "trend": summary["contact_ringing_trend"],
+                        "rate": summary["contact_decay_rate_per_s"],
+                        "ringing_end_ptp_N": summary["contact_ringing_end_ptp_N"],
+                    })  # fmt: skip
+    return rows
+
+
 def markdown(rows: list[dict]) -> str:
     """The table of docs/stability.md: each case's predicted and simulated border."""
     lines = [
         "| controller (δ = 20 ms) | protocol | joint friction | predicted [N/m] | "
-        "simulated [N/m] | error |",
+        "simulated [N/m] | simulated − predicted |",
         "|---|---|---|---|---|---|",
     ]
     for row in rows:
@@ -176,7 +215,8 @@ def markdown(rows: list[dict]) -> str:
             simulated = "stable on the scan" if stable else "no border on the scan"
             error = ""
         else:
-            simulated, error = f"{row['simulated']:.4g}", f"{100 * row['error']:+.1f} %"
+            simulated = f"{row['simulated']:.4g}"
+            error = f"{100 * row['simulated_vs_predicted']:+.1f} %"
         lines.append(
             f"| {row['controller']} | {row['protocol']} | {friction} | {predicted} | "
             f"{simulated} | {error} |"
@@ -189,10 +229,16 @@ def main() -> None:
     parser.add_argument("--engine", choices=engine_names(), default="pybullet")
     parser.add_argument("--protocol", choices=PROTOCOLS, default=None,
                         help="one protocol (default: both)")  # fmt: skip
+    parser.add_argument("--wipe", action="store_true",
+                        help="wipe's press and sliding phases instead (JSON rows)")  # fmt: skip
     output = parser.add_mutually_exclusive_group()
     output.add_argument("--json", action="store_true", help="print the rows as JSON")
     output.add_argument("--markdown", action="store_true", help="print the docs' table")
     args = parser.parse_args()
+    if args.wipe:
+        for row in wipe(args.engine):
+            print(json.dumps(row))
+        return
     protocols = PROTOCOLS if args.protocol is None else (args.protocol,)
     rows = measure(args.engine, protocols)
     if args.json:

@@ -134,8 +134,8 @@ class ContactWindow:
             lines.append(
                 f"the probe slides over {self.sliding_fraction:.0%} of the contact window "
                 f"(median {100 * self.sliding_speed:.2g} cm/s): this is the border of a "
-                "sticking contact, not modelled for a sliding one (a sliding contact can ring "
-                "below it; --protocol held measures the press without the slide)"
+                "sticking contact (the analysis has no sliding friction; --protocol held "
+                "measures the press without the slide)"
             )
         others = {name: share for name, share in self.surfaces.items() if name != key}
         if others:
