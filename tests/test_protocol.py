@@ -56,3 +56,23 @@ def test_every_command_that_runs_or_analyses_a_scenario_takes_protocol(command):
     args = build_parser().parse_args([command, *required.get(command, []), "--protocol", "held"])
     assert isinstance(args, argparse.Namespace) and args.protocol == "held"
     assert "metrics.protocol=held" in scenario_overrides(args)
+
+
+@pytest.mark.slow
+def test_run_with_the_held_protocol_writes_the_held_run(tmp_path, capsys):
+    """``run --protocol held`` runs the held contact: its summary and scenario.json say so
+    and its log is the held run's (19.5 s on table_press)."""
+    import json
+
+    import numpy as np
+
+    from unified_ic.cli import main
+
+    out = tmp_path / "held"
+    assert main(["run", "--protocol", "held", "--quiet", "--out", str(out)]) == 0
+    assert "table_press, held contact with hybrid:" in capsys.readouterr().out
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["protocol"] == "held" and "metrics.protocol=held" in summary["overrides"]
+    assert summary["simulated_time_s"] == pytest.approx(2.5 + APPROACH_S + HOLD_S)
+    assert json.loads((out / "scenario.json").read_text())["metrics"]["protocol"] == "held"
+    assert len(np.load(out / "log.npz")["t"]) == round((2.5 + APPROACH_S + HOLD_S) / 1e-3) + 1

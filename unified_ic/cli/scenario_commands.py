@@ -190,7 +190,8 @@ def _run(args: argparse.Namespace) -> int:
             print_json(summary)
         else:
             on = "" if spec.engine == DEFAULT_ENGINE else f" (on {engine(spec.engine).title})"
-            print(f"{spec.name} with {spec.controller.kind}{on}: {summary_line(summary)}")
+            held = ", held contact" if spec.metrics.protocol == "held" else ""
+            print(f"{spec.name}{held} with {spec.controller.kind}{on}: {summary_line(summary)}")
             print(f"wrote {out}/log.npz, summary.json, scenario.json, {', '.join(RUN_FIGURES)}")
             if args.html is not None and viewer is not None:
                 print(f"wrote {args.html}")
