@@ -105,8 +105,8 @@ OSCILLATION_FRACTION = 0.1
 _TREND_WINDOW = 0.05
 #: The ringing's trend is read when its peak to peak at the end is at least this fraction of
 #: the threshold (1 % of the mean force, or 0.05 N): below, it is a noise floor, whose
-#: envelope wanders (on 1.5 s of a stationary random ringing, 1 to 5 % of windows read a
-#: trend beyond the rate's uncertainty, docs/arm.md).
+#: envelope wanders (on 1.5 s of a stationary random ringing, 1 to 3 % of windows read a
+#: trend beyond the rate's uncertainty: benchmarks/measure_ringing.py).
 TREND_LEVEL_FRACTION = 0.1
 #: A run is in contact when its mean normal contact force over the contact window is at least
 #: this [N]; a run that misses the table is not called stable.
