@@ -109,8 +109,7 @@ class ArmController:
         self.monitor = SensorMonitor(SensorChecks(), self.dt) if monitor is AUTO else monitor
         self.fallback = fallback_law(controller) if fallback is AUTO else fallback
         self.safety = None if safety is None or not safety.active else safety
-        self.estimator = estimator
-        self.gravity = gravity
+        self.estimator, self.gravity = estimator, gravity
         self._check_parts()
         self._posture, self._run_limits, self._stop_limits = packed_torque_terms(
             model.nv, self.nullspace, self.limits, settings.torque_limit,
