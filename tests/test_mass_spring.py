@@ -171,16 +171,33 @@ def test_tiny_stiffness_keeps_full_precision():
         assert v == pytest.approx(3e-3, rel=1e-9)
 
 
-def test_work_per_sample_does_not_grow_with_stiffness():
-    import time
+def test_a_stiff_spring_costs_one_event_per_half_period_then_sticks(monkeypatch):
+    """The work of a sample is its stick-slip events (each one solve for the next zero of
+    the velocity): one per half period of the spring the sample holds, plus one for the end
+    of the sample, whatever the stiffness. Coulomb friction takes 2 F_c / k_e of the
+    amplitude each half period, so a spring 1e6 times stiffer sticks within a bounded number
+    of samples and costs nothing after."""
+    import unified_ic.plants.mass_spring as mass_spring
 
-    timings = []
+    events: list[int] = []
+
+    def counted(*args):
+        events[-1] += 1
+        return first_velocity_zero(*args)
+
+    monkeypatch.setattr(mass_spring, "first_velocity_zero", counted)
+    friction, start = 3.0, 1e-6
     for stiffness in (1e3, 1e9):
-        plant = MassSpringPlant(1.0, stiffness, coulomb_friction=3.0, initial_position=1e-6)
-        start = time.perf_counter()
+        plant = MassSpringPlant(1.0, stiffness, coulomb_friction=friction, initial_position=start)
+        per_sample = []
         for _ in range(300):
+            events.append(0)
             plant.step(np.array([1.0]))
-        timings.append(time.perf_counter() - start)
-        assert np.isfinite(plant.read_state()[0][0])
-    # a stiff spring rings for a few half periods per sample at most, then sticks
-    assert timings[1] < 20 * timings[0] + 0.05
+            per_sample.append(events[-1])
+        assert plant.read_state()[1][0] == 0.0  # stuck at the end
+        half_periods = plant.dt * math.sqrt(stiffness / plant.mass) / math.pi  # per sample
+        assert max(per_sample) <= half_periods + 2
+        # the half periods until the spring force is within the friction, over a sample's
+        slipping = math.ceil(stiffness * start / (2 * friction) / max(half_periods, 1.0)) + 1
+        assert sum(per_sample[slipping:]) == 0, (stiffness, per_sample[: slipping + 3])
+        assert stiffness < 1e6 or per_sample[0] >= math.floor(half_periods)  # it does ring
