@@ -7,7 +7,7 @@ On table_press with the sensor's noise off, for admittance and the hybrid at n =
 - ``plain``: the scenario as given (its 1.5 s approach, an 8 s run, the contact window
   [5, 6.5] s);
 - ``held``: its press approached slowly and held
-  (:func:`unified_ic.scenarios.protocol.held_contact`: the impact of the scenario's own
+  (:func:`unified_ic.scenarios.spec.held_contact`: the impact of the scenario's own
   approach can excite a bounce that no linear model sees, and leave a ringing that has not
   died out in a short window), the window the last 6 s of a 7 s hold.
 

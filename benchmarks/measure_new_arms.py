@@ -143,7 +143,7 @@ def _failed(kind: str, verdict: str) -> bool:
 
 def measure(row: str) -> dict[str, object]:
     from unified_ic.models import load_robot
-    from unified_ic.plants.agreement import check_robot
+    from unified_ic.scenarios.robot_check import check_robot
 
     arm, home, overrides = ROWS[row]
     robot = robot_file(arm, home)

@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-from robots_page import KINDS, run_cells
+from _robot_runs import KINDS, run_cells
 
 Results = dict[str, dict[str, object]]
 

@@ -4,20 +4,12 @@ docs/robots_new_arms.json), one function per section."""
 
 from __future__ import annotations
 
-KINDS = [
-    ("impedance", ["controller.kind=impedance"]),
-    ("admittance", ["controller.kind=admittance"]),
-    *[(f"hybrid n = {n:g}", ["controller.kind=hybrid", f"controller.n={n}"])
-      for n in (0.2, 0.5, 0.65, 0.9)],
-    ("adaptive", ["controller.kind=adaptive"]),
-]  # fmt: skip
+from _robot_runs import KINDS, cell, run_cells
+from new_arms_page import new_arms_section
+
 LOWEST = 1e2  # [N/m]: the lowest stiffness of the predicted borders
 
 Results = dict[str, dict[str, object]]
-
-
-def cell(value: object, scale: float = 1.0) -> str:
-    return "n/a" if not isinstance(value, float) else f"{value * scale:.3g}"
 
 
 def _physics(results: Results) -> list[str]:
@@ -63,15 +55,6 @@ GAINS = (
     " (its wrist pitch is limited to +-87 deg), presses on a table below its mounting"
     " plate, as on a pedestal."
 )
-
-
-def run_cells(runs: dict[str, dict[str, object]]) -> list[str]:
-    """A row's cells: verdict, free-motion error [mm], contact-force oscillation [N]."""
-    return [
-        f"{s['verdict']}, {cell(s['free_steady_state_error_m'], 1e3)},"
-        f" {cell(s['contact_force_oscillation_N'])}"
-        for s in (runs[kind] for kind, _ in KINDS)
-    ]
 
 
 def _press(results: Results) -> list[str]:
@@ -157,7 +140,6 @@ def _borders(results: Results) -> list[str]:
 
 def markdown(results: Results, new_arms: Results | None = None) -> str:
     """The whole page; ``new_arms``: the section of the arms the project does not ship."""
-    from new_arms_page import new_arms_section
 
     lines = [
         "# Robots",

@@ -13,7 +13,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from unified_ic.analysis.contact_plants import ContactPlants
+from unified_ic.analysis.contact_plants import ContactPlants, sampled_contact
 from unified_ic.analysis.sampled_plants import ImplicitContactPlant, SoftContactPlant
 from unified_ic.cli import main
 from unified_ic.models import load_robot
@@ -96,7 +96,7 @@ def test_each_engine_s_analysis_takes_its_own_contact_plant():
     assert type(arm_contact_model(spec, posture=robot.home).system(3e4).plant) is (
         ImplicitContactPlant
     )
-    contact: ContactPlants = engine("mujoco").sampled_contact(robot, dt=1e-3, payload_mass=0.5)
+    contact: ContactPlants = sampled_contact(engine("mujoco"), robot, dt=1e-3, payload_mass=0.5)
     heavier = contact(np.eye(6), 1e4, 10.0, 0.5, np.eye(6)[2], None)
     assert isinstance(heavier, SoftContactPlant)
     # a payload on the probe lowers its inverse weight: the same d adds more contact mass

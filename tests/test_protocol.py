@@ -8,7 +8,8 @@ import pytest
 
 from unified_ic.exceptions import InvalidParameterError, UnknownNameError
 from unified_ic.scenarios.library import load_scenario
-from unified_ic.scenarios.protocol import APPROACH_S, HOLD_S, held_contact
+from unified_ic.scenarios.protocol import APPROACH_S, HOLD_S
+from unified_ic.scenarios.spec import held_contact
 
 
 def test_the_held_protocol_approaches_the_press_slowly_and_holds_it():

@@ -309,7 +309,7 @@ def test_a_link_named_like_a_joint_is_found_as_the_link(tmp_path):
     mount ``panda_hand`` (the probe's parent link) and its joint 7 ``panda_link6``. Pinocchio
     has a joint frame and a body frame of each name; a link's name finds the body frame
     (the link's pose, not the joint's), and ``robots --check`` runs."""
-    from unified_ic.plants.agreement import check_robot
+    from unified_ic.scenarios.robot_check import check_robot
 
     path = _robot_file(
         tmp_path,

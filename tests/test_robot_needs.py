@@ -119,7 +119,7 @@ def test_the_check_of_a_shipped_arm_with_friction_warns_and_passes():
     """The Z1: its joint friction may hold the probe above the press (impedance's run makes
     no contact, docs/robots.md): a warning, not a problem; the Kinova has neither, nor the
     xArm7, whose light wrist's reset noise stays below the warning's 0.2 rad."""
-    from unified_ic.plants.agreement import check_robot
+    from unified_ic.scenarios.robot_check import check_robot
 
     z1 = check_robot(load_robot("z1"), scenarios=["table_press"])
     assert z1.problems == []

@@ -394,7 +394,7 @@ def test_robots_check_passes_a_sound_robot_and_fails_a_weak_one(tmp_path, capsys
 
 def test_robots_check_names_a_tool_not_pointing_down(tmp_path):
     """(A home outside the joint limits is the robot file's error: see test_robot_files.)"""
-    from unified_ic.plants.agreement import check_robot
+    from unified_ic.scenarios.robot_check import check_robot
 
     bent = _write_variant(
         tmp_path,

@@ -18,6 +18,7 @@ with another engine's contact:
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any, Protocol
 
@@ -30,8 +31,9 @@ from unified_ic.validation import FloatArray
 
 if TYPE_CHECKING:
     from unified_ic.models.robot import RobotModel
+    from unified_ic.plants.engines import Engine
 
-__all__ = ["ContactPlants", "implicit_contact", "soft_contact"]
+__all__ = ["ContactPlants", "implicit_contact", "sampled_contact", "soft_contact"]
 
 
 class ContactPlants(Protocol):
@@ -114,3 +116,22 @@ def soft_contact(
     surface = world.realisation(1.0, 0.0, 0.0)  # the probe's numbers; k, c, mu come later
     world.close()
     return _SoftContact(surface.inverse_weight, surface.impedance, surface.impratio, dt)
+
+
+def sampled_contact(
+    engine: Engine,
+    robot: RobotModel,
+    *,
+    dt: float,
+    payload_mass: float = 0.0,
+    settings: Mapping[str, Any] | None = None,
+) -> ContactPlants:
+    """The sampled plants of ``engine``'s contact of ``robot``'s probe (carrying
+    ``payload_mass`` [kg]) with the table, at the time step ``dt`` [s] with the engine's
+    own ``settings`` (its scenario table ``[world.<name>]``): the function its record names
+    (:attr:`~unified_ic.plants.engines.Engine.contact_plants`)."""
+    module, _, name = engine.contact_plants.partition(":")
+    plants: ContactPlants = getattr(importlib.import_module(module), name)(
+        robot, dt=dt, payload_mass=payload_mass, settings=dict(settings or {})
+    )
+    return plants

@@ -71,8 +71,8 @@ def _print_report(report: RobotCheck) -> None:
 
 def _report(robot: str, args: argparse.Namespace) -> int:
     from unified_ic.models import load_robot
-    from unified_ic.plants.agreement import check_robot
     from unified_ic.plants.engines import DEFAULT_ENGINE
+    from unified_ic.scenarios.robot_check import check_robot
 
     report = check_robot(load_robot(robot), engine=args.engine or DEFAULT_ENGINE)
     if args.json:

@@ -8,12 +8,10 @@ checked before it is trusted), and measure the contact stiffness the probe feels
 
 from __future__ import annotations
 
-import dataclasses
-import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -26,10 +24,7 @@ from unified_ic.plants.engines import engine as engine_named
 from unified_ic.plants.table import Table
 from unified_ic.validation import check_positive
 
-if TYPE_CHECKING:
-    from unified_ic.scenarios.robot_needs import ScenarioNeeds
-
-__all__ = ["ModelAgreement", "RobotCheck", "check_robot", "felt_stiffness", "model_agreement"]
+__all__ = ["ModelAgreement", "RobotCheck", "check_model", "felt_stiffness", "model_agreement"]
 
 
 @dataclass(frozen=True)
@@ -112,7 +107,7 @@ def felt_stiffness(
         world.close()
 
 
-#: The largest relative errors :func:`check_robot` accepts: the engine and Pinocchio load the
+#: The largest relative errors :func:`check_model` accepts: the engine and Pinocchio load the
 #: same file, so anything above rounding means they read it differently.
 AGREEMENT_TOLERANCE = {"mass_matrix": 1e-6, "gravity": 1e-6, "one_step": 1e-5}
 #: ... and the largest relative error of the stiffness the probe feels (PyBullet's; each
@@ -124,7 +119,8 @@ TOOL_DOWN_TOLERANCE_DEG = 5.0
 
 @dataclass(frozen=True)
 class RobotCheck:
-    """The report of :func:`check_robot` (its fields are JSON-ready).
+    """The report of :func:`check_model` and of
+    :func:`~unified_ic.scenarios.robot_check.check_robot` (its fields are JSON-ready).
 
     Attributes:
         robot: The robot's name; ``source`` its file.
@@ -181,18 +177,15 @@ class RobotCheck:
         return engine_named(self.engine).title
 
 
-def check_robot(
-    robot: RobotModel, engine: str = DEFAULT_ENGINE, scenarios: Sequence[str] | None = None
-) -> RobotCheck:
-    """What a new robot file is checked for before it is trusted (``unified-ic robots
-    --check``): its home posture (the probe's place, the task mass, the gravity torques
-    against the limits, the tool pointing down, the Jacobian's conditioning), ``engine``
-    against Pinocchio (:func:`model_agreement`), the stiffness the probe feels on the
-    engine's tables (:attr:`~unified_ic.plants.engines.Engine.felt_stiffness`: 5e4 N/m on
-    PyBullet, 3e3 and 5e4 N/m on MuJoCo; :func:`felt_stiffness`), and what the
-    ``scenarios`` (names or files; default every shipped one) need of it
-    (:func:`~unified_ic.scenarios.robot_needs.scenario_needs`: their motions' reach and
-    conditioning, their laws' stability in free space, gravity, joint friction)."""
+def check_model(robot: RobotModel, engine: str = DEFAULT_ENGINE) -> RobotCheck:
+    """The checks of a robot's model and its simulation: its home posture (the probe's
+    place, the task mass, the gravity torques against the limits, the tool pointing down,
+    the Jacobian's conditioning), ``engine`` against Pinocchio (:func:`model_agreement`), and
+    the stiffness the probe feels on the engine's tables
+    (:attr:`~unified_ic.plants.engines.Engine.felt_stiffness`: 5e4 N/m on PyBullet, 3e3 and
+    5e4 N/m on MuJoCo; :func:`felt_stiffness`). What the scenarios need of the arm is added
+    above the plants, by :func:`unified_ic.scenarios.robot_check.check_robot` (``unified-ic
+    robots --check``)."""
     from unified_ic.robots.urdf import links_without_inertia
 
     settings = robot.settings
@@ -222,10 +215,6 @@ def check_robot(
     if gravity[worst] >= 1.0:
         problems.append(f"gravity at home exceeds the torque limit of {settings.arm_joints[worst]}")
     problems += _press_problems(presses, checked.felt_stiffness_tolerance)
-    from unified_ic.scenarios.robot_needs import grouped
-
-    needs = _scenario_needs(robot, scenarios)
-    problems.extend(grouped([problem for need in needs for problem in need.problems]))
     continuous = zip(settings.arm_joints, robot.coordinates.continuous, strict=True)
     length = arm_length(robot.model, robot.task_frame_id, robot.configuration(home))
     data = robot.model.createData()
@@ -253,8 +242,6 @@ def check_robot(
             robot.model, data, robot.configuration(home), robot.task_frame_id, length
         ),
         arm_length_m=length,
-        scenario_needs=[dataclasses.asdict(need) for need in needs],
-        warnings=grouped([warning for need in needs for warning in need.warnings]),
     )
 
 
@@ -278,21 +265,3 @@ def _press_problems(
                 f"{value / table - 1.0:.1e}, at most {tolerance:g})"
             )
     return problems
-
-
-def _scenario_needs(robot: RobotModel, scenarios: Sequence[str] | None) -> list[ScenarioNeeds]:
-    """:func:`~unified_ic.scenarios.robot_needs.scenario_needs` of each scenario on
-    ``robot`` (the scenarios sit above the plants: imported here, when a check runs)."""
-    from unified_ic.scenarios import available_scenarios, load_scenario
-    from unified_ic.scenarios.robot_needs import scenario_needs
-
-    names = list(available_scenarios()) if scenarios is None else list(scenarios)
-    reference = robot.settings.source or robot.settings.name
-    return [
-        scenario_needs(load_scenario(name, [f"robot.name={_toml_string(reference)}"]), robot)
-        for name in names
-    ]
-
-
-def _toml_string(text: str) -> str:
-    return json.dumps(text)  # a JSON string is a TOML basic string

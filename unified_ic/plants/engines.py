@@ -21,7 +21,6 @@ from unified_ic.plants.mujoco_contact import (
 )
 
 if TYPE_CHECKING:
-    from unified_ic.analysis.contact_plants import ContactPlants
     from unified_ic.models.robot import RobotModel
     from unified_ic.plants.base import ArmWorld
     from unified_ic.plants.table import Table
@@ -50,8 +49,10 @@ class Engine:
         title: Its name in reports (``MuJoCo``).
         world: ``module:Class`` of its :class:`~unified_ic.plants.base.ArmWorld`.
         contact_plants: ``module:function`` of its contact's sampled plants
-            (:mod:`unified_ic.analysis.contact_plants`): what the analysis of an arm on this
-            engine linearizes (each engine names its own: no engine borrows another's).
+            (:mod:`unified_ic.analysis.contact_plants`, whose
+            :func:`~unified_ic.analysis.contact_plants.sampled_contact` loads it): what the
+            analysis of an arm on this engine linearizes (each engine names its own: no
+            engine borrows another's).
         settings: Its own scenario keys, ``[world.<name>]``: key -> schema entry
             ``(type, default, (low, high))`` of :mod:`unified_ic.scenarios.schema`; each is
             a keyword argument of its world.
@@ -73,23 +74,6 @@ class Engine:
         module, _, name = self.world.partition(":")
         world: type[ArmWorld] = getattr(importlib.import_module(module), name)
         return world
-
-    def sampled_contact(
-        self,
-        robot: RobotModel,
-        *,
-        dt: float,
-        payload_mass: float = 0.0,
-        settings: Mapping[str, Any] | None = None,
-    ) -> ContactPlants:
-        """The sampled plants of this engine's contact of ``robot``'s probe (carrying
-        ``payload_mass`` [kg]) with the table, at the time step ``dt`` [s] with the engine's
-        own ``settings`` (its scenario table ``[world.<name>]``)."""
-        module, _, name = self.contact_plants.partition(":")
-        plants: ContactPlants = getattr(importlib.import_module(module), name)(
-            robot, dt=dt, payload_mass=payload_mass, settings=dict(settings or {})
-        )
-        return plants
 
 
 _ENGINES = {

@@ -45,7 +45,7 @@ from unified_ic.analysis import (
     StabilityMap,
 )
 from unified_ic.analysis import stability_borders as _stability_borders
-from unified_ic.analysis.contact_plants import ContactPlants
+from unified_ic.analysis.contact_plants import ContactPlants, sampled_contact
 from unified_ic.analysis.period_maps import sampled_stability_map
 from unified_ic.analysis.sampled_system import MAX_DELAY_SAMPLES
 from unified_ic.exceptions import InvalidParameterError
@@ -61,8 +61,7 @@ from unified_ic.scenarios.posture import (
     contact_run,
     probe_surface,
 )
-from unified_ic.scenarios.protocol import held_contact
-from unified_ic.scenarios.spec import ScenarioSpec
+from unified_ic.scenarios.spec import ScenarioSpec, held_contact
 from unified_ic.validation import FloatArray
 
 __all__ = [
@@ -271,8 +270,12 @@ def arm_contact_model(spec: ScenarioSpec, *, posture: FloatArray | None = None) 
     if isinstance(gains, InertiaShapedGains):
         gains = PositionLoopGains(*gains.matrices(inertia))
     true = model if spec.model_inertia_scale == 1.0 else load_robot(spec.robot)
-    contact = engine(spec.engine).sampled_contact(
-        true, dt=spec.dt, payload_mass=spec.payload_mass, settings=spec.engine_settings
+    contact = sampled_contact(
+        engine(spec.engine),
+        true,
+        dt=spec.dt,
+        payload_mass=spec.payload_mass,
+        settings=spec.engine_settings,
     )
     return ArmContactModel(
         spec, q, inertia, target, gains, delay, model.settings.tool.radius, contact,

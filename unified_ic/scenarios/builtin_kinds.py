@@ -10,7 +10,7 @@ from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
 from unified_ic.exceptions import InvalidParameterError, UnknownNameError
-from unified_ic.scenarios.kinds import ControllerKind, LawParts, register_controller_kind
+from unified_ic.scenarios.kind_types import ControllerKind, LawParts
 
 if TYPE_CHECKING:
     from unified_ic.gains import TargetImpedance
@@ -18,7 +18,7 @@ if TYPE_CHECKING:
 if TYPE_CHECKING:
     from unified_ic.scenarios.controller_section import ControllerSpec
 
-__all__ = ["linear_laws"]
+__all__ = ["BUILTIN_KINDS", "linear_laws"]
 
 
 def _impedance(spec: ControllerSpec, parts: LawParts) -> tuple[Any, None]:
@@ -85,23 +85,20 @@ def _check_adaptive(settings: Mapping[str, Any]) -> None:
         )
 
 
-register_controller_kind(
+#: The built-in kinds, in the order the registry lists them.
+BUILTIN_KINDS = (
     ControllerKind(
         "impedance",
         "impedance control, eq. (3): no force feedback",
         _impedance,
         linearization="impedance",
-    )
-)
-register_controller_kind(
+    ),
     ControllerKind(
         "admittance",
         "admittance control, eqs. (4) and (6)",
         _admittance,
         linearization="admittance",
-    )
-)
-register_controller_kind(
+    ),
     ControllerKind(
         "hybrid",
         "the unified controller, eq. (7): period delta, fixed duty cycle n",
@@ -109,9 +106,7 @@ register_controller_kind(
         switches=True,
         fixed_duty_cycle=True,
         linearization="hybrid",
-    )
-)
-register_controller_kind(
+    ),
     ControllerKind(
         "adaptive",
         "the unified controller with n adapted to the contact stiffness estimated online",
@@ -129,7 +124,7 @@ register_controller_kind(
             "stiffness": ("str", "estimated"),
         },
         check=_check_adaptive,
-    )
+    ),
 )
 
 

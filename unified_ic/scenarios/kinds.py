@@ -18,27 +18,18 @@ registered the first time the registry is read::
     mine = "my_package.laws:MINE"
 
 This module imports no controller: builders import what they need when they run, so that the
-command line's ``--help`` stays light.
+command line's ``--help`` stays light. The records are those of
+:mod:`~unified_ic.scenarios.kind_types`, the built-in kinds those of
+:mod:`~unified_ic.scenarios.builtin_kinds`.
 """
 
 from __future__ import annotations
 
 import importlib.metadata
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
 
 from unified_ic.exceptions import InvalidParameterError, UnifiedICError, UnknownNameError
 from unified_ic.scenarios.controller_section import CONTROLLER_KEYS
-
-if TYPE_CHECKING:
-    from unified_ic.controllers import (
-        AdmittanceController,
-        ImpedanceController,
-        InteractionController,
-        StiffnessSource,
-    )
-    from unified_ic.scenarios.controller_section import ControllerSpec
+from unified_ic.scenarios.kind_types import LINEARIZATIONS, ControllerKind, LawParts
 
 __all__ = [
     "ENTRY_POINT_GROUP",
@@ -50,77 +41,6 @@ __all__ = [
     "linearized_kinds",
     "register_controller_kind",
 ]
-
-#: How the sampled analysis (:mod:`unified_ic.analysis`) linearizes a kind: the structure of
-#: the controller the kind builds, whose laws (targets, gains, period) it reads from that
-#: controller: an :class:`~unified_ic.controllers.ImpedanceController` (``"impedance"``), an
-#: :class:`~unified_ic.controllers.AdmittanceController` (``"admittance"``) or a
-#: :class:`~unified_ic.controllers.HybridController` with a fixed duty cycle (``"hybrid"``).
-LINEARIZATIONS = ("impedance", "admittance", "hybrid")
-
-
-@dataclass(frozen=True)
-class LawParts:
-    """What every kind is built from: the impedance and admittance controllers of the task
-    (the target impedance, the inner position loop and ``dt`` as the scenario or the case
-    study gives them), the contact normal into the environment, and the stiffness estimates
-    the loop owner can offer an adaptive law.
-
-    Attributes:
-        impedance: The impedance law.
-        admittance: The admittance law (same target).
-        dt: The sampling period [s].
-        contact_normal: The direction into the environment, in task coordinates.
-        estimator: Makes the online stiffness estimate of the task from a kind's settings
-            (the arm's: along the contact normal; the 1-DoF's: recursive least squares);
-            ``None``: none is offered.
-        known_stiffness: The environment's true stiffness [N/m] as a function of time, where
-            the loop owner knows it (a simulation of the case study); ``None`` elsewhere.
-    """
-
-    impedance: ImpedanceController
-    admittance: AdmittanceController
-    dt: float
-    contact_normal: tuple[float, ...]
-    estimator: Callable[[Mapping[str, Any]], StiffnessSource] | None = None
-    known_stiffness: Callable[[float], float] | None = None
-
-
-#: ``build(controller_spec, parts) -> (controller, stiffness estimator or None)``
-Builder = Callable[
-    ["ControllerSpec", LawParts], "tuple[InteractionController, StiffnessSource | None]"
-]
-
-
-@dataclass(frozen=True)
-class ControllerKind:
-    """A controller kind of the scenarios.
-
-    Attributes:
-        name: The value of ``controller.kind`` (and of ``--controller``).
-        description: One line, for ``--help`` and the docs.
-        build: Makes the interaction controller (and a stiffness estimate, if the kind has
-            one, which the runner logs).
-        switches: Takes a switching period ``controller.delta``.
-        fixed_duty_cycle: Takes a fixed duty cycle ``controller.n`` (``compare`` runs it for
-            each ``--n``).
-        settings: Schema of its own table ``[controller.<name>]``: key -> (type, default),
-            the types of :mod:`unified_ic.scenarios.schema`.
-        check: Validates that table once parsed (for relations between its keys).
-        linearization: One of :data:`LINEARIZATIONS`, how the sampled analysis linearizes
-            the controller it builds (``border`` and ``stability-map --scenario`` offer the
-            kind); ``None``: not a linear law (the adaptive schedule's n moves).
-    """
-
-    name: str
-    description: str
-    build: Builder
-    switches: bool = False
-    fixed_duty_cycle: bool = False
-    settings: Mapping[str, tuple[Any, ...]] = field(default_factory=dict)
-    check: Callable[[Mapping[str, Any]], None] | None = None
-    linearization: str | None = None
-
 
 _KINDS: dict[str, ControllerKind] = {}
 _plugins_loaded = False
@@ -136,7 +56,11 @@ def _load_plugins() -> None:
     if _plugins_loaded:
         return
     _plugins_loaded = True
-    import unified_ic.scenarios.builtin_kinds  # noqa: F401 - registers them
+    from unified_ic.scenarios.builtin_kinds import BUILTIN_KINDS
+
+    for builtin in BUILTIN_KINDS:
+        if builtin.name not in _KINDS:  # registered before the registry was reset
+            register_controller_kind(builtin)
 
     for entry in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
         try:

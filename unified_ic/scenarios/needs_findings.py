@@ -1,24 +1,81 @@
-"""The problems and warnings of :class:`~unified_ic.scenarios.robot_needs.ScenarioNeeds`, each
-one line naming what fails, by how much, and the fix."""
+"""What a scenario needs of an arm (:class:`ScenarioNeeds`, which
+:func:`~unified_ic.scenarios.robot_needs.scenario_needs` measures), and its problems and
+warnings, each one line naming what fails, by how much, and the fix."""
 
 from __future__ import annotations
+
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from unified_ic.controllers.model_gains import fastest_mode, limited_stiffness, sampled_mode_limit
 from unified_ic.models.friction_lag import FRICTION_CERTAIN, FRICTION_WARNING
+from unified_ic.models.reach import CONDITIONING_WARNING
 from unified_ic.models.robot import RobotModel
 from unified_ic.scenarios.controller_section import AUTO, NOMINAL_STIFFNESS
-from unified_ic.scenarios.robot_needs import CONDITIONING_WARNING, ScenarioNeeds
 from unified_ic.scenarios.spec import ScenarioSpec
 from unified_ic.validation import FloatArray
 
-__all__ = ["RESET_NOISE_WARNING", "findings"]
+__all__ = ["RESET_NOISE_WARNING", "ScenarioNeeds", "findings"]
 
 #: The reset's noise jump (``reset_noise_jump``) from which the hybrids may ring: the xArm7's
 #: 0.067 rad keeps them stable, Tiago's arm without its hand, 0.77 rad, rings in contact
 #: (and is stable without the sensor's noise), docs/robots.md.
 RESET_NOISE_WARNING = 0.2
+
+
+@dataclass(frozen=True)
+class ScenarioNeeds:
+    """What one scenario needs of an arm, and what the arm offers (JSON-ready).
+
+    Attributes:
+        scenario: The scenario's name.
+        reached: The probe follows the whole motion inside the joint limits.
+        stopped_at_m: Where it stops (an offset from the probe at home [m]), if not.
+        conditioning: The smallest :math:`\\sigma` along the motion, ``conditioning_at_m``
+            where.
+        task_inertia_min: The smallest eigenvalue of :math:`\\Lambda` along the motion [kg,
+            kg m^2], ``task_inertia_at_m`` where.
+        stiffness: The target stiffness :math:`K_d` the scenario gives this arm [N/m,
+            N m/rad] (its "auto" entries resolved); ``nullspace`` its :math:`(K_n, D_n)`.
+        fastest_mode: :math:`\\omega_{max} \\Delta t` of :math:`K_d` on :math:`\\Lambda` where
+            it is smallest (stable below :func:`~unified_ic.controllers.model_gains.
+            sampled_mode_limit`, 1.04 for a damping ratio 0.7).
+        free_space_radius: Each law's per-sample (hybrid: per-period) spectral radius in
+            free space (stable below 1).
+        gravity_over_limit: The largest gravity torque along the motion over its limit,
+            ``gravity_joint`` whose.
+        friction_lag_m: The probe's lag behind its reference in z at the deepest point
+            [m], ``press_depth_m`` how far the reference goes into the table there
+            (``None`` without a press).
+        table_clearance_m: The least height [m] of a link above the table along the motion
+            (the lowest corner of a box around its collision shapes, the probe's aside;
+            ``inf`` if none is over the table).
+        reset_noise_jump: The standard deviation of the jump the reset map (11) gives the
+            admittance filter's state from the wrist sensor's noise, :math:`K_p^{-1}
+            \tilde F` with :math:`K_p = \\omega^2 \\Lambda`, along the smallest eigenvalue's
+            direction of :math:`\\Lambda` [rad or m].
+    """
+
+    scenario: str
+    reached: bool
+    stopped_at_m: list[float] | None
+    conditioning: float
+    conditioning_at_m: list[float]
+    task_inertia_min: float
+    task_inertia_at_m: list[float]
+    stiffness: list[float]
+    nullspace: list[float]
+    fastest_mode: float
+    free_space_radius: dict[str, float]
+    gravity_over_limit: float
+    gravity_joint: str
+    friction_lag_m: float | None
+    press_depth_m: float | None
+    table_clearance_m: float
+    reset_noise_jump: float = 0.0
+    problems: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
 
 
 def _place(offset: list[float]) -> str:

@@ -25,7 +25,6 @@ fail is a warning.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -36,6 +35,7 @@ from unified_ic.models.reach import CONDITIONING_WARNING, arm_length, conditioni
 from unified_ic.models.robot import RobotModel
 from unified_ic.robots.collision_shapes import link_boxes
 from unified_ic.scenarios.free_space import free_space_radii
+from unified_ic.scenarios.needs_findings import ScenarioNeeds, findings
 from unified_ic.scenarios.spec import ScenarioSpec
 from unified_ic.validation import FloatArray
 
@@ -46,60 +46,6 @@ __all__ = [
     "scenario_motion",
     "scenario_needs",
 ]
-
-
-@dataclass(frozen=True)
-class ScenarioNeeds:
-    """What one scenario needs of an arm, and what the arm offers (JSON-ready).
-
-    Attributes:
-        scenario: The scenario's name.
-        reached: The probe follows the whole motion inside the joint limits.
-        stopped_at_m: Where it stops (an offset from the probe at home [m]), if not.
-        conditioning: The smallest :math:`\\sigma` along the motion, ``conditioning_at_m``
-            where.
-        task_inertia_min: The smallest eigenvalue of :math:`\\Lambda` along the motion [kg,
-            kg m^2], ``task_inertia_at_m`` where.
-        stiffness: The target stiffness :math:`K_d` the scenario gives this arm [N/m,
-            N m/rad] (its "auto" entries resolved); ``nullspace`` its :math:`(K_n, D_n)`.
-        fastest_mode: :math:`\\omega_{max} \\Delta t` of :math:`K_d` on :math:`\\Lambda` where
-            it is smallest (stable below :func:`~unified_ic.controllers.model_gains.
-            sampled_mode_limit`, 1.04 for a damping ratio 0.7).
-        free_space_radius: Each law's per-sample (hybrid: per-period) spectral radius in
-            free space (stable below 1).
-        gravity_over_limit: The largest gravity torque along the motion over its limit,
-            ``gravity_joint`` whose.
-        friction_lag_m: The probe's lag behind its reference in z at the deepest point
-            [m], ``press_depth_m`` how far the reference goes into the table there
-            (``None`` without a press).
-        table_clearance_m: The least height [m] of a link above the table along the motion
-            (the lowest corner of a box around its collision shapes, the probe's aside;
-            ``inf`` if none is over the table).
-        reset_noise_jump: The standard deviation of the jump the reset map (11) gives the
-            admittance filter's state from the wrist sensor's noise, :math:`K_p^{-1}
-            \tilde F` with :math:`K_p = \\omega^2 \\Lambda`, along the smallest eigenvalue's
-            direction of :math:`\\Lambda` [rad or m].
-    """
-
-    scenario: str
-    reached: bool
-    stopped_at_m: list[float] | None
-    conditioning: float
-    conditioning_at_m: list[float]
-    task_inertia_min: float
-    task_inertia_at_m: list[float]
-    stiffness: list[float]
-    nullspace: list[float]
-    fastest_mode: float
-    free_space_radius: dict[str, float]
-    gravity_over_limit: float
-    gravity_joint: str
-    friction_lag_m: float | None
-    press_depth_m: float | None
-    table_clearance_m: float
-    reset_noise_jump: float = 0.0
-    problems: list[str] = field(default_factory=list)
-    warnings: list[str] = field(default_factory=list)
 
 
 def scenario_motion(spec: ScenarioSpec, home_position: Sequence[float] = (0.0, 0.0, 0.0)) -> Motion:
@@ -175,7 +121,6 @@ def scenario_needs(spec: ScenarioSpec, model: RobotModel) -> ScenarioNeeds:
         table_clearance_m=reach.lowest_joint_clearance,
         reset_noise_jump=jump,
     )
-    from unified_ic.scenarios.needs_findings import findings
 
     problems, warnings = findings(needs, spec, model, inertias[light])
     needs.problems.extend(problems)

@@ -9,6 +9,7 @@ overrides are applied to the raw table before validation, so they are checked th
 
 from __future__ import annotations
 
+import dataclasses
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -30,7 +31,7 @@ from unified_ic.scenarios.controller_section import ControllerSpec, parse_contro
 from unified_ic.scenarios.fault_keys import FaultSpec
 from unified_ic.scenarios.keys import apply_overrides, scenario_schema
 from unified_ic.scenarios.kinds import controller_kind, controller_kinds
-from unified_ic.scenarios.protocol import apply_protocol
+from unified_ic.scenarios.protocol import APPROACH_S, HOLD_S, PROTOCOLS, held_timing
 from unified_ic.scenarios.schema import PatchSpec, section
 
 __all__ = [
@@ -43,7 +44,9 @@ __all__ = [
     "SafetySpec",
     "ScenarioSpec",
     "apply_overrides",
+    "apply_protocol",
     "check_window",
+    "held_contact",
     "parse_scenario",
     "read_scenario_table",
 ]
@@ -232,3 +235,45 @@ def parse_scenario(table: Mapping[str, Any], source: str = "") -> ScenarioSpec:
         engine_settings=engine_settings,
     )
     return apply_protocol(spec)  # "held": the contact hold the predictions are checked on
+
+
+def held_contact(
+    spec: ScenarioSpec, *, approach: float = APPROACH_S, hold: float = HOLD_S
+) -> ScenarioSpec:
+    """``spec`` made into a measurement of the contact's growth rate, the held protocol
+    (:func:`~unified_ic.scenarios.protocol.held_timing`: the motion up to its deepest
+    waypoint, approached over ``approach`` [s], then held for ``hold`` [s])."""
+    timing = held_timing(
+        spec.waypoints, spec.dt, spec.metrics.free_window, name=spec.name,
+        approach=approach, hold=hold,
+    )  # fmt: skip
+    metrics = dataclasses.replace(
+        spec.metrics, free_window=timing.free_window, contact_window=timing.contact_window,
+        protocol="held",
+    )  # fmt: skip
+    return dataclasses.replace(
+        spec, waypoints=timing.waypoints, duration=timing.duration, metrics=metrics
+    )
+
+
+def apply_protocol(spec: ScenarioSpec) -> ScenarioSpec:
+    """``spec`` measured with its ``metrics.protocol`` (:mod:`~unified_ic.scenarios.protocol`).
+
+    Raises:
+        UnknownNameError: An unknown protocol (the message lists the protocols).
+        InvalidParameterError: The held protocol of a motion that does not move down, or
+            one longer than a run may be.
+    """
+    protocol = spec.metrics.protocol
+    if protocol not in PROTOCOLS:
+        raise UnknownNameError("metrics.protocol", protocol, PROTOCOLS)
+    if protocol == "plain":
+        return spec
+    held = held_contact(spec)
+    if held.duration / held.dt > MAX_SAMPLES:
+        raise InvalidParameterError(
+            "metrics.protocol", protocol,
+            f"a run of at most {MAX_SAMPLES:g} samples: the held contact takes "
+            f"{held.duration:g} s of world.dt = {held.dt:g} s",
+        )  # fmt: skip
+    return held
