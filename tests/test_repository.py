@@ -202,3 +202,22 @@ def test_each_light_scenario_module_imports_on_its_own(module):
     result = subprocess.run([sys.executable, "-c", f"import {name}"], capture_output=True,
                             text=True)  # fmt: skip
     assert result.returncode == 0, result.stderr
+
+
+def test_the_house_keeps_its_limits():
+    """No module of the package over 300 lines and no function over 80 (issue 25's house;
+    `farm-studio look` draws the rest: no import circle, no arrow running up)."""
+    import ast
+
+    modules, functions = {}, {}
+    for path in sorted((ROOT / "unified_ic").rglob("*.py")):
+        text = path.read_text()
+        name = str(path.relative_to(ROOT))
+        modules[name] = len(text.splitlines())
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+                assert node.end_lineno is not None
+                functions[f"{name}:{node.name}"] = node.end_lineno - node.lineno + 1
+    assert len(modules) > 100  # the whole package was read
+    assert max(modules.values()) <= 300, {k: v for k, v in modules.items() if v > 300}
+    assert max(functions.values()) <= 80, {k: v for k, v in functions.items() if v > 80}
