@@ -216,7 +216,9 @@ def test_a_failure_while_writing_leaves_nothing_and_exits_2(workdir, capsys, mon
 
     monkeypatch.setattr(plots, "plot_response", broken)
     before = snapshot(workdir)
-    assert main([*_SIM, "--duration", "0.1", "--out", "deep/new/run"]) == 2
+    # --quiet: the progress bar (shown after 1 s, as while an empty kernel cache compiles) is
+    # not what is checked here
+    assert main([*_SIM, "--duration", "0.1", "--out", "deep/new/run", "--quiet"]) == 2
     captured = capsys.readouterr()
     assert captured.err.count("\n") == 1 and "Permission denied" in captured.err
     assert snapshot(workdir) == before
