@@ -142,7 +142,7 @@ class RobotCheck:
             the linear rows divided by the arm's length ``arm_length_m``:
             :mod:`unified_ic.models.reach`).
         scenario_needs: What each scenario needs of the arm
-            (:class:`~unified_ic.scenarios.robot_needs.ScenarioNeeds`), as dicts; their
+            (:class:`~unified_ic.scenarios.needs_findings.ScenarioNeeds`), as dicts; their
             problems are also in ``problems``.
         warnings: What may make a run fail, one line each (not a failed check).
     """

@@ -92,7 +92,7 @@ class ArmContactModel:
         delay_samples: The wrist sensor's delay [samples].
         probe_radius: The probe's radius [m] (the contact point's offset).
         contact: The sampled plants of the contact on the scenario's engine
-            (:meth:`~unified_ic.plants.engines.Engine.sampled_contact`).
+            (:func:`~unified_ic.analysis.contact_plants.sampled_contact`).
         linearization: How the kind is linearized (:data:`~unified_ic.scenarios.kinds.
             LINEARIZATIONS`): its laws above are read from the controller the kind builds.
         duty_cycle: The hybrid's fixed n (``None`` for a plain law).
